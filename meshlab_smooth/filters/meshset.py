@@ -32,9 +32,12 @@ from .registry import FilterSpec, closest_filter_names, get_filter, on_register
 from .script import ScriptStep, our_filter_element, read_filter_script, write_filter_script
 
 
-def copy_pymeshlab_mesh(mesh: pymeshlab.Mesh) -> pymeshlab.Mesh:
+def copy_pymeshlab_mesh(mesh: pymeshlab.Mesh, **overrides: Any) -> pymeshlab.Mesh:
     """An independent copy of ``mesh`` (``MeshSet.mesh()`` returns a reference that
-    dies with its MeshSet) keeping geometry, normals, colours, quality and texcoords."""
+    dies with its MeshSet) keeping geometry, normals, colours, quality and texcoords.
+
+    ``overrides`` are ``pymeshlab.Mesh`` constructor arguments that replace the
+    copied ones (e.g. ``f_scalar_array=`` to set the per-face quality)."""
     kwargs: dict[str, Any] = {
         "vertex_matrix": np.array(mesh.vertex_matrix(), dtype=np.float64),
         "face_matrix": np.array(mesh.face_matrix(), dtype=np.int32),
@@ -57,6 +60,7 @@ def copy_pymeshlab_mesh(mesh: pymeshlab.Mesh) -> pymeshlab.Mesh:
             kwargs["f_color_matrix"] = np.array(mesh.face_color_matrix(), dtype=np.float64)
         if mesh.has_wedge_tex_coord():
             kwargs["w_tex_coords_matrix"] = np.array(mesh.wedge_tex_coord_matrix(), dtype=np.float64)
+    kwargs.update(overrides)
     return pymeshlab.Mesh(**kwargs)
 
 
