@@ -1,0 +1,110 @@
+"""Per-face geometry of triangle meshes: edge vectors, lengths, areas, normals.
+
+Free functions over a vertex array ``V`` (n, 3) float64 and a face array ``F``
+(m, 3) int, fully vectorized. They are shared by :class:`SurfaceMesh` and the
+triangle quality metrics (:mod:`meshlab_smooth.quality.triangle`) so both agree
+on what a degenerate face is.
+
+Reference: the metric conventions follow the Verdict library used by VTK /
+ParaView (C. Stimpson, C. Ernst, P. Knupp, P. Pebay, D. Thompson, "The Verdict
+Geometric Quality Library", Sandia report SAND2007-1751), which is what the
+reference thesis (Shinde, "Quality-driven smoothing and flipping", sec. 2.3)
+used to plot its quality distributions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: A face is degenerate (zero area) when twice its area is at most this
+#: fraction of its longest edge squared. For a needle this is a smallest angle
+#: of about 1e-14 rad, i.e. below the rounding error of the cross product.
+DEGENERATE_REL_TOL = 1e-14
+
+
+def as_points3(vertices) -> np.ndarray:
+    """Return ``vertices`` as a float64 (n, 3) array; (n, 2) input gets z = 0.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (n, 2) or (n, 3)
+        Vertex coordinates. No default.
+    """
+    V = np.asarray(vertices, dtype=np.float64)
+    if V.ndim == 1 and V.size == 0:
+        return np.zeros((0, 3))
+    if V.ndim != 2 or V.shape[1] not in (2, 3):
+        raise ValueError(f"vertices must have shape (n, 2) or (n, 3), got {V.shape}")
+    if V.shape[1] == 2:
+        V = np.hstack([V, np.zeros((V.shape[0], 1))])
+    return V
+
+
+def face_corners(V: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Corner positions (p0, p1, p2), each (m, 3), of faces ``F`` in ``V``."""
+    return V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+
+
+def face_edge_vectors(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Edge vectors (m, 3, 3): ``E[:, i] = V[F[:, (i+1)%3]] - V[F[:, i]]``.
+
+    Edge i goes from corner i to corner i+1, matching ``SurfaceMesh.face_edges``.
+    """
+    P = V[F]  # (m, 3, 3)
+    return np.roll(P, -1, axis=1) - P
+
+
+def face_edge_lengths(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Edge lengths (m, 3); column i is the edge from corner i to corner i+1."""
+    return np.linalg.norm(face_edge_vectors(V, F), axis=2)
+
+
+def face_cross(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Unnormalized face normals (m, 3): (p1 - p0) x (p2 - p0), length = 2 * area."""
+    p0, p1, p2 = face_corners(V, F)
+    return np.cross(p1 - p0, p2 - p0)
+
+
+def face_areas(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Triangle areas (m,), from the cross product (exact for collinear corners)."""
+    return 0.5 * np.linalg.norm(face_cross(V, F), axis=1)
+
+
+def face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Unit face normals (m, 3) by the right-hand rule; zero vector for a zero-area face."""
+    c = face_cross(V, F)
+    n = np.linalg.norm(c, axis=1)
+    out = np.zeros_like(c)
+    ok = n > 0
+    out[ok] = c[ok] / n[ok, None]
+    return out
+
+
+def vertex_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals (n, 3); zero for unreferenced vertices
+    or vertices whose face normals cancel."""
+    c = face_cross(V, F)  # weight 2 * area already included
+    acc = np.zeros((V.shape[0], 3))
+    for k in range(3):  # loop over the 3 corners, not over faces
+        for d in range(3):
+            acc[:, d] += np.bincount(F[:, k], weights=c[:, d], minlength=V.shape[0])
+    n = np.linalg.norm(acc, axis=1)
+    ok = n > 0
+    acc[ok] /= n[ok, None]
+    acc[~ok] = 0.0
+    return acc
+
+
+def degenerate_face_mask(V: np.ndarray, F: np.ndarray, rel_tol: float = DEGENERATE_REL_TOL) -> np.ndarray:
+    """Boolean (m,) mask of zero-area faces.
+
+    Parameters
+    ----------
+    V, F : vertex (n, 3) and face (m, 3) arrays. No defaults.
+    rel_tol : float, default :data:`DEGENERATE_REL_TOL` (1e-14)
+        A face is degenerate when ``2 * area <= rel_tol * L_max**2``. Faces with
+        a repeated vertex index or coincident corners are always degenerate.
+    """
+    twice_area = np.linalg.norm(face_cross(V, F), axis=1)
+    lmax = face_edge_lengths(V, F).max(axis=1) if len(F) else np.zeros(0)
+    return twice_area <= rel_tol * lmax * lmax

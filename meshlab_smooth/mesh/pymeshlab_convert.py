@@ -1,0 +1,169 @@
+"""Conversion between :class:`SurfaceMesh` and ``pymeshlab.Mesh`` / ``trimesh.Trimesh``.
+
+Kept across a round trip: positions, faces, vertex colour ('color', RGBA
+floats in [0, 1]), vertex quality ('scalar'), vertex texture coordinates
+('texcoord'), face colour ('color'), face quality ('scalar') and wedge
+texture coordinates (face attribute 'wedge_texcoord', (m, 3, 2)). pymeshlab
+stores colours as 8-bit RGBA, so colours come back rounded down to multiples
+of 1/255 (exact when they already are).
+
+What a topology change (flips, splits, collapses done on the SurfaceMesh)
+drops when converting back: face attributes can only follow faces whose count
+is unchanged (assigning ``SurfaceMesh.faces`` with a different face count drops
+them, and after flips they describe the old faces), so face colour / quality /
+wedge texture coordinates of removed or new faces are lost or stale; pymeshlab
+custom attributes are not read (pymeshlab cannot list them), and textures
+(image files named by the mesh) and normals are not carried over (normals are
+recomputed from positions).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.mesh.surface import SurfaceMesh
+
+
+def _rgba(c: np.ndarray) -> np.ndarray:
+    c = np.asarray(c, dtype=np.float64)
+    if c.ndim == 2 and c.shape[1] == 3:
+        c = np.hstack([c, np.ones((c.shape[0], 1))])
+    return np.clip(c, 0.0, 1.0)
+
+
+def from_pymeshlab(mesh) -> SurfaceMesh:
+    """Copy a ``pymeshlab.Mesh`` into a new :class:`SurfaceMesh`.
+
+    Parameters
+    ----------
+    mesh : pymeshlab.Mesh
+        Source mesh, e.g. ``ms.current_mesh()``. All arrays are copied, so the
+        result stays valid after the MeshSet is gone. A non-compact mesh
+        (deleted elements) is compacted first, which modifies ``mesh`` in place.
+    """
+    if not mesh.is_compact():
+        mesh.compact()
+    V = np.array(mesh.vertex_matrix(), dtype=np.float64, copy=True)
+    F = np.array(mesh.face_matrix(), dtype=np.int64, copy=True).reshape(-1, 3)
+    n, m = V.shape[0], F.shape[0]
+    va, fa = {}, {}
+    if n and mesh.has_vertex_color():
+        va["color"] = np.array(mesh.vertex_color_matrix(), dtype=np.float64, copy=True)
+    if n and mesh.has_vertex_scalar():
+        va["scalar"] = np.array(mesh.vertex_scalar_array(), dtype=np.float64, copy=True)
+    if n and mesh.has_vertex_tex_coord():
+        va["texcoord"] = np.array(mesh.vertex_tex_coord_matrix(), dtype=np.float64, copy=True)
+    if m and mesh.has_face_color():
+        fa["color"] = np.array(mesh.face_color_matrix(), dtype=np.float64, copy=True)
+    if m and mesh.has_face_scalar():
+        fa["scalar"] = np.array(mesh.face_scalar_array(), dtype=np.float64, copy=True)
+    if m and mesh.has_wedge_tex_coord():
+        fa["wedge_texcoord"] = np.array(mesh.wedge_tex_coord_matrix(), dtype=np.float64, copy=True).reshape(m, 3, 2)
+    return SurfaceMesh(V, F, va, fa)
+
+
+def to_pymeshlab(surface: SurfaceMesh):
+    """Build a new ``pymeshlab.Mesh`` from ``surface`` (arrays are copied).
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Source mesh. Standard attributes become pymeshlab components; other
+        float vertex / face attributes of shape (k,) or (k, 3) become custom
+        scalar / point attributes with the same name.
+    """
+    import pymeshlab
+
+    n, m = surface.n_vertices, surface.n_faces
+    if m and (surface.faces.min() < 0 or surface.faces.max() >= n):
+        raise MeshInputError("to_pymeshlab: face indices out of range; call validate() first")
+    kw = {
+        "vertex_matrix": np.ascontiguousarray(surface.vertices, dtype=np.float64),
+        "face_matrix": np.ascontiguousarray(surface.faces, dtype=np.int32),
+    }
+    va, fa = surface.vertex_attributes, surface.face_attributes
+    if "color" in va:
+        kw["v_color_matrix"] = np.ascontiguousarray(_rgba(va["color"]))
+    if "scalar" in va:
+        kw["v_scalar_array"] = np.ascontiguousarray(va["scalar"], dtype=np.float64).reshape(-1)
+    if "texcoord" in va:
+        kw["v_tex_coords_matrix"] = np.ascontiguousarray(va["texcoord"], dtype=np.float64).reshape(-1, 2)
+    if "color" in fa:
+        kw["f_color_matrix"] = np.ascontiguousarray(_rgba(fa["color"]))
+    if "scalar" in fa:
+        kw["f_scalar_array"] = np.ascontiguousarray(fa["scalar"], dtype=np.float64).reshape(-1)
+    if "wedge_texcoord" in fa:
+        kw["w_tex_coords_matrix"] = np.ascontiguousarray(fa["wedge_texcoord"], dtype=np.float64).reshape(-1, 2)
+    out = pymeshlab.Mesh(**kw)
+    standard_v = {"color", "scalar", "texcoord"}
+    standard_f = {"color", "scalar", "wedge_texcoord"}
+    for name, a in va.items():
+        if name in standard_v or not np.issubdtype(np.asarray(a).dtype, np.number):
+            continue
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        if a.ndim == 1:
+            out.add_vertex_custom_scalar_attribute(a, name)
+        elif a.ndim == 2 and a.shape[1] == 3:
+            out.add_vertex_custom_point_attribute(a, name)
+    for name, a in fa.items():
+        if name in standard_f or not np.issubdtype(np.asarray(a).dtype, np.number):
+            continue
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        if a.ndim == 1:
+            out.add_face_custom_scalar_attribute(a, name)
+        elif a.ndim == 2 and a.shape[1] == 3:
+            out.add_face_custom_point_attribute(a, name)
+    return out
+
+
+def from_trimesh(tm) -> SurfaceMesh:
+    """Copy a ``trimesh.Trimesh`` into a :class:`SurfaceMesh`.
+
+    Parameters
+    ----------
+    tm : trimesh.Trimesh
+        Source mesh. Vertex / face colours (uint8 RGBA) become 'color' floats in
+        [0, 1] when they were set explicitly; texture UVs become 'texcoord'.
+    """
+    V = np.array(tm.vertices, dtype=np.float64, copy=True)
+    F = np.array(tm.faces, dtype=np.int64, copy=True).reshape(-1, 3)
+    va, fa = {}, {}
+    vis = getattr(tm, "visual", None)
+    kind = getattr(vis, "kind", None)
+    if kind == "vertex":
+        va["color"] = np.asarray(vis.vertex_colors, dtype=np.float64) / 255.0
+    elif kind == "face":
+        fa["color"] = np.asarray(vis.face_colors, dtype=np.float64) / 255.0
+    elif kind == "texture":
+        uv = getattr(vis, "uv", None)
+        if uv is not None and len(uv) == len(V):
+            va["texcoord"] = np.array(uv, dtype=np.float64, copy=True)
+    return SurfaceMesh(V, F, va, fa)
+
+
+def to_trimesh(surface: SurfaceMesh):
+    """Build a ``trimesh.Trimesh`` (``process=False``: vertices are not merged)
+    carrying 'color' vertex or face colours as uint8 RGBA, or 'texcoord' as UVs.
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Source mesh.
+    """
+    import trimesh
+
+    va, fa = surface.vertex_attributes, surface.face_attributes
+    visual = None
+    if "color" in va:
+        visual = trimesh.visual.ColorVisuals(vertex_colors=np.round(_rgba(va["color"]) * 255).astype(np.uint8))
+    elif "color" in fa:
+        visual = trimesh.visual.ColorVisuals(face_colors=np.round(_rgba(fa["color"]) * 255).astype(np.uint8))
+    elif "texcoord" in va:
+        visual = trimesh.visual.TextureVisuals(uv=np.array(va["texcoord"], dtype=np.float64))
+    return trimesh.Trimesh(
+        vertices=np.array(surface.vertices, copy=True),
+        faces=np.array(surface.faces, copy=True),
+        visual=visual,
+        process=False,
+    )
