@@ -150,6 +150,20 @@ class MeshSet(pymeshlab.MeshSet):
     def _diagonal(self) -> float:
         return float(self.current_mesh().bounding_box().diagonal())
 
+    def load_new_mesh(self, file_name: str | os.PathLike, **kwargs: Any) -> None:
+        """Load a mesh file as a new layer, like pymeshlab, but with clear errors:
+        missing file, unknown extension, corrupt file, empty mesh and NaN/inf
+        coordinates (which pymeshlab drops silently) are ``MeshInputError``."""
+        from ..io.surface import load_mesh
+
+        load_mesh(self, file_name, require_faces=False, **kwargs)
+
+    def save_current_mesh(self, file_name: str | os.PathLike, **kwargs: Any) -> None:
+        """Save the current layer, like pymeshlab, with clear errors for a bad path."""
+        from ..io.surface import save_mesh
+
+        save_mesh(self, file_name, **kwargs)
+
     # -- helpers for filters ---------------------------------------------------
     def current_surface(self):
         """A :class:`~meshlab_smooth.mesh.surface.SurfaceMesh` copy of the current layer."""
@@ -227,7 +241,7 @@ class MeshSet(pymeshlab.MeshSet):
             if i in by_id:
                 self.add_mesh(by_id[i][0], by_id[i][1])
             else:
-                self.add_mesh(pymeshlab.Mesh(), "placeholder")
+                self.add_mesh(pymeshlab.Mesh(np.zeros((1, 3))), "placeholder")
                 placeholders.append(i)
         for i in placeholders:
             self.set_current_mesh(i)

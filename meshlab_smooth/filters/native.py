@@ -56,6 +56,16 @@ def native_name_for_display(display_name: str) -> str | None:
     return new if new in native_names() else None
 
 
+def closest_native_names(display_name: str, n: int = 3) -> list[str]:
+    """pymeshlab names of the native filters whose display names are closest to ``display_name``."""
+    import difflib
+
+    table = _old_to_new()
+    keys = sorted(set(table) | set(native_names()))
+    close = difflib.get_close_matches(_normalise(display_name), keys, n=n, cutoff=0.6)
+    return [table.get(k, k) for k in close]
+
+
 @functools.lru_cache(maxsize=None)
 def native_parameter_names(filter_name: str) -> frozenset[str] | None:
     """Keyword names of a native filter, or None when pymeshlab cannot list them here.

@@ -88,7 +88,7 @@ def _parse_step(elem: ET.Element, index: int, source: str) -> ScriptStep:
         return ScriptStep(ours.name, display, _our_params(ours, params_xml, where), False, index)
     name = native.native_name_for_display(display)
     if name is None:
-        close = closest_filter_names(display)
+        close = list(dict.fromkeys(native.closest_native_names(display) + closest_filter_names(display)))[:4]
         hint = f"; closest known names: {', '.join(repr(c) for c in close)}" if close else ""
         raise FilterScriptError(f"{where}: unknown filter '{display}'{hint}")
     params: dict[str, Any] = {}

@@ -1,0 +1,103 @@
+"""Triangle quality filters: per-face and per-vertex quality, and the summary measures.
+
+The metrics are the Verdict definitions (the VTK/ParaView standard) in
+:mod:`meshlab_smooth.quality.triangle`. The per-face filter writes MeshLab's
+per-face quality, so ``compute_color_from_scalar_per_face`` and PLY export show it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .meshset import copy_pymeshlab_mesh
+from .params import Param
+from .registry import register_filter
+
+#: metrics where a larger value is a better triangle (the rest: smaller is better)
+HIGHER_IS_BETTER = {"min_angle", "scaled_jacobian", "area"}
+
+_METRIC_PARAM = Param.enum(
+    "metric",
+    ["min_angle", "max_angle", "aspect_ratio", "radius_ratio", "edge_ratio", "scaled_jacobian", "area"],
+    "min_angle",
+    "Metric",
+    "Verdict triangle metric: min/max angle in degrees (ideal 60), aspect ratio L_max/(2 sqrt(3) r), "
+    "radius ratio R/(2r), edge ratio L_max/L_min (ideal 1), scaled Jacobian (ideal 1), area.",
+)
+
+
+def _face_values(ms, metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    mesh = ms.current_mesh()
+    vertices = np.asarray(mesh.vertex_matrix(), dtype=np.float64)
+    faces = np.asarray(mesh.face_matrix(), dtype=np.int64)
+    from ..quality.triangle import triangle_quality
+
+    return vertices, faces, triangle_quality(vertices, faces, metric)
+
+
+def _stats(values: np.ndarray) -> dict:
+    finite = values[np.isfinite(values)]
+    return {
+        "min": float(values.min()) if values.size else float("nan"),
+        "max": float(values.max()) if values.size else float("nan"),
+        "mean": float(finite.mean()) if finite.size else float("nan"),
+        "infinite": int(values.size - finite.size),
+    }
+
+
+@register_filter(
+    name="compute_scalar_by_triangle_quality_per_face",
+    display_name="Per Face Quality: Verdict Triangle Metric",
+    description="Compute a Verdict triangle quality metric for every face and store it as the "
+    "per-face quality (MeshLab's face scalar). Zero-area faces get the worst value (angle 0 or "
+    "180, ratios inf). Returns min, max and mean.",
+    category="quality",
+    params=[_METRIC_PARAM],
+)
+def compute_scalar_by_triangle_quality_per_face(ms, *, metric):
+    _, _, values = _face_values(ms, metric)
+    # MeshLab stores quality as float; keep inf (shown as the top of the colour ramp)
+    ms.replace_current_mesh(copy_pymeshlab_mesh(ms.current_mesh(), f_scalar_array=values))
+    return _stats(values)
+
+
+@register_filter(
+    name="compute_scalar_by_triangle_quality_per_vertex",
+    display_name="Per Vertex Quality: Worst Incident Verdict Triangle Metric",
+    description="Store, per vertex, the worst value of a Verdict triangle metric over the faces "
+    "of its star (minimum for min angle, scaled Jacobian and area; maximum otherwise). "
+    "Unreferenced vertices get the best finite value of the mesh. Returns min, max and mean over referenced vertices.",
+    category="quality",
+    params=[_METRIC_PARAM],
+)
+def compute_scalar_by_triangle_quality_per_vertex(ms, *, metric):
+    vertices, faces, values = _face_values(ms, metric)
+    n = len(vertices)
+    if metric in HIGHER_IS_BETTER:
+        per_vertex = np.full(n, np.inf)
+        np.minimum.at(per_vertex, faces.ravel(), np.repeat(values, 3))
+    else:
+        per_vertex = np.full(n, -np.inf)
+        np.maximum.at(per_vertex, faces.ravel(), np.repeat(values, 3))
+    unreferenced = np.ones(n, dtype=bool)
+    unreferenced[faces.ravel()] = False
+    if unreferenced.any():
+        fill = values[np.isfinite(values)]
+        best = (fill.max() if metric in HIGHER_IS_BETTER else fill.min()) if fill.size else 0.0
+        per_vertex[unreferenced] = best
+    ms.replace_current_mesh(copy_pymeshlab_mesh(ms.current_mesh(), v_scalar_array=per_vertex))
+    return _stats(per_vertex[~unreferenced])
+
+
+@register_filter(
+    name="get_triangle_quality_measures",
+    display_name="Compute Triangle Quality Measures",
+    description="Return the triangle quality summary of the current mesh (min, max, mean, p1, p5, "
+    "p50 of every Verdict metric; counts of faces with min angle under 10/20/30 degrees and radius "
+    "ratio over 2/5/10; degenerate and non-manifold counts). Does not change the mesh.",
+    category="quality",
+)
+def get_triangle_quality_measures(ms):
+    from ..quality.summary import triangle_quality_summary
+
+    return triangle_quality_summary(ms.current_surface())

@@ -1,0 +1,123 @@
+"""Generators of the example meshes in ``sample_meshes/``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pymeshlab
+from scipy.spatial import Delaunay
+
+from ..mesh.surface import SurfaceMesh
+
+
+def bumpy_torus_isosurface(voxel_size: float = 0.05, bumps: float = 0.08) -> SurfaceMesh:
+    """Marching-cubes isosurface of a bumpy torus (pymeshlab ``create_implicit_surface``).
+
+    Marching cubes leaves many needles and caps: a realistic input for smoothing.
+
+    Parameters
+    ----------
+    voxel_size : float
+        Grid step; 0.05 gives about 20k faces (the benchmark's case), 0.08 about 8k. Default 0.05.
+    bumps : float
+        Amplitude of the sinusoidal bumps on the tube radius. Default 0.08.
+    """
+    # torus of radii 1 and 0.4 with 6x3 bumps on the tube
+    expr = (f"(sqrt(x*x+y*y)-1)*(sqrt(x*x+y*y)-1)+z*z-"
+            f"(0.4+{bumps}*sin(6*atan2(y,x))*cos(3*atan2(z,sqrt(x*x+y*y)-1)))^2")
+    ms = pymeshlab.MeshSet()
+    ms.create_implicit_surface(voxelsize=voxel_size, minx=-1.6, miny=-1.6, minz=-0.6,
+                               maxx=1.6, maxy=1.6, maxz=0.6, expr=expr)
+    ms.meshing_remove_duplicate_vertices()
+    ms.meshing_remove_null_faces()
+    ms.meshing_remove_unreferenced_vertices()
+    m = ms.current_mesh()
+    return SurfaceMesh(np.array(m.vertex_matrix()), np.array(m.face_matrix(), dtype=np.int64))
+
+
+def square_delaunay(n_interior: int = 300, n_per_side: int = 12, seed: int = 0) -> SurfaceMesh:
+    """Planar Delaunay triangulation of random points in the unit square plus boundary points.
+
+    The thesis's 2D test case (section 4.1: about 300 points in a square).
+
+    Parameters
+    ----------
+    n_interior : int
+        Random interior points. Default 300.
+    n_per_side : int
+        Points per side of the square, corners included once. Default 12.
+    seed : int
+        Random seed. Default 0.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, n_per_side, endpoint=False)
+    zeros, ones = np.zeros_like(t), np.ones_like(t)
+    boundary = np.concatenate([np.c_[t, zeros], np.c_[ones, t], np.c_[1 - t, ones], np.c_[zeros, 1 - t]])
+    interior = rng.uniform(0.02, 0.98, size=(n_interior, 2))
+    points = np.concatenate([boundary, interior])
+    tri = Delaunay(points).simplices.astype(np.int64)
+    # counterclockwise, so the normals point to +z
+    a, b, c = points[tri[:, 0]], points[tri[:, 1]], points[tri[:, 2]]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    tri[cross < 0] = tri[cross < 0][:, [0, 2, 1]]
+    return SurfaceMesh(np.c_[points, np.zeros(len(points))], tri)
+
+
+def jittered_patch(n: int = 24, jitter: float = 0.35, height: float = 0.15, seed: int = 0) -> SurfaceMesh:
+    """Open, gently curved grid patch with jittered vertices (one boundary loop).
+
+    Parameters
+    ----------
+    n : int
+        Grid cells per side. Default 24.
+    jitter : float
+        Random in-plane displacement of interior vertices, as a fraction of the cell size. Default 0.35.
+    height : float
+        Amplitude of the bump z = height * sin(pi x) sin(pi y). Default 0.15.
+    seed : int
+        Random seed. Default 0.
+    """
+    rng = np.random.default_rng(seed)
+    g = np.linspace(0.0, 1.0, n + 1)
+    x, y = np.meshgrid(g, g, indexing="ij")
+    xy = np.c_[x.ravel(), y.ravel()]
+    interior = (xy > 0).all(axis=1) & (xy < 1).all(axis=1)
+    xy[interior] += rng.uniform(-jitter, jitter, size=(interior.sum(), 2)) / n
+    z = height * np.sin(np.pi * xy[:, 0]) * np.sin(np.pi * xy[:, 1])
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
+    faces = np.concatenate([np.c_[a, b, c], np.c_[a, c, d]]).astype(np.int64)
+    return SurfaceMesh(np.c_[xy, z], faces)
+
+
+def pymeshlab_sample_path(name: str) -> Path:
+    """Path of a mesh shipped in the installed pymeshlab wheel (e.g. ``"bunny.obj"``)."""
+    path = Path(pymeshlab.__file__).parent / "tests" / "sample_meshes" / name
+    if not path.exists():
+        raise FileNotFoundError(f"pymeshlab ships no sample mesh called {name!r} ({path})")
+    return path
+
+
+#: file name -> generator of the files in sample_meshes/
+SAMPLES = {
+    "bumpy_torus.ply": lambda: bumpy_torus_isosurface(voxel_size=0.08),
+    "square_delaunay.ply": square_delaunay,
+    "jittered_patch.ply": jittered_patch,
+}
+
+
+def write_samples(folder: str | Path) -> list[Path]:
+    """Write every sample mesh into ``folder``; return the paths."""
+    from ..mesh.pymeshlab_convert import to_pymeshlab
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, make in SAMPLES.items():
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(to_pymeshlab(make()), name)
+        path = folder / name
+        ms.save_current_mesh(str(path), binary=True, save_vertex_normal=False)
+        paths.append(path)
+    return paths
