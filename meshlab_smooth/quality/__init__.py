@@ -17,8 +17,11 @@ from meshlab_smooth.quality.summary import (
     to_json_safe,
     triangle_quality_summary,
 )
+from meshlab_smooth.quality.histogram import save_histograms_from_values, save_quality_histograms
 
 __all__ = [
+    "save_quality_histograms",
+    "save_histograms_from_values",
     "METRICS",
     "all_triangle_metrics",
     "aspect_ratio",
