@@ -62,6 +62,8 @@ def check_writable_file(path: str | os.PathLike, extensions=None) -> Path:
     folder = p.parent if str(p.parent) else Path(".")
     if not folder.exists():
         raise MeshInputError(f"{p}: output folder '{folder}' does not exist")
+    if not folder.is_dir():
+        raise MeshInputError(f"{p}: '{folder}' is a file, not a folder")
     if p.is_dir():
         raise MeshInputError(f"{p}: output path is a directory")
     if not os.access(folder, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):

@@ -1,0 +1,115 @@
+"""The bad-input catalogue through the Python API: a clear error, or handled; inputs unchanged."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pymeshlab
+import pytest
+
+from meshlab_smooth import MeshInputError, MeshSet
+from meshlab_smooth.quality.summary import triangle_quality_summary
+
+
+def digest(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("name, text, message", [
+    ("missing.ply", None, "file not found"),
+    ("mesh.abcd", "x", "unknown mesh file extension '.abcd'"),
+    ("noext", "x", "no extension"),
+    ("corrupt.ply", "ply\nformat nonsense\n", "cannot read this mesh file"),
+    ("corrupt.off", "OFF\n3 1 0\n0 0\n", "cannot read this mesh file"),
+    ("empty.obj", "", "cannot read this mesh file"),
+    ("nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "line 2 has a non-finite number"),
+    ("inf.off", "OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n", "line 4 has a non-finite number"),
+])
+def test_unreadable_files_are_clear_errors(tmp_path, name, text, message):
+    path = tmp_path / name
+    if text is not None:
+        path.write_text(text)
+    ms = MeshSet()
+    with pytest.raises(MeshInputError, match=message) as info:
+        ms.load_new_mesh(path)
+    assert str(path) in str(info.value)
+    assert ms.mesh_number() == 0
+    if text is not None:
+        assert path.read_text() == text
+
+
+def test_point_cloud_loads_but_surface_code_refuses_it(tmp_path):
+    path = tmp_path / "points.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    ms = MeshSet()
+    ms.load_new_mesh(path)  # pymeshlab loads point clouds; so do we
+    assert ms.current_mesh().face_number() == 0
+    from meshlab_smooth.io.surface import load_mesh
+
+    with pytest.raises(MeshInputError, match="no faces"):
+        load_mesh(MeshSet(), path, require_faces=True)
+
+
+def _meshset_with(vertices, faces) -> MeshSet:
+    ms = MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(np.asarray(vertices, float), np.asarray(faces, np.int32)), "m")
+    return ms
+
+
+def test_zero_area_faces_are_counted_not_nan():
+    ms = _meshset_with([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]], [[0, 1, 2], [0, 1, 3]])
+    result = ms.compute_scalar_by_triangle_quality_per_face(metric="radius_ratio")
+    q = ms.current_mesh().face_scalar_array()
+    assert np.isinf(q[0]) and np.isfinite(q[1])
+    assert result["infinite"] == 1
+    summary = ms.get_triangle_quality_measures()
+    assert summary["degenerate_faces"] == 1
+    assert summary["metrics"]["min_angle"]["min"] == 0.0
+
+
+def test_duplicate_vertices_and_soup_are_handled():
+    # two triangles that share an edge only through duplicated vertices
+    ms = _meshset_with([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],
+                       [[0, 1, 2], [3, 5, 4]])
+    summary = ms.get_triangle_quality_measures()
+    assert summary["faces"] == 2
+    ms.meshing_remove_duplicate_vertices()  # the native repair step the cleanup script uses
+    assert ms.current_mesh().vertex_number() == 4
+
+
+def test_nonmanifold_edges_are_reported():
+    # a "book": three triangles on one edge
+    ms = _meshset_with([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]],
+                       [[0, 1, 2], [1, 0, 3], [0, 1, 4]])
+    summary = ms.get_triangle_quality_measures()
+    assert summary["nonmanifold_edges"] == 1
+
+
+def test_inconsistent_winding_is_detected():
+    from meshlab_smooth.mesh.surface import SurfaceMesh
+
+    s = SurfaceMesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float),
+                    np.array([[0, 1, 2], [1, 2, 3]]))  # shared edge 1-2 used in the same direction twice
+    assert not s.is_consistently_oriented
+    assert SurfaceMesh(s.vertices, np.array([[0, 1, 2], [2, 1, 3]])).is_consistently_oriented
+
+
+@pytest.mark.shared
+def test_shared_bad_meshes(shared_meshes):
+    bad = shared_meshes / "bad"
+    before = {p.name: digest(p) for p in bad.iterdir()}
+    ms = MeshSet()
+    ms.load_new_mesh(bad / "cycloidal_nonmanifold.ply")
+    s = ms.get_triangle_quality_measures()
+    assert s["nonmanifold_edges"] == 242
+    ms = MeshSet()
+    ms.load_new_mesh(bad / "wallhole_degenerate.obj")
+    assert ms.get_triangle_quality_measures()["degenerate_faces"] >= 8
+    ms = MeshSet()
+    ms.load_new_mesh(bad / "soup.stl")
+    surface = ms.current_surface()
+    assert surface.faces.shape == (100, 3)
+    assert surface.n_components == 100
+    assert {p.name: digest(p) for p in bad.iterdir()} == before
