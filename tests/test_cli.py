@@ -81,6 +81,22 @@ def test_quality_command(torus, tmp_path, capsys):
     assert code == 0 and "radius_ratio" in out
 
 
+def test_quality_compares_two_meshes(torus, tmp_path, capsys):
+    from meshlab_smooth import MeshSet
+
+    ms = MeshSet()
+    ms.load_new_mesh(torus)
+    ms.apply_coord_laplacian_smoothing(stepsmoothnum=1)
+    smoothed = tmp_path / "smoothed.ply"
+    ms.save_current_mesh(smoothed)
+    code, out, _ = run(["quality", torus, smoothed, "--json", "--histogram", tmp_path / "ba.png"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert data["before"]["faces"] == data["after"]["faces"]
+    assert data["before"]["metrics"]["min_angle"]["mean"] != data["after"]["metrics"]["min_angle"]["mean"]
+    assert (tmp_path / "ba.png").stat().st_size > 1000
+
+
 def test_filters_command(capsys):
     code, out, _ = run(["filters"], capsys)
     assert code == 0 and "compute_scalar_by_triangle_quality_per_face" in out

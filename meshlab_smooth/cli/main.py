@@ -94,25 +94,38 @@ def _run_server(argv: Sequence[str]) -> int:
 
 # -- quality -------------------------------------------------------------------
 def _quality(argv: Sequence[str]) -> int:
-    p = _Parser(prog=f"{PROG} quality", description="Print the triangle quality summary of a mesh.")
+    p = _Parser(prog=f"{PROG} quality",
+                description="Print the triangle quality summary of a mesh, or compare two meshes "
+                "(e.g. before and after smoothing).")
     p.add_argument("mesh", help="surface mesh file")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--histogram", metavar="FILE.png", help="save min-angle and radius-ratio histograms")
+    p.add_argument("after", nargs="?", help="a second mesh to compare with the first (before -> after)")
+    p.add_argument("--json", action="store_true", help="print the summary (or both) as JSON")
+    p.add_argument("--histogram", metavar="FILE.png",
+                   help="save min-angle and radius-ratio histograms (side by side for two meshes)")
     args = p.parse_args(argv)
     from ..filters.meshset import MeshSet
-    from ..quality.summary import format_summary, to_json_safe, triangle_quality_summary
+    from ..io.surface import check_writable_file
+    from ..quality.summary import compare_summaries, format_summary, to_json_safe, triangle_quality_summary
 
-    ms = MeshSet()
-    ms.load_new_mesh(args.mesh)
-    surface = ms.current_surface()
-    summary = triangle_quality_summary(surface)
     if args.histogram:
-        from ..io.surface import check_writable_file
+        check_writable_file(args.histogram, (".png",))
+    surfaces = []
+    for path in [args.mesh] + ([args.after] if args.after else []):
+        ms = MeshSet()
+        ms.load_new_mesh(path)
+        surfaces.append(ms.current_surface())
+    summaries = [triangle_quality_summary(s) for s in surfaces]
+    if args.histogram:
         from ..quality.histogram import save_quality_histograms
 
-        check_writable_file(args.histogram, (".png",))
-        save_quality_histograms(args.histogram, surface)
-    print(json.dumps(to_json_safe(summary), indent=2) if args.json else format_summary(summary))
+        save_quality_histograms(args.histogram, surfaces[0], surfaces[1] if args.after else None)
+    if args.json:
+        data = summaries[0] if not args.after else {"before": summaries[0], "after": summaries[1]}
+        print(json.dumps(to_json_safe(data), indent=2))
+    elif args.after:
+        print(compare_summaries(*summaries))
+    else:
+        print(format_summary(summaries[0]))
     return 0
 
 
