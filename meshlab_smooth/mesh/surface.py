@@ -283,8 +283,8 @@ class SurfaceMesh:
         return out
 
     def with_vertices(self, new_vertices) -> "SurfaceMesh":
-        """New mesh with positions ``new_vertices`` (n, 3) and the same faces,
-        attributes and (shared) adjacency cache."""
+        """New mesh with positions ``new_vertices`` (n, 3) and the same faces and
+        attributes (copied); the adjacency computed so far is shared, not recomputed."""
         V = _geo.as_points3(new_vertices)
         if V.shape != self._vertices.shape:
             raise MeshInputError(
