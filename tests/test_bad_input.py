@@ -23,7 +23,7 @@ def digest(path: Path) -> str:
     ("noext", "x", "no extension"),
     ("corrupt.ply", "ply\nformat nonsense\n", "cannot read this mesh file"),
     ("corrupt.off", "OFF\n3 1 0\n0 0\n", "cannot read this mesh file"),
-    ("empty.obj", "", "cannot read this mesh file"),
+    ("empty.obj", "", "empty file"),
     ("nan.obj", "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n", "line 2 has a non-finite number"),
     ("inf.off", "OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n", "line 4 has a non-finite number"),
 ])

@@ -421,7 +421,7 @@ def test_load_errors(tmp_path):
     with pytest.raises(MeshInputError, match="empty file"):
         load_surface(tmp_path / "empty.off")
     (tmp_path / "nan.obj").write_text("v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n")
-    with pytest.raises(MeshInputError, match=r"nan.obj: 1 vertices have NaN.*ids: 2"):
+    with pytest.raises(MeshInputError, match=r"nan.obj: line 3 has a non-finite number"):
         load_surface(tmp_path / "nan.obj")
 
 
@@ -437,7 +437,7 @@ def test_save_load_round_trip(tmp_path):
         save_surface(s, p, overwrite=False)
     with pytest.raises(MeshInputError, match="does not exist"):
         save_surface(s, tmp_path / "nope" / "t.ply")
-    with pytest.raises(MeshInputError, match="cannot write extension"):
+    with pytest.raises(MeshInputError, match="cannot write files with extension ..xyz1."):
         save_surface(s, tmp_path / "t.xyz1")
     # STL is a triangle soup on disk: loading merges the corners again
     stl = save_surface(s, tmp_path / "t.stl")

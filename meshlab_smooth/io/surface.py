@@ -41,6 +41,8 @@ def check_readable(path: str | os.PathLike) -> Path:
     if p.is_dir():
         raise MeshInputError(f"{p}: is a directory, not a mesh file")
     ext = _extension(p)
+    if ext in READ_EXTENSIONS and p.stat().st_size == 0:
+        raise MeshInputError(f"{p}: empty file")
     if ext not in READ_EXTENSIONS:
         raise MeshInputError(
             f"{p}: unknown mesh file extension '.{ext}' (readable: {', '.join(sorted(READ_EXTENSIONS))})"
@@ -76,7 +78,7 @@ def check_writable(path: str | os.PathLike) -> Path:
     return check_writable_file(path, WRITE_EXTENSIONS)
 
 
-def _scan_nonfinite(p: Path) -> None:
+def scan_nonfinite(p: Path) -> None:
     """Raise if a text mesh file spells a NaN or infinite number (pymeshlab drops such vertices)."""
     if _extension(p) not in TEXT_EXTENSIONS:
         return
@@ -108,7 +110,7 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
     NaN/inf coordinates, an empty mesh, or (``require_faces``) a point cloud.
     """
     p = check_readable(path)
-    _scan_nonfinite(p)
+    scan_nonfinite(p)
     try:
         pymeshlab.MeshSet.load_new_mesh(ms, str(p), **importer_params)
     except pymeshlab.PyMeshLabException as exc:

@@ -2,8 +2,8 @@
 
 STL files store every triangle with its own corners, so a mesh read from STL
 is a triangle soup until equal corners are merged; CAD exporters also leave
-corners that differ by rounding noise. The reference thesis (Shinde,
-"Quality-driven smoothing and flipping", sec. 3.2.3) treats points closer
+corners that differ by rounding noise. The reference thesis ("A comparative study of mesh smoothing methods
+with flipping in 2D and 3D", sec. 3.2.3) treats points closer
 than 1e-8 as the same point; :data:`DEFAULT_MERGE_REL_TOL` applies that
 tolerance relative to the bounding box diagonal.
 """

@@ -8,7 +8,8 @@ on what a degenerate face is.
 Reference: the metric conventions follow the Verdict library used by VTK /
 ParaView (C. Stimpson, C. Ernst, P. Knupp, P. Pebay, D. Thompson, "The Verdict
 Geometric Quality Library", Sandia report SAND2007-1751), which is what the
-reference thesis (Shinde, "Quality-driven smoothing and flipping", sec. 2.3)
+reference thesis ("A comparative study of mesh smoothing methods
+with flipping in 2D and 3D", sec. 2.3)
 used to plot its quality distributions.
 """
 

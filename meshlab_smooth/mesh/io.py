@@ -11,23 +11,15 @@ checked in the text).
 from __future__ import annotations
 
 import os
-import re
 from pathlib import Path
 
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.io.surface import check_readable, check_writable, scan_nonfinite
 from meshlab_smooth.mesh.cleanup import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from meshlab_smooth.mesh.surface import SurfaceMesh
-
-#: extensions pymeshlab reads (lower case, no dot)
-READ_EXTENSIONS = frozenset(
-    "obj ply stl off 3ds dae gltf glb x3d x3dv wrl ptx vmi fbx apts asc bre ctm e57 gts json "
-    "nvm out pts qobj tri xyz pdb 3mf".split()
-)
-#: extensions pymeshlab writes
-WRITE_EXTENSIONS = frozenset("obj ply stl off 3ds dae gltf glb x3d wrl vrml ctm dxf e57 u3d idtf json xyz 3mf".split())
 
 #: exporter flags each format accepts (found by trying pymeshlab 2023.12); others get defaults
 _SAVE_FLAGS = {
@@ -39,20 +31,9 @@ _SAVE_FLAGS = {
     "ctm": {"save_vertex_color", "save_vertex_quality"},
 }
 
-_OBJ_VERTEX = re.compile(rb"^v[ \t]+(.*)$", re.MULTILINE)
-_NONFINITE = re.compile(rb"(?i)(?<![a-z_])[+-]?(nan|inf(inity)?)(?![a-z_])")
-
 
 def _ext(p: Path) -> str:
     return p.suffix.lower().lstrip(".")
-
-
-def _check_obj_finite(p: Path) -> None:
-    data = p.read_bytes()
-    bad = [i for i, m in enumerate(_OBJ_VERTEX.finditer(data)) if _NONFINITE.search(m.group(1))]
-    if bad:
-        ids = ", ".join(str(i) for i in bad[:5]) + (", ..." if len(bad) > 5 else "")
-        raise MeshInputError(f"{p}: {len(bad)} vertices have NaN or infinite coordinates (first vertex ids: {ids})")
 
 
 def _first_detail(exc: Exception) -> str:
@@ -100,22 +81,9 @@ def load_surface(
     extension, a file neither reader can parse, non-finite coordinates or a
     mesh without vertices or faces.
     """
-    p = Path(path)
-    if not p.exists():
-        raise MeshInputError(f"{p}: file not found")
-    if p.is_dir():
-        raise MeshInputError(f"{p}: is a directory, not a mesh file")
+    p = check_readable(path)
     ext = _ext(p)
-    if ext not in READ_EXTENSIONS:
-        raise MeshInputError(
-            f"{p}: unknown mesh file extension '.{ext}' (readable: {', '.join(sorted(READ_EXTENSIONS))})"
-            if ext
-            else f"{p}: file has no extension, cannot tell its format"
-        )
-    if p.stat().st_size == 0:
-        raise MeshInputError(f"{p}: empty file")
-    if ext == "obj":
-        _check_obj_finite(p)
+    scan_nonfinite(p)
     try:
         surface = _load_pymeshlab(p)
     except Exception as exc_pml:  # pymeshlab raises its own exception types
@@ -157,23 +125,10 @@ def save_surface(surface: SurfaceMesh, path: str | os.PathLike, overwrite: bool 
     """
     import pymeshlab
 
-    p = Path(path)
+    p = check_writable(path)
     ext = _ext(p)
-    if ext not in WRITE_EXTENSIONS:
-        raise MeshInputError(
-            f"{p}: cannot write extension '.{ext}' (writable: {', '.join(sorted(WRITE_EXTENSIONS))})"
-        )
-    folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise MeshInputError(f"{p}: output folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise MeshInputError(f"{p}: output folder {folder} is not writable")
-    if p.is_dir():
-        raise MeshInputError(f"{p}: is a directory")
     if p.exists() and not overwrite:
         raise MeshInputError(f"{p}: file exists and overwrite=False")
-    if p.exists() and not os.access(p, os.W_OK):
-        raise MeshInputError(f"{p}: file exists and is not writable")
     va, fa = surface.vertex_attributes, surface.face_attributes
     wanted = {
         # pymeshlab.Mesh always carries vertex colour and quality: write them only if we have them

@@ -13,7 +13,8 @@ computed with numpy on first use and cached; it depends only on the faces.
   :meth:`SurfaceMesh.topology_changed`.
 
 The adjacency plays the role of the half-edge structure of the reference
-thesis (Shinde, "Quality-driven smoothing and flipping", sec. 3.2.1):
+thesis ("A comparative study of mesh smoothing methods
+with flipping in 2D and 3D", sec. 3.2.1):
 half-edge ``(f, i)`` goes from ``faces[f, i]`` to ``faces[f, (i+1) % 3]``, its
 undirected edge is ``face_edges[f, i]`` and its twin face is
 ``face_neighbors[f, i]``.

@@ -1,6 +1,7 @@
 """Quality histograms (min angle and radius ratio) as PNG, like the thesis figures.
 
-The reference thesis (Shinde, "Quality-driven smoothing and flipping", ch. 4,
+The reference thesis ("A comparative study of mesh smoothing methods
+with flipping in 2D and 3D", ch. 4,
 figures 4.1 - 4.4) shows, per mesh, the distribution of minimum angles and of
 radius ratios. :func:`save_quality_histograms` draws the same for one triangle
 mesh or a before / after pair (one row per mesh, shared axes so rows compare);

@@ -1,7 +1,7 @@
 """Triangle quality summary of a surface mesh: statistics, threshold counts, tables.
 
-The statistics and thresholds are those the reference thesis (Shinde,
-"Quality-driven smoothing and flipping", sec. 2.3 and ch. 4) reads off its
+The statistics and thresholds are those the reference thesis ("A comparative study of mesh smoothing methods
+with flipping in 2D and 3D", sec. 2.3 and ch. 4) reads off its
 min angle and radius ratio distributions: few triangles under 10/20/30
 degrees, few with radius ratio over 2/5/10 ("radius ratio >= 5" = bad).
 Metrics are the Verdict ones of :mod:`meshlab_smooth.quality.triangle`.

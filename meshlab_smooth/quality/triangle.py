@@ -25,7 +25,8 @@ never a floating point warning.
 
 References: C. Stimpson et al., "The Verdict Geometric Quality Library",
 SAND2007-1751 (triangle metrics); metric table 2.1 / 2.2 of the reference
-thesis (Shinde, "Quality-driven smoothing and flipping", sec. 2.3).
+thesis ("A comparative study of mesh smoothing methods
+with flipping in 2D and 3D", sec. 2.3).
 """
 
 from __future__ import annotations

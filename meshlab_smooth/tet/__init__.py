@@ -1,1 +1,31 @@
+"""Tetrahedral meshes: the :class:`TetMesh` core, TetGen generation, quality, export.
 
+See :mod:`meshlab_smooth.tet.mesh`, :mod:`~meshlab_smooth.tet.generate`,
+:mod:`~meshlab_smooth.tet.quality`, :mod:`~meshlab_smooth.tet.export`,
+:mod:`~meshlab_smooth.tet.plots`; files are read and written by
+:mod:`meshlab_smooth.io.volume`.
+"""
+
+from .mesh import LOCAL_EDGES, LOCAL_FACES, TetMesh, orient3d, signed_volumes, tet_orientation
+from .quality import (
+    METRICS,
+    REGULAR_SOLID_ANGLE,
+    SLIVER_RADIUS_RATIO,
+    SOLID_ANGLE_BOUND,
+    dihedral_angles,
+    quality_summary,
+    solid_angles,
+    tet_quality,
+)
+from .generate import check_closed_surface, generate_tet_mesh, tetgen_switches
+from .export import write_boundary_quality_ply, write_quality_volume, write_worst_tets_ply, worst_tets
+from .plots import plot_quality_histograms
+
+__all__ = [
+    "LOCAL_EDGES", "LOCAL_FACES", "TetMesh", "orient3d", "signed_volumes", "tet_orientation",
+    "METRICS", "REGULAR_SOLID_ANGLE", "SLIVER_RADIUS_RATIO", "SOLID_ANGLE_BOUND",
+    "dihedral_angles", "quality_summary", "solid_angles", "tet_quality",
+    "check_closed_surface", "generate_tet_mesh", "tetgen_switches",
+    "write_boundary_quality_ply", "write_quality_volume", "write_worst_tets_ply", "worst_tets",
+    "plot_quality_histograms",
+]
