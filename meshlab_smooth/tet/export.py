@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.io.volume import write_tet_mesh
 from meshlab_smooth.tet.mesh import LOCAL_FACES, TetMesh
 from meshlab_smooth.tet.quality import METRICS, tet_quality
 
@@ -81,6 +80,8 @@ def write_quality_volume(
     overwrite_input : bool, default False
         Allow overwriting ``mesh.source``.
     """
+    from meshlab_smooth.io.volume import write_tet_mesh  # io.volume imports tet: import late
+
     q = _quality(mesh, quality)
     data = {k: _finite(v, inf_value) for k, v in q.items()}
     return write_tet_mesh(path, mesh, cell_data=data, file_format=file_format, overwrite_input=overwrite_input)
