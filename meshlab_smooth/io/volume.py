@@ -12,7 +12,9 @@ Only tetrahedra are kept: other cells of a mixed file are dropped with a
 cells keep their four corners. A file without tetrahedra, a missing file, an
 unknown extension or a corrupt file raise :class:`MeshInputError` naming the file.
 Region ids (``medit:ref``, ``tetgen:ref``, ``gmsh:physical``, ...) are read into
-``TetMesh.cell_data`` and written back under the target format's own name.
+``TetMesh.cell_data`` and written back under the target format's own name (for
+Gmsh 4.1, whose meshio writer keeps one tag per element block, also as named
+element data).
 """
 
 from __future__ import annotations
@@ -43,11 +45,10 @@ _REGION_KEY = {
     "gmsh": "gmsh:physical",
     "gmsh22": "gmsh:physical",
     "netgen": "netgen:index",
-    "su2": "su2:tag",
     "avsucd": "avsucd:material",
     "flac3d": "flac3d:zone",
 }
-_REGION_NAMES = tuple(dict.fromkeys(_REGION_KEY.values())) + ("gmsh:geometrical", "region")
+_REGION_NAMES = tuple(dict.fromkeys(_REGION_KEY.values())) + ("region", "gmsh:geometrical")
 # When an extension maps to several formats, the one we mean first.
 _PREFERRED = {".msh": ["gmsh", "ansys"]}
 
@@ -274,7 +275,9 @@ def write_tet_mesh(
         arrays[key] = arr
     arrays = _cell_data_for(fmt, arrays, m, path)
     mesh = meshio.Mesh(
-        tet.points, [("tetra", np.asarray(tet.tets, dtype=np.int64))], cell_data={k: [v] for k, v in arrays.items()}
+        tet.points,
+        [("tetra", np.asarray(tet.tets, dtype=np.int64))],
+        cell_data={k: [v] for k, v in arrays.items()},
     )
     if not path.parent.is_dir():
         raise MeshInputError(f"{path}: the folder {path.parent} does not exist")
@@ -297,7 +300,13 @@ def _cell_data_for(fmt: str, arrays: dict, m: int, path: Path) -> dict:
     region = _region_array(arrays)
     if fmt in ("gmsh", "gmsh22"):
         tag = np.ones(m, dtype=np.int64) if region is None else region.astype(np.int64)
-        out = {k: v for k, v in arrays.items() if v is not region and not k.startswith("gmsh:")}
+        # Gmsh 2.2 has a tag per element; meshio's Gmsh 4.1 writer keeps one per
+        # block, so there the region ids also go out as named element data
+        out = {
+            k: v
+            for k, v in arrays.items()
+            if not k.startswith("gmsh:") and (fmt == "gmsh" or v is not region)
+        }
         # both tags given, so meshio does not append zeros with a console warning
         out["gmsh:physical"] = tag
         out["gmsh:geometrical"] = tag
