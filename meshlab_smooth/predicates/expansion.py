@@ -1,0 +1,237 @@
+"""Floating-point expansion arithmetic (exact sums and products of float64).
+
+An *expansion* is a float64 array ``e[0:n]`` whose exact (real) value is the sum
+of its components; components are nonoverlapping and sorted by increasing
+magnitude, so the sign of the expansion is the sign of its last component.
+Every routine here is exact under IEEE-754 round-to-nearest-even provided no
+intermediate product underflows or overflows; the predicates in
+:mod:`meshlab_smooth.predicates.kernels` rescale their input to guarantee it.
+
+Reference: J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and
+Fast Robust Geometric Predicates", Discrete & Computational Geometry 18(3),
+305-363, 1997 (Two-Sum, Two-Product with Dekker's split, Fast-Expansion-Sum,
+Scale-Expansion and Compress, all with zero elimination). This is an
+independent implementation written from the paper's descriptions.
+
+All functions are ``numba.njit`` so that predicate kernels compiled by numba
+can call them; output arrays are passed in by the caller and the routines
+return the number of components written.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+#: 2**ceil(53/2) + 1, the constant of Dekker's split for binary64.
+SPLITTER = 134217729.0
+
+
+@numba.njit(cache=True, inline="always")
+def two_sum(a, b):
+    """Return (x, y) with x = fl(a + b) and x + y == a + b exactly (Knuth)."""
+    x = a + b
+    bv = x - a
+    av = x - bv
+    return x, (a - av) + (b - bv)
+
+
+@numba.njit(cache=True, inline="always")
+def fast_two_sum(a, b):
+    """Two-Sum that requires |a| >= |b| (or a == 0); three flops (Dekker)."""
+    x = a + b
+    return x, b - (x - a)
+
+
+@numba.njit(cache=True, inline="always")
+def two_diff(a, b):
+    """Return (x, y) with x = fl(a - b) and x + y == a - b exactly."""
+    x = a - b
+    bv = a - x
+    av = x + bv
+    return x, (a - av) + (bv - b)
+
+
+@numba.njit(cache=True, inline="always")
+def split(a):
+    """Dekker's split: a == hi + lo with hi, lo of at most 26 significant bits."""
+    c = SPLITTER * a
+    abig = c - a
+    hi = c - abig
+    return hi, a - hi
+
+
+@numba.njit(cache=True, inline="always")
+def two_product(a, b):
+    """Return (x, y) with x = fl(a * b) and x + y == a * b exactly (Dekker/Veltkamp,
+    no fused multiply-add needed)."""
+    x = a * b
+    ahi, alo = split(a)
+    bhi, blo = split(b)
+    err1 = x - ahi * bhi
+    err2 = err1 - alo * bhi
+    err3 = err2 - ahi * blo
+    return x, alo * blo - err3
+
+
+@numba.njit(cache=True)
+def fast_expansion_sum(elen, e, flen, f, h):
+    """h = e + f; returns len(h). Zero components are eliminated.
+
+    Merges the components of both expansions by increasing magnitude and
+    accumulates them with Two-Sum (Shewchuk's Fast-Expansion-Sum). ``h`` must
+    have room for ``elen + flen`` components and must not alias ``e`` or ``f``.
+    """
+    ei = 0
+    fi = 0
+    # Q accumulates, starting from the smallest component of e U f.
+    if fi >= flen or (ei < elen and abs(e[ei]) < abs(f[fi])):
+        q = e[ei]
+        ei += 1
+    else:
+        q = f[fi]
+        fi += 1
+    hi = 0
+    while ei < elen or fi < flen:
+        if fi >= flen or (ei < elen and abs(e[ei]) < abs(f[fi])):
+            q, hh = two_sum(q, e[ei])
+            ei += 1
+        else:
+            q, hh = two_sum(q, f[fi])
+            fi += 1
+        if hh != 0.0:
+            h[hi] = hh
+            hi += 1
+    if q != 0.0 or hi == 0:
+        h[hi] = q
+        hi += 1
+    return hi
+
+
+@numba.njit(cache=True)
+def scale_expansion(elen, e, b, h):
+    """h = b * e for a float b; returns len(h) (at most 2*elen), zeros eliminated."""
+    q, hh = two_product(e[0], b)
+    hi = 0
+    if hh != 0.0:
+        h[hi] = hh
+        hi += 1
+    for i in range(1, elen):
+        p1, p0 = two_product(e[i], b)
+        s, hh = two_sum(q, p0)
+        if hh != 0.0:
+            h[hi] = hh
+            hi += 1
+        q, hh = fast_two_sum(p1, s)
+        if hh != 0.0:
+            h[hi] = hh
+            hi += 1
+    if q != 0.0 or hi == 0:
+        h[hi] = q
+        hi += 1
+    return hi
+
+
+@numba.njit(cache=True)
+def compress(elen, e, h):
+    """Rewrite the expansion e into h with as few components as possible
+    (nonadjacent); returns len(h). ``h`` may alias ``e``."""
+    bottom = elen - 1
+    q = e[bottom]
+    for i in range(elen - 2, -1, -1):
+        qnew, small = fast_two_sum(q, e[i])
+        if small != 0.0:
+            h[bottom] = qnew
+            bottom -= 1
+            q = small
+        else:
+            q = qnew
+    top = 0
+    for i in range(bottom + 1, elen):
+        qnew, small = fast_two_sum(h[i], q)
+        if small != 0.0:
+            h[top] = small
+            top += 1
+        q = qnew
+    h[top] = q
+    return top + 1
+
+
+# ---------------------------------------------------------------------------
+# Convenience layer over whole arrays (allocating): used by the exact stages of
+# the predicates, which run rarely, so clarity wins over avoiding allocations.
+# ---------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def exp_from_diff(a, b):
+    """The exact difference a - b as a (compressed) expansion array."""
+    x, y = two_diff(a, b)
+    if y == 0.0:
+        out = np.empty(1)
+        out[0] = x
+        return out
+    out = np.empty(2)
+    out[0] = y
+    out[1] = x
+    return out
+
+
+@numba.njit(cache=True)
+def exp_add(e, f):
+    """Exact e + f (compressed)."""
+    h = np.empty(e.shape[0] + f.shape[0])
+    n = fast_expansion_sum(e.shape[0], e, f.shape[0], f, h)
+    n = compress(n, h, h)
+    return h[:n].copy()
+
+
+@numba.njit(cache=True)
+def exp_neg(e):
+    """Exact -e."""
+    return -e
+
+
+@numba.njit(cache=True)
+def exp_sub(e, f):
+    """Exact e - f (compressed)."""
+    return exp_add(e, -f)
+
+
+@numba.njit(cache=True)
+def exp_mul(e, f):
+    """Exact e * f (compressed): the sum over the components of f of e scaled by
+    that component."""
+    if e.shape[0] < f.shape[0]:
+        e, f = f, e
+    acc = np.zeros(1)
+    accn = 1
+    tmp = np.empty(2 * e.shape[0])
+    for j in range(f.shape[0]):
+        tn = scale_expansion(e.shape[0], e, f[j], tmp)
+        h = np.empty(accn + tn)
+        n = fast_expansion_sum(accn, acc, tn, tmp, h)
+        acc = h
+        accn = n
+    accn = compress(accn, acc, acc)
+    return acc[:accn].copy()
+
+
+@numba.njit(cache=True)
+def exp_sign(e):
+    """Sign (-1, 0, +1) of an expansion: the sign of its largest component."""
+    top = e[e.shape[0] - 1]
+    if top > 0.0:
+        return 1
+    if top < 0.0:
+        return -1
+    return 0
+
+
+@numba.njit(cache=True)
+def exp_estimate(e):
+    """Floating-point approximation of the value of an expansion."""
+    s = 0.0
+    for i in range(e.shape[0]):
+        s += e[i]
+    return s
