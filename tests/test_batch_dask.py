@@ -11,7 +11,7 @@ from meshlab_smooth import MeshLabSmoothError
 from meshlab_smooth.batch import run_batch
 from meshlab_smooth.cli.main import main
 
-from test_batch import BAD, GOOD, by_name, check_mix, leftovers, make_inputs, script  # noqa: F401
+from test_batch import GOOD, check_mix, leftovers, make_inputs, script  # noqa: F401 (script: fixture)
 
 distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] not installed")
 
