@@ -8,7 +8,6 @@ import pytest
 import trimesh
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.tet import _orient
 from meshlab_smooth.tet.generate import generate_tet_mesh
 from meshlab_smooth.tet.mesh import LOCAL_EDGES, LOCAL_FACES, TetMesh, orient3d, signed_volumes
 
@@ -40,10 +39,10 @@ def exact_det(a, b, c, d):
 
 # ----------------------------------------------------------------- orient3d
 def test_orient3d_sign_convention():
-    assert orient3d(TET_P[[0]], TET_P[[1]], TET_P[[2]], TET_P[[3]])[0] == 1
-    assert _orient.orient3d_fallback(*TET_P) == 1
-    assert _orient.orient3d_fallback(TET_P[0], TET_P[2], TET_P[1], TET_P[3]) == -1
-    assert _orient.orient3d_fallback(TET_P[0], TET_P[1], TET_P[2], [0.3, 0.3, 0.0]) == 0
+    one = lambda *pts: orient3d(*(np.atleast_2d(p) for p in pts))  # noqa: E731
+    assert one(*TET_P[:4]).tolist() == [1]
+    assert one(TET_P[0], TET_P[2], TET_P[1], TET_P[3]).tolist() == [-1]
+    assert one(TET_P[0], TET_P[1], TET_P[2], [0.3, 0.3, 0.0]).tolist() == [0]
 
 
 def test_orient3d_exact_on_near_coplanar_points():
@@ -57,12 +56,11 @@ def test_orient3d_exact_on_near_coplanar_points():
     a, b, c, d = (x.astype(np.float64) * 2.0**-20 for x in (a, b, c, d))  # exact scaling
     want = np.array([exact_det(*x) for x in zip(a, b, c, d)])
     assert np.count_nonzero(want == 0) > 50
-    got = _orient.orient3d_fallback(a, b, c, d)
+    got = orient3d(a, b, c, d)
     assert got.dtype == np.int8
     assert np.array_equal(got, want)
     naive = np.sign(np.einsum("ij,ij->i", b - a, np.cross(c - a, d - a)))
     assert np.any(naive != want)  # the float determinant alone gets some wrong
-    assert np.array_equal(orient3d(a, b, c, d), want)  # whichever predicate is active
 
 
 # -------------------------------------------------------------- validation

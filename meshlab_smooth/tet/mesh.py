@@ -31,7 +31,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.tet import _orient
+from meshlab_smooth.predicates import orient3d as _exact_orient3d
 
 LOCAL_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], dtype=np.int64)
 LOCAL_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
@@ -47,12 +47,12 @@ def _ids(ids) -> str:
 
 
 def orient3d(a, b, c, d) -> np.ndarray:
-    """Exact orientation signs (int8, +1 = positive volume) of tets (a, b, c, d).
+    """Exact orientation signs (n,) int8 of tets (a, b, c, d), +1 for positive volume.
 
-    Dispatches to ``meshlab_smooth.predicates.orient3d`` when available, else to the
-    exact stand-in in :mod:`meshlab_smooth.tet._orient`. Arguments are (n, 3) arrays.
+    ``meshlab_smooth.predicates.orient3d`` (Shewchuk's adaptive exact arithmetic) on
+    (n, 3) arrays, always returned as a 1-D array.
     """
-    return np.asarray(_orient.orient3d(a, b, c, d), dtype=np.int8).reshape(-1)
+    return np.asarray(_exact_orient3d(a, b, c, d), dtype=np.int8).reshape(-1)
 
 
 def tet_orientation(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
