@@ -98,9 +98,22 @@ def test_quadratic_tets_read_as_linear(tmp_path):
     cells = [("tetra10", np.array([[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]]))]
     path = tmp_path / "quad.vtu"
     meshio.write(path, meshio.Mesh(p, cells))
-    with pytest.warns(DroppedCellsWarning, match="1 quadratic tetra10"):
+    with pytest.warns(UserWarning) as caught:
         m = read_tet_mesh(path)
+    text = " | ".join(str(w.message) for w in caught)
+    assert "1 quadratic tetra10 cells read as linear" in text and "dropped 6 unreferenced points" in text
     assert m.n_tets == 1 and m.n_points == 4 and list(m.point_map[4:]) == [-1] * 6
+
+
+def test_inverted_tets_and_stray_points_fixed_with_a_warning(tmp_path):
+    path = tmp_path / "inv.vtu"
+    p = np.vstack([TET_P, [[7.0, 7, 7]]])
+    meshio.write(path, meshio.Mesh(p, [("tetra", np.array([[0, 2, 1, 3], [1, 2, 3, 4]]))]))
+    with pytest.warns(UserWarning, match=r"inv.vtu: reoriented 1 inverted tets and dropped 1 unreferenced points"):
+        m = read_tet_mesh(path)
+    assert list(m.flipped_tets) == [0] and m.n_points == 5
+    with pytest.raises(MeshInputError, match=r"inv.vtu: 1 tets are inverted .*tet ids 0"):
+        read_tet_mesh(path, orient="reject")
 
 
 def test_file_without_tets(tmp_path):

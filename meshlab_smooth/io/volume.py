@@ -26,7 +26,7 @@ import meshio
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.tet.mesh import TetMesh
+from meshlab_smooth.tet.mesh import TetMesh, warn_fixed
 
 
 class DroppedCellsWarning(UserWarning):
@@ -184,7 +184,9 @@ def _to_tet_mesh(mesh: meshio.Mesh, path: Path, **kwargs) -> TetMesh:
         parts = [np.asarray(arrays[i]) for i, _ in blocks]
         if all(p.ndim >= 1 and len(p) == len(b) for p, (_, b) in zip(parts, blocks)):
             cell_data[key] = np.concatenate(parts)
-    return TetMesh(mesh.points[:, :3], tets, cell_data=cell_data, name=str(path), source=path, **kwargs)
+    tet = TetMesh(mesh.points[:, :3], tets, cell_data=cell_data, name=str(path), source=path, **kwargs)
+    warn_fixed(tet, stacklevel=4)  # point at the caller of read_tet_mesh
+    return tet
 
 
 def _same_file(a: Path, b: Path) -> bool:

@@ -79,11 +79,25 @@ def unique_rows(a: np.ndarray):
     a = np.ascontiguousarray(a)
     if len(a) == 0:
         return a.copy(), np.zeros(0, np.int64), np.zeros(0, np.int64)
-    order = np.lexsort(a.T[::-1])
-    s = a[order]
-    starts = np.empty(len(s), dtype=bool)
-    starts[0] = True
-    np.any(s[1:] != s[:-1], axis=1, out=starts[1:])
+    lo, hi = int(a.min()), int(a.max())
+    base = hi - lo + 1
+    if lo >= 0 and base ** a.shape[1] < 2**62:
+        # pack each row into one int64 key: one argsort instead of a lexsort
+        key = np.zeros(len(a), dtype=np.int64)
+        for j in range(a.shape[1]):
+            key = key * base + (a[:, j] - lo)
+        order = np.argsort(key, kind="stable")
+        sk = key[order]
+        s = a[order]
+        starts = np.empty(len(s), dtype=bool)
+        starts[0] = True
+        np.not_equal(sk[1:], sk[:-1], out=starts[1:])
+    else:
+        order = np.lexsort(a.T[::-1])
+        s = a[order]
+        starts = np.empty(len(s), dtype=bool)
+        starts[0] = True
+        np.any(s[1:] != s[:-1], axis=1, out=starts[1:])
     group = np.cumsum(starts) - 1
     inverse = np.empty(len(a), dtype=np.int64)
     inverse[order] = group
@@ -609,13 +623,15 @@ class TetMesh:
                 f"{self.name}: {over.size} non-conforming faces are shared by more than two "
                 f"tets ({detail}{'; ...' if over.size > 3 else ''})"
             )
-        _, inv, tcounts = unique_rows(np.sort(self.tets, axis=1))
-        dup = np.flatnonzero(tcounts[inv] > 1)
-        if dup.size:
+        # Two tets sharing a face and the vertex opposite it are the same tet twice.
+        pair = np.flatnonzero(counts == 2)
+        ft, fl = d["face_tets"][pair], d["face_local"][pair]
+        same_apex = self.tets[ft[:, 0], fl[:, 0]] == self.tets[ft[:, 1], fl[:, 1]]
+        if same_apex.any():
+            dup = np.unique(ft[same_apex])
             raise MeshInputError(f"{self.name}: {dup.size} tets are duplicates (tet ids {_ids(dup)})")
         # Two positive tets sharing a face must see it with opposite orientations;
         # the same orientation means they lie on the same side (overlap).
-        pair = np.flatnonzero(counts == 2)
         if pair.size and self.degenerate_tets.size:  # a flat tet has no side
             flat = np.zeros(len(self.tets), dtype=bool)
             flat[self.degenerate_tets] = True
@@ -651,12 +667,15 @@ class TetMesh:
                 )
 
 
-def warn_fixed(mesh: TetMesh) -> None:
-    """Warn once about tets reoriented and points dropped while building ``mesh``."""
+def warn_fixed(mesh: TetMesh, stacklevel: int = 3) -> None:
+    """Warn (one UserWarning) about tets reoriented and points dropped while building ``mesh``.
+
+    ``stacklevel`` (default 3) is passed to :func:`warnings.warn`, counted from here.
+    """
     parts = []
     if mesh.flipped_tets.size:
         parts.append(f"reoriented {mesh.flipped_tets.size} inverted tets")
     if mesh.unreferenced_points.size and (mesh.point_map < 0).any():
         parts.append(f"dropped {mesh.unreferenced_points.size} unreferenced points")
     if parts:
-        warnings.warn(f"{mesh.name}: " + " and ".join(parts), stacklevel=3)
+        warnings.warn(f"{mesh.name}: " + " and ".join(parts), stacklevel=stacklevel)
