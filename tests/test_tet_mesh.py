@@ -83,6 +83,9 @@ def test_zero_volume_rejected_unless_allowed():
         TetMesh(p, t)
     m = TetMesh(p, t, allow_degenerate=True, manifold_boundary="allow")
     assert list(m.degenerate_tets) == [1]
+    c = m.copy()
+    assert c.points is not m.points and np.array_equal(c.points, m.points)
+    assert list(c.check_orientation()["degenerate"]) == [1]
 
 
 def test_unreferenced_points_dropped_with_map_or_reported():

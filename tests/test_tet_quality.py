@@ -225,3 +225,20 @@ def test_quality_of_tetmesh_equals_arrays(shared_meshes):
     b = tet_quality(elbow.points, elbow.tets)
     assert all(np.array_equal(a[k], b[k]) for k in METRICS)
     assert np.all(a["volume"] > 0) and isinstance(elbow, TetMesh)
+
+
+def test_shape_metrics_invariant_under_similarity_and_even_permutation():
+    pts, tets = random_positive_tets(100, seed=11)
+    q = tet_quality(pts, tets)
+    rng = np.random.default_rng(2)
+    rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    if np.linalg.det(rot) < 0:
+        rot[:, 0] *= -1
+    moved = 3.7 * pts @ rot.T + [10.0, -4.0, 2.5]
+    perm = tets[:, [1, 2, 0, 3]]  # a 3-cycle keeps the orientation
+    for other in (tet_quality(moved, tets), tet_quality(pts, perm)):
+        for k in METRICS:
+            if k == "volume":
+                continue
+            assert np.allclose(other[k], q[k], rtol=1e-7, atol=1e-9), k
+    assert np.allclose(tet_quality(moved, tets)["volume"], 3.7**3 * q["volume"])

@@ -297,7 +297,7 @@ class TetMesh:
 
     def copy(self) -> "TetMesh":
         """Independent copy (points and cell data copied; topology caches shared)."""
-        return self.with_points(self.points.copy())
+        return self.with_points(self.points, check=False)
 
     def with_points(self, points, *, check: bool = True) -> "TetMesh":
         """Same topology with new point coordinates.
