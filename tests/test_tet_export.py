@@ -120,3 +120,22 @@ def test_real_mesh_exports(shared_meshes, tmp_path):
     assert write_worst_tets_ply(tmp_path / "elbow_worst.ply", elbow, count=50) == 50
     raw = meshio.read(tmp_path / "elbow.vtu")
     assert "medit:ref" in raw.cell_data and "min_solid_angle_normalized" in raw.cell_data
+
+
+def test_vtk_readers_open_the_files(ball, tmp_path):
+    vtk = pytest.importorskip("vtk")
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    q = tet_quality(ball)
+    write_quality_volume(tmp_path / "p.vtu", ball, q)
+    write_quality_volume(tmp_path / "p.vtk", ball, q)
+    for reader, name in ((vtk.vtkXMLUnstructuredGridReader(), "p.vtu"), (vtk.vtkUnstructuredGridReader(), "p.vtk")):
+        reader.SetFileName(str(tmp_path / name))
+        if hasattr(reader, "ReadAllScalarsOn"):
+            reader.ReadAllScalarsOn()
+        reader.Update()
+        grid = reader.GetOutput()
+        assert grid.GetNumberOfCells() == ball.n_tets and grid.GetCellType(0) == vtk.VTK_TETRA
+        arr = grid.GetCellData().GetArray("radius_ratio")
+        assert arr is not None, name
+        assert np.allclose(vtk_to_numpy(arr), q["radius_ratio"])
