@@ -1,0 +1,468 @@
+"""Mutable tetrahedral mesh in flat arrays for O(1) local updates.
+
+The improvement operations (smoothing, flips, edge removal, node insertion and
+contraction) work on a :class:`WorkMesh`: points ``P`` (pcap, 3), tets ``T``
+(tcap, 4) and face neighbours ``N`` (tcap, 4) (``N[t, i]`` is the tet across the
+face opposite local vertex ``i``, -1 on the boundary), one incident tet per
+vertex ``VT``, vertex classes ``VF``, the cached quality ``Q`` of every tet, and a
+free list of tet slots. Every topological change is one call of
+:func:`replace_cavity`, which swaps a set of tets for another set filling the same
+region: it matches the new faces against each other and against the outer faces
+of the old set *before* it writes anything, so a change either happens whole or
+not at all, never adds or removes a boundary face, and keeps every interior face
+shared by exactly two tets. Slots are reused, so a change costs O(size of the
+cavity), independent of the mesh size.
+
+Orientation convention (as :mod:`meshlab_smooth.tet.mesh`): a tet (a, b, c, d)
+is valid iff det[b-a, c-a, d-a] > 0 by the exact ``orient3d``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.tet.improve._kernels import QUALITY_CODES, tet_quality
+from meshlab_smooth.tet.mesh import TetMesh
+
+# vertex classes (VF)
+V_INTERIOR = 0
+V_SURFACE = 1   # boundary vertex that may slide on its (planar) boundary fan
+V_FEATURE = 2   # on a feature curve: slides along it
+V_FIXED = 3     # corner, or any boundary vertex in frozen mode
+
+# counters (cnt)
+C_NPTS = 0    # points in use
+C_HIGH = 1    # tet slots ever used (high-water mark)
+C_NFREE = 2   # free tet slots on the free list
+C_STAMP = 3   # visit stamp for MARK
+
+#: largest cavity (old or new tets) one replace_cavity call handles
+MAX_CAVITY = 256
+#: largest vertex star gathered
+MAX_STAR = 1024
+
+
+@numba.njit(cache=True, inline="always")
+def local_index(T, t, v):
+    """Local index of vertex v in tet t, or -1."""
+    for i in range(4):
+        if T[t, i] == v:
+            return i
+    return -1
+
+
+@numba.njit(cache=True, inline="always")
+def neighbor_index(N, u, t):
+    """Local face index j of tet u with N[u, j] == t, or -1."""
+    for j in range(4):
+        if N[u, j] == t:
+            return j
+    return -1
+
+
+@numba.njit(cache=True)
+def new_stamp(MARK, cnt):
+    """A fresh visit stamp (MARK entries equal to it mean 'visited')."""
+    cnt[C_STAMP] += 1
+    if cnt[C_STAMP] > 2**62:
+        MARK[:] = 0
+        cnt[C_STAMP] = 1
+    return cnt[C_STAMP]
+
+
+@numba.njit(cache=True)
+def gather_star(v, T, N, VT, MARK, cnt, out):
+    """Tets incident to vertex v into ``out``; returns their count (-1 if > len(out))."""
+    t0 = VT[v]
+    if t0 < 0 or local_index(T, t0, v) < 0:
+        return 0
+    stamp = new_stamp(MARK, cnt)
+    out[0] = t0
+    MARK[t0] = stamp
+    n = 1
+    k = 0
+    while k < n:
+        t = out[k]
+        k += 1
+        for i in range(4):
+            if T[t, i] == v:
+                continue
+            u = N[t, i]  # faces opposite the other vertices contain v
+            if u >= 0 and MARK[u] != stamp:
+                if n >= out.shape[0]:
+                    return -1
+                MARK[u] = stamp
+                out[n] = u
+                n += 1
+    return n
+
+
+@numba.njit(cache=True)
+def even_pair(T, t, a, b):
+    """(x, y) such that (a, b, x, y) is an even permutation of tet t."""
+    ia = local_index(T, t, a)
+    ib = local_index(T, t, b)
+    ix = -1
+    iy = -1
+    for i in range(4):
+        if i != ia and i != ib:
+            if ix < 0:
+                ix = i
+            else:
+                iy = i
+    perm = (ia, ib, ix, iy)
+    inv = 0
+    for i in range(4):
+        for j in range(i + 1, 4):
+            if perm[i] > perm[j]:
+                inv += 1
+    if inv % 2 == 0:
+        return T[t, ix], T[t, iy]
+    return T[t, iy], T[t, ix]
+
+
+@numba.njit(cache=True)
+def edge_ring(a, b, t0, T, N, ring_v, ring_t):
+    """Tets around edge (a, b) starting at tet t0 (which contains a and b).
+
+    Fills ``ring_t[i]`` with the tets and ``ring_v`` with the ring vertices so that
+    tet ``ring_t[i]`` is (a, b, ring_v[i], ring_v[i+1]) positively. Returns n > 0
+    for a closed ring of n tets (interior edge), -n for an open ring (boundary
+    edge, n tets, n + 1 ring vertices), 0 if longer than the buffers.
+    """
+    cap = ring_t.shape[0]
+    # walk backwards first so that an open ring starts at its boundary end
+    t = t0
+    for _ in range(cap + 2):
+        x, y = even_pair(T, t, a, b)
+        prev = N[t, local_index(T, t, y)]  # across face (a, b, x)
+        if prev < 0 or prev == t0:
+            break
+        t = prev
+    start = t
+    n = 0
+    t = start
+    while True:
+        if n >= cap or n + 1 >= ring_v.shape[0]:
+            return 0
+        x, y = even_pair(T, t, a, b)
+        ring_t[n] = t
+        ring_v[n] = x
+        n += 1
+        nxt = N[t, local_index(T, t, x)]  # across face (a, b, y)
+        if nxt == start:
+            return n
+        if nxt < 0:
+            ring_v[n] = y
+            return -n
+        t = nxt
+
+
+@numba.njit(cache=True)
+def find_edge_tet(a, b, T, N, VT, MARK, cnt, buf):
+    """A tet containing both a and b, or -1."""
+    ns = gather_star(a, T, N, VT, MARK, cnt, buf)
+    for k in range(ns):
+        if local_index(T, buf[k], b) >= 0:
+            return buf[k]
+    return -1
+
+
+@numba.njit(cache=True)
+def _sorted3(x, y, z):
+    if x > y:
+        x, y = y, x
+    if y > z:
+        y, z = z, y
+    if x > y:
+        x, y = y, x
+    return x, y, z
+
+
+_LF = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))
+
+
+@numba.njit(cache=True)
+def face_parity(x0, x1, x2, x3, i):
+    """Parity of the outward-oriented face opposite local vertex i of tet
+    (x0, x1, x2, x3): two positive tets sharing a face lie on opposite sides iff
+    their parities differ."""
+    xs = (x0, x1, x2, x3)
+    lf = _LF[i]
+    a = xs[lf[0]]
+    b = xs[lf[1]]
+    c = xs[lf[2]]
+    return ((a > b) + (a > c) + (b > c)) % 2
+
+
+@numba.njit(cache=True)
+def free_capacity(T, cnt):
+    return cnt[C_NFREE] + (T.shape[0] - cnt[C_HIGH])
+
+
+@numba.njit(cache=True)
+def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots_out,
+                   bchange=False):
+    """Replace tets ``old[:nold]`` by the tets ``new[:nnew]`` (rows of vertex ids,
+    positively oriented, qualities ``newq``); the slots of the new tets are
+    written to ``slots_out``. With ``bchange`` (boundary 2-2 flips only) new faces
+    matching nothing become boundary faces and old boundary faces may vanish;
+    the caller must have checked that the boundary surface keeps its shape.
+
+    Returns 1 on success, 0 if the new tets do not fill the same cavity
+    (unmatched or over-matched face: nothing is changed), 2 if the tet arrays
+    are full (nothing is changed; grow and retry).
+    """
+    if nold > MAX_CAVITY or nnew > MAX_CAVITY:
+        return 0
+    stamp = new_stamp(MARK, cnt)
+    for k in range(nold):
+        MARK[old[k]] = stamp
+    # outer faces of the cavity
+    nof = 0
+    of_key = np.empty((4 * nold, 3), dtype=np.int64)
+    of_nb = np.empty(4 * nold, dtype=np.int64)
+    of_j = np.empty(4 * nold, dtype=np.int64)
+    of_used = np.zeros(4 * nold, dtype=np.bool_)
+    for k in range(nold):
+        o = old[k]
+        for i in range(4):
+            u = N[o, i]
+            if u >= 0 and MARK[u] == stamp:
+                continue
+            f0 = T[o, (i + 1) % 4]
+            f1 = T[o, (i + 2) % 4]
+            f2 = T[o, (i + 3) % 4]
+            s0, s1, s2 = _sorted3(f0, f1, f2)
+            of_key[nof, 0] = s0
+            of_key[nof, 1] = s1
+            of_key[nof, 2] = s2
+            of_nb[nof] = u
+            of_j[nof] = neighbor_index(N, u, o) if u >= 0 else -1
+            nof += 1
+    # match the faces of the new tets
+    nk = np.empty((nnew, 4, 3), dtype=np.int64)
+    for s in range(nnew):
+        for i in range(4):
+            s0, s1, s2 = _sorted3(new[s, (i + 1) % 4], new[s, (i + 2) % 4], new[s, (i + 3) % 4])
+            nk[s, i, 0] = s0
+            nk[s, i, 1] = s1
+            nk[s, i, 2] = s2
+    NN = np.full((nnew, 4), -3, dtype=np.int64)  # >= 0: new index; <= -10: outer face
+    for s in range(nnew):
+        for i in range(4):
+            if NN[s, i] != -3:
+                continue
+            found = -1
+            for r in range(s + 1, nnew):
+                for j in range(4):
+                    if (nk[r, j, 0] == nk[s, i, 0] and nk[r, j, 1] == nk[s, i, 1]
+                            and nk[r, j, 2] == nk[s, i, 2]):
+                        if found >= 0 or NN[r, j] != -3:
+                            return 0
+                        if face_parity(new[s, 0], new[s, 1], new[s, 2], new[s, 3], i) == face_parity(
+                                new[r, 0], new[r, 1], new[r, 2], new[r, 3], j):
+                            return 0  # both tets on the same side: overlap
+                        found = r * 4 + j
+            if found >= 0:
+                NN[s, i] = found // 4
+                NN[found // 4, found % 4] = s
+                continue
+            for f in range(nof):
+                if (of_key[f, 0] == nk[s, i, 0] and of_key[f, 1] == nk[s, i, 1]
+                        and of_key[f, 2] == nk[s, i, 2]):
+                    if of_used[f]:
+                        return 0
+                    u = of_nb[f]
+                    if u >= 0 and face_parity(new[s, 0], new[s, 1], new[s, 2], new[s, 3], i) == face_parity(
+                            T[u, 0], T[u, 1], T[u, 2], T[u, 3], of_j[f]):
+                        return 0
+                    of_used[f] = True
+                    found = f
+                    break
+            if found < 0:
+                if not bchange:
+                    return 0
+                NN[s, i] = -1
+                continue
+            NN[s, i] = -10 - found
+    for f in range(nof):
+        if not of_used[f] and not (bchange and of_nb[f] < 0):
+            return 0
+    if nnew - nold > free_capacity(T, cnt):
+        return 2
+    # commit: reuse the old slots, then free-list / fresh ones
+    slot = np.empty(nnew, dtype=np.int64)
+    for s in range(nnew):
+        if s < nold:
+            slot[s] = old[s]
+        elif cnt[C_NFREE] > 0:
+            cnt[C_NFREE] -= 1
+            slot[s] = FREE[cnt[C_NFREE]]
+        else:
+            slot[s] = cnt[C_HIGH]
+            cnt[C_HIGH] += 1
+    for k in range(nnew, nold):
+        o = old[k]
+        for i in range(4):
+            VT[T[o, i]] = -1 if VT[T[o, i]] == o else VT[T[o, i]]
+            T[o, i] = -1
+            N[o, i] = -1
+        Q[o] = np.inf
+        FREE[cnt[C_NFREE]] = o
+        cnt[C_NFREE] += 1
+    for s in range(nnew):
+        t = slot[s]
+        slots_out[s] = t
+        for i in range(4):
+            T[t, i] = new[s, i]
+        Q[t] = newq[s]
+    for s in range(nnew):
+        t = slot[s]
+        for i in range(4):
+            r = NN[s, i]
+            if r >= 0:
+                N[t, i] = slot[r]
+            elif r == -1:
+                N[t, i] = -1
+            else:
+                f = -10 - r
+                u = of_nb[f]
+                N[t, i] = u
+                if u >= 0:
+                    N[u, of_j[f]] = t
+            VT[T[t, i]] = t
+    return 1
+
+
+@numba.njit(cache=True)
+def all_qualities(P, T, Q, high, qm):
+    for t in range(high):
+        if T[t, 0] >= 0:
+            Q[t] = tet_quality(P, T[t, 0], T[t, 1], T[t, 2], T[t, 3], qm)
+        else:
+            Q[t] = np.inf
+
+
+class WorkMesh:
+    """A :class:`TetMesh` unpacked into growable flat arrays.
+
+    Parameters
+    ----------
+    tet : TetMesh
+        The input (not modified).
+    quality : {"min_dihedral", "solid_angle", "combined", "radius_ratio"}, default "combined"
+        Measure cached in ``Q`` and driving every quality decision.
+    boundary : {"frozen", "slide"}, default "frozen"
+        "frozen": boundary vertices fixed (boundary triangles unchanged);
+        "slide": boundary vertices may slide on planar parts of the boundary and
+        along straight feature curves, corners fixed.
+    feature_angle : float, default 30.0
+        Boundary edges whose faces meet at more than this (degrees) are features
+        (slide mode); vertices on one or more than two feature edges are corners.
+    spare : float, default 1.0
+        Extra capacity (as a fraction of the input size) for inserted tets/points.
+    """
+
+    def __init__(self, tet: TetMesh, quality: str = "combined", boundary: str = "frozen",
+                 feature_angle: float = 30.0, spare: float = 1.0):
+        if not isinstance(tet, TetMesh):
+            raise MeshInputError(f"expected a TetMesh, got {type(tet).__name__}")
+        if quality not in QUALITY_CODES:
+            raise MeshInputError(f"quality must be one of {sorted(QUALITY_CODES)}, got {quality!r}")
+        if boundary not in ("frozen", "slide"):
+            raise MeshInputError(f"boundary must be 'frozen' or 'slide', got {boundary!r}")
+        self.name = tet.name
+        self.quality = quality
+        self.qm = QUALITY_CODES[quality]
+        self.boundary = boundary
+        n, m = tet.n_points, tet.n_tets
+        pcap = int(n * (1 + spare)) + 64
+        tcap = int(m * (1 + 2 * spare)) + 256
+        self.P = np.zeros((pcap, 3))
+        self.P[:n] = tet.points
+        self.T = np.full((tcap, 4), -1, dtype=np.int64)
+        self.T[:m] = tet.tets
+        self.N = np.full((tcap, 4), -1, dtype=np.int64)
+        self.N[:m] = tet.tet_neighbors
+        self.VT = np.full(pcap, -1, dtype=np.int64)
+        self.VT[tet.tets.ravel()] = np.repeat(np.arange(m), 4)
+        self.VF = np.zeros(pcap, dtype=np.int8)
+        bnd = tet.boundary_vertex_mask
+        if boundary == "frozen":
+            self.VF[:n][bnd] = V_FIXED
+        else:
+            self.VF[:n][bnd] = V_SURFACE
+            fe = tet.feature_edges(feature_angle)
+            deg = np.bincount(fe.ravel(), minlength=n) if len(fe) else np.zeros(n, np.int64)
+            self.VF[:n][deg == 2] = V_FEATURE
+            self.VF[:n][(deg == 1) | (deg > 2)] = V_FIXED
+            self.VF[:n][tet.nonmanifold_boundary_vertices] = V_FIXED
+        self.Q = np.full(tcap, np.inf)
+        self.FREE = np.zeros(tcap, dtype=np.int64)
+        self.MARK = np.zeros(tcap, dtype=np.int64)
+        self.cnt = np.array([n, m, 0, 0], dtype=np.int64)
+        self.n_input_points = n
+        self.cell_data_dropped = bool(tet.cell_data)
+        self.source = tet.source
+        all_qualities(self.P, self.T, self.Q, m, self.qm)
+
+    # --------------------------------------------------------------- capacity
+    def ensure(self, n_tets: int, n_points: int = 0) -> None:
+        """Grow the arrays so that ``n_tets`` more tets and ``n_points`` more points fit."""
+        if free_capacity(self.T, self.cnt) < n_tets:
+            extra = max(n_tets, len(self.T) // 2)
+            self.T = np.concatenate([self.T, np.full((extra, 4), -1, np.int64)])
+            self.N = np.concatenate([self.N, np.full((extra, 4), -1, np.int64)])
+            self.Q = np.concatenate([self.Q, np.full(extra, np.inf)])
+            self.FREE = np.concatenate([self.FREE, np.zeros(extra, np.int64)])
+            self.MARK = np.concatenate([self.MARK, np.zeros(extra, np.int64)])
+        if len(self.P) - self.cnt[C_NPTS] < n_points:
+            extra = max(n_points, len(self.P) // 2)
+            self.P = np.concatenate([self.P, np.zeros((extra, 3))])
+            self.VT = np.concatenate([self.VT, np.full(extra, -1, np.int64)])
+            self.VF = np.concatenate([self.VF, np.zeros(extra, np.int8)])
+
+    @property
+    def arrays(self):
+        """(P, T, N, VT, VF, Q, FREE, MARK, cnt): the arguments of the kernels."""
+        return self.P, self.T, self.N, self.VT, self.VF, self.Q, self.FREE, self.MARK, self.cnt
+
+    # --------------------------------------------------------------- queries
+    @property
+    def high(self) -> int:
+        return int(self.cnt[C_HIGH])
+
+    def alive(self) -> np.ndarray:
+        """Slot ids of the tets in use."""
+        return np.flatnonzero(self.T[: self.high, 0] >= 0)
+
+    @property
+    def n_tets(self) -> int:
+        return self.high - int(self.cnt[C_NFREE])
+
+    def min_quality(self) -> float:
+        q = self.Q[: self.high]
+        return float(q[self.T[: self.high, 0] >= 0].min())
+
+    def recompute_quality(self, quality: str | None = None) -> None:
+        """Recompute the cached quality (optionally switching measure)."""
+        if quality is not None:
+            self.quality, self.qm = quality, QUALITY_CODES[quality]
+        all_qualities(self.P, self.T, self.Q, self.high, self.qm)
+
+    def to_tetmesh(self, name: str | None = None) -> TetMesh:
+        """Compact into a new, validated :class:`TetMesh` (unused points dropped)."""
+        alive = self.alive()
+        tets = self.T[alive]
+        npts = int(self.cnt[C_NPTS])
+        used = np.zeros(npts, dtype=bool)
+        used[tets.ravel()] = True
+        # the input's points keep their ids (dropped ones leave no gap only at the end)
+        pmap = np.full(npts, -1, dtype=np.int64)
+        pmap[used] = np.arange(int(used.sum()))
+        out = TetMesh(self.P[:npts][used], pmap[tets], orient="reject",
+                      name=name or self.name, source=None)
+        return out
