@@ -27,8 +27,10 @@ def bumpy_torus_isosurface(voxel_size: float = 0.05, bumps: float = 0.08) -> Sur
     expr = (f"(sqrt(x*x+y*y)-1)*(sqrt(x*x+y*y)-1)+z*z-"
             f"(0.4+{bumps}*sin(6*atan2(y,x))*cos(3*atan2(z,sqrt(x*x+y*y)-1)))^2")
     ms = pymeshlab.MeshSet()
-    ms.create_implicit_surface(voxelsize=voxel_size, minx=-1.6, miny=-1.6, minz=-0.6,
-                               maxx=1.6, maxy=1.6, maxz=0.6, expr=expr)
+    # the box leaves more than a voxel of margin around the surface (|z| <= 0.48,
+    # radius <= 1.48), or marching cubes leaves holes where it touches the box
+    ms.create_implicit_surface(voxelsize=voxel_size, minx=-1.8, miny=-1.8, minz=-0.8,
+                               maxx=1.8, maxy=1.8, maxz=0.8, expr=expr)
     ms.meshing_remove_duplicate_vertices()
     ms.meshing_remove_null_faces()
     ms.meshing_remove_unreferenced_vertices()

@@ -301,3 +301,27 @@ def quality_summary(
     out["inverted"] = int(np.count_nonzero(vol < 0))
     out["degenerate"] = int(np.count_nonzero(vol == 0))
     return out
+
+
+#: metrics shown by :func:`format_quality_summary`, in order
+_TABLE_METRICS = ("min_dihedral", "max_dihedral", "radius_ratio", "aspect_ratio",
+                  "scaled_jacobian", "min_solid_angle_normalized")
+
+
+def format_quality_summary(summary: dict, after: dict | None = None) -> str:
+    """A compact text table of :func:`quality_summary` (or a before/after pair)."""
+    rows = [(summary, "")] if after is None else [(summary, "before "), (after, "after  ")]
+    lines = []
+    for s, label in rows:
+        lines.append(f"{label}tets {s['n_tets']}  slivers (radius ratio > {s['sliver_radius_ratio']:g}) "
+                     f"{s['slivers']}  min dihedral < 10/20 deg: {s['min_dihedral_below_10']} / "
+                     f"{s['min_dihedral_below_20']}  below solid-angle bound: "
+                     f"{100 * s['share_below_solid_angle_bound']:.2f}%  inverted {s['inverted']}")
+    lines.append(f"{'metric':28s}" + "".join(f"{c:>10s}" for c in ("min", "p1", "p50", "mean", "max")))
+    for key in _TABLE_METRICS:
+        for s, label in rows:
+            if f"{key}_min" not in s:
+                continue
+            cells = "".join(f"{s[f'{key}_{c}']:10.4g}" for c in ("min", "p1", "p50", "mean", "max"))
+            lines.append(f"{(label.strip() + ' ' if label else '') + key:28s}{cells}")
+    return "\n".join(lines)

@@ -1,0 +1,88 @@
+"""``meshlab-smooth tet``: surface -> TetGen -> (improve) -> measure -> export, in one call.
+
+The input is a closed surface (tetrahedralized by TetGen) or a volume mesh file
+(Medit, VTK, Gmsh, TetGen, ...). The work runs as filters on a MeshSet, so
+``--save-script`` writes the same pipeline as a MeshLab script.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .main import subcommand
+
+
+def _add_arguments(p) -> None:
+    p.add_argument("input", help="closed surface mesh (obj, ply, stl, off, ...) or tet mesh (.mesh, .vtu, .vtk, .msh, .node/.ele)")
+    p.add_argument("-o", "--output", metavar="OUT", help="tet mesh to write (.vtu, .vtk, .mesh, .msh, .node, ...), metrics as cell data")
+    p.add_argument("--mode", choices=["thesis", "quality"], default="thesis",
+                   help="TetGen preset: 'thesis' (no quality switches, volume bound only: pYa<V>O0) "
+                   "or 'quality' (pq1.414a<V>); default thesis")
+    p.add_argument("--max-volume", type=float, default=0.0,
+                   help="TetGen volume bound (0: regular tet of the mean surface edge length)")
+    p.add_argument("--switches", default="", help="TetGen switches, replacing the preset")
+    p.add_argument("--improve", action="store_true",
+                   help="run apply_tet_mesh_improvement (smoothing, flips, node operators) before measuring")
+    p.add_argument("--ply", metavar="PREFIX",
+                   help="write PREFIX_boundary.ply and PREFIX_worst.ply for MeshLab (tet quality as face quality)")
+    p.add_argument("--histogram", metavar="FILE.png", help="save min-dihedral and radius-ratio histograms")
+    p.add_argument("--save-script", metavar="OUT.mlx", help="write the filters applied as a MeshLab script")
+    p.add_argument("--json", action="store_true", help="print the quality summary as JSON")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+VOLUME_SUFFIXES = {".mesh", ".meshb", ".vtu", ".vtk", ".msh", ".node", ".ele", ".inp", ".xdmf", ".vol", ".su2"}
+
+
+@subcommand("tet", "Make (TetGen), improve, measure and export a tetrahedral mesh.")(_add_arguments)
+def run_tet(args) -> int:
+    from ..errors import FilterError
+    from ..filters.meshset import MeshSet
+    from ..filters.registry import get_filter
+    from ..io.surface import check_writable_file
+    from ..tet.quality import format_quality_summary, quality_summary
+
+    for path, exts in ((args.histogram, (".png",)), (args.save_script, (".mlx",))):
+        if path:
+            check_writable_file(path, exts)
+    if args.output:
+        check_writable_file(args.output)
+    ms = MeshSet(verbose=not args.quiet)
+    if Path(args.input).suffix.lower() in VOLUME_SUFFIXES:
+        ms.load_tetrahedral_mesh(file_name=args.input)
+    else:
+        ms.load_new_mesh(args.input)
+        ms.generate_tetrahedral_mesh(mode=args.mode, max_volume=args.max_volume, switches=args.switches)
+    input_tet = ms.current_tet_mesh()
+    before = quality_summary(input_tet)
+    after = None
+    if args.improve:
+        if get_filter("apply_tet_mesh_improvement") is None:
+            raise FilterError("--improve needs the filter apply_tet_mesh_improvement, which is not available")
+        ms.apply_tet_mesh_improvement()
+        after = quality_summary(ms.current_tet_mesh())
+    if args.output:
+        ms.save_tetrahedral_mesh(file_name=args.output)
+    if args.ply:
+        ms.save_tet_quality_ply(file_name=f"{args.ply}_boundary.ply", worst_file_name=f"{args.ply}_worst.ply")
+    if args.histogram:
+        from ..tet.plots import plot_quality_histograms
+
+        if after is None:
+            plot_quality_histograms(input_tet, args.histogram, labels=["input"])
+        else:
+            plot_quality_histograms([input_tet, ms.current_tet_mesh()], args.histogram, labels=["before", "after"])
+    if args.save_script:
+        ms.save_filter_script(args.save_script)
+    if args.json:
+        from ..quality.summary import to_json_safe
+
+        print(json.dumps(to_json_safe(before if after is None else {"before": before, "after": after}), indent=2))
+    elif not args.quiet:
+        print(format_quality_summary(before, after))
+        for path in (args.output, args.ply and f"{args.ply}_boundary.ply", args.ply and f"{args.ply}_worst.ply",
+                     args.histogram, args.save_script):
+            if path:
+                print(f"saved {path}")
+    return 0

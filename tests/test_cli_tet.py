@@ -1,0 +1,62 @@
+"""``meshlab-smooth tet``: one call from a closed surface or a tet file to measured exports."""
+
+from __future__ import annotations
+
+import json
+
+import meshio
+import pymeshlab
+import pytest
+
+from meshlab_smooth.cli.main import main
+
+
+@pytest.fixture
+def sphere(tmp_path):
+    ms = pymeshlab.MeshSet()
+    ms.create_sphere(subdiv=2)
+    path = tmp_path / "sphere.ply"
+    ms.save_current_mesh(str(path))
+    return path
+
+
+def test_surface_to_measured_vtu_plys_and_script(sphere, tmp_path, capsys):
+    out = tmp_path / "sphere.vtu"
+    code = main(["tet", str(sphere), "-o", str(out), "--ply", str(tmp_path / "q"),
+                 "--histogram", str(tmp_path / "h.png"), "--save-script", str(tmp_path / "tet.mlx"), "--json"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    mesh = meshio.read(out)
+    assert mesh.cells_dict["tetra"].shape[0] == summary["n_tets"] > 100
+    assert "radius_ratio" in mesh.cell_data and "min_dihedral" in mesh.cell_data
+    for name in ("q_boundary.ply", "q_worst.ply", "h.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    ms = pymeshlab.MeshSet()
+    ms.load_new_mesh(str(tmp_path / "q_boundary.ply"))
+    assert ms.current_mesh().has_face_scalar()
+    assert "Tetrahedral Mesh: Generate with TetGen" in (tmp_path / "tet.mlx").read_text()
+
+
+def test_tet_file_is_measured(sphere, tmp_path, capsys):
+    out = tmp_path / "s.mesh"
+    assert main(["tet", str(sphere), "-o", str(out), "-q"]) == 0
+    capsys.readouterr()
+    assert main(["tet", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "slivers" in text and "min_dihedral" in text
+
+
+@pytest.mark.shared
+def test_shared_tet_files(shared_meshes, capsys):
+    assert main(["tet", str(shared_meshes / "tet" / "elbow.mesh"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["n_tets"] == 8161
+
+
+def test_open_surface_is_a_one_line_error(tmp_path, capsys):
+    ms = pymeshlab.MeshSet()
+    ms.create_sphere_cap()
+    path = tmp_path / "cap.ply"
+    ms.save_current_mesh(str(path))
+    assert main(["tet", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not closed" in err[0]
