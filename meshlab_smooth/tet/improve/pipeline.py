@@ -1,0 +1,170 @@
+"""Combined tetrahedral mesh improvement: smoothing, flips, edge removal and node
+operators driven by a queue of bad tets.
+
+The schedule follows Klingner & Shewchuk's Stellar ("Aggressive tetrahedral mesh
+improvement", IMR 2007) in spirit: every round collects the tets whose quality is
+below a threshold, worst first, and for each tries the cheapest local change that
+raises the worst quality of the tets it touches: 2-3 / 3-2 / 4-4 flips, edge
+removal with the best ring triangulation (seed 0's ES generalised), then
+optimization-based smoothing of their vertices, then (with ``insert_nodes``)
+seed 0's node operators NE / NF / NI and edge contraction. Every accepted change
+strictly raises the local minimum, so the worst quality of the mesh never drops,
+no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
+the boundary triangles and the volume are exactly those of the input.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.tet.improve._core import C_NPTS, V_FIXED, WorkMesh
+from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
+from meshlab_smooth.tet.improve.flips import quality_flip_sweep
+from meshlab_smooth.tet.improve.node_operators import (
+    EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep,
+)
+from meshlab_smooth.tet.improve.smoothing import M_OPTIMIZE, ACCEPT_IMPROVE, smooth_sweep
+from meshlab_smooth.tet.mesh import TetMesh
+
+#: Default quality below which a tet is worked on (combined measure: about 42 deg
+#: of dihedral / 0.35 of normalized solid angle).
+DEFAULT_THRESHOLD = 0.6
+
+
+def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
+    high = wm.high
+    q = wm.Q[:high]
+    ids = np.flatnonzero((q < threshold) & (wm.T[:high, 0] >= 0))
+    return ids[np.argsort(q[ids], kind="stable")]
+
+
+def _run(wm: WorkMesh, sweep, *args):
+    """Run a sweep kernel, growing the arrays and retrying while it reports full."""
+    total = 0
+    for _ in range(20):
+        done, full = sweep(*wm.arrays, *args)
+        total += done
+        if not full:
+            return total
+        wm.ensure(max(len(wm.T) // 2, 1024), max(len(wm.P) // 2, 256))
+    return total
+
+
+def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: int = 30,
+                      time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
+                      max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
+                      contract: bool = True, progress=None) -> dict:
+    """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics."""
+    if edge_choice not in ("LE", "LT"):
+        raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
+    ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
+    t0 = time.perf_counter()
+    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "insertions": 0,
+             "contractions": 0, "initial_min_quality": wm.min_quality()}
+    stall = 0
+    best = stats["initial_min_quality"]
+    for rnd in range(max_rounds):
+        bad = _bad(wm, threshold)
+        if len(bad) == 0:
+            break
+        ops = 0
+        n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide")
+        stats["flips"] += n
+        ops += n
+        n = _run(wm, edge_removal_sweep, _bad(wm, threshold), wm.qm, max_ring, threshold)
+        stats["edge_removals"] += n
+        ops += n
+        bad = _bad(wm, threshold)
+        verts = np.unique(wm.T[bad].ravel())
+        verts = verts[wm.VF[verts] != V_FIXED]
+        moved, _, _ = smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
+                                   smooth_iter)
+        stats["smoothed"] += moved
+        if contract:
+            n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold)
+            stats["contractions"] += n
+            ops += n
+        if insert_nodes:
+            wm.ensure(4096, 1024)
+            n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
+                     smooth_iter)
+            stats["insertions"] += n
+            ops += n
+        stats["rounds"] = rnd + 1
+        q = wm.min_quality()
+        if progress is not None:
+            progress(rnd + 1, q, len(bad), time.perf_counter() - t0)
+        if q > best + 1e-9:
+            best = q
+            stall = 0
+        else:
+            stall += 1
+        if stall >= 3 and ops == 0 and moved == 0:
+            break
+        if stall >= 6:
+            break
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+    stats["final_min_quality"] = wm.min_quality()
+    stats["seconds"] = time.perf_counter() - t0
+    stats["n_points"] = int(wm.cnt[C_NPTS])
+    stats["n_tets"] = wm.n_tets
+    return stats
+
+
+def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: bool = True,
+                     boundary: str = "frozen", max_rounds: int = 30, time_limit: float | None = None,
+                     threshold: float = DEFAULT_THRESHOLD, max_ring: int = 20, edge_choice: str = "LE",
+                     contract: bool = True, feature_angle: float = 30.0, verbose: bool = False):
+    """Improve a tet mesh with the combined pipeline.
+
+    Parameters
+    ----------
+    tet : TetMesh
+        Input (not modified).
+    quality : {"combined", "min_dihedral", "solid_angle"}, default "combined"
+        Measure whose worst value is raised (see :mod:`~meshlab_smooth.tet.improve._kernels`).
+    insert_nodes : bool, default True
+        Also use seed 0's node operators NE / NF / NI (vertex set changes).
+        False keeps the vertex set fixed (smoothing and flips only; ``contract``
+        is then ignored too).
+    boundary : {"frozen", "slide"}, default "frozen"
+        Boundary triangles unchanged, or boundary vertices sliding on planar fans
+        and straight feature curves (2-2 flips on coplanar boundary faces).
+    max_rounds : int, default 30
+        Rounds over the queue of bad tets.
+    time_limit : float, optional
+        Seconds after which no new round starts; default none.
+    threshold : float, default 0.6
+        Quality below which a tet is queued (1 is the regular tet).
+    max_ring : int, default 20
+        Largest edge ring considered by edge removal.
+    edge_choice : {"LE", "LT"}, default "LE"
+        Seed 0's choice of the edge NE splits first: the longest edge, or the
+        longest edge of the largest triangle.
+    contract : bool, default True
+        Try edge contraction (node removal) on bad tets (only with ``insert_nodes``).
+    feature_angle : float, default 30.0
+        Feature edge angle (degrees) for ``boundary="slide"``.
+    verbose : bool, default False
+        Print one progress line per round.
+
+    Returns
+    -------
+    (TetMesh, dict)
+        The improved mesh and statistics (operation counts, rounds, seconds,
+        initial and final worst quality).
+    """
+    wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle,
+                  spare=0.5 if insert_nodes else 0.2)
+    progress = None
+    if verbose:
+        def progress(rnd, q, nbad, sec):
+            print(f"round {rnd}: worst {quality} quality {q:.4f}, {nbad} bad tets, {sec:.1f} s", flush=True)
+    stats = improve_work_mesh(wm, insert_nodes=insert_nodes, max_rounds=max_rounds, time_limit=time_limit,
+                              threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
+                              contract=contract and insert_nodes, progress=progress)
+    return wm.to_tetmesh(), stats

@@ -1,0 +1,121 @@
+"""Node operators (seed 0's NI / NF / NE, edge contraction, 4-1) and the combined
+improvement pipeline."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from meshlab_smooth.tet.improve._core import MAX_STAR, WorkMesh
+from meshlab_smooth.tet.improve.node_operators import contract_edge, split_edge, split_face, split_tet
+from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
+from meshlab_smooth.tet.mesh import TetMesh
+from meshlab_smooth.tet.quality import quality_summary
+
+from _tet_improve_helpers import check_invariants, small_ball, small_box
+
+
+@pytest.fixture(scope="module")
+def ball():
+    return small_ball(subdivisions=2, volume=0.004)
+
+
+def _bufs():
+    return np.empty(MAX_STAR, np.int64), np.empty(MAX_STAR), np.empty(MAX_STAR, np.int64)
+
+
+def test_node_operators_counts():
+    # NI: a needle-free flat tet is split into 4 only if that helps; a sliver helps
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.87, 0], [0.5, 0.29, 0.05]], float)
+    mesh = TetMesh(pts, [[0, 1, 2, 3]])
+    wm = WorkMesh(mesh)
+    star, qbuf, slots = _bufs()
+    npts = int(wm.cnt[0])
+    r = split_tet(*wm.arrays, 0, wm.qm, 6, star, qbuf, slots)
+    assert r in (0, 4)
+    if r == 0:  # NI cannot beat a sliver (every new tet keeps one of its flat faces): undone
+        assert int(wm.cnt[0]) == npts and wm.n_tets == 1
+    out = wm.to_tetmesh()
+    check_invariants(mesh, out, frozen=False)
+    assert out.n_tets == (4 if r else 1)
+
+
+def test_split_edge_and_face(ball):
+    wm = WorkMesh(ball)
+    star, qbuf, slots = _bufs()
+    # pick the worst tet having an interior edge and try NE on each edge, NF on each face
+    order = np.argsort(wm.Q[: wm.high])
+    ne = nf = 0
+    for t in order[:200]:
+        for i, j in ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)):
+            if wm.T[t, 0] < 0:
+                break
+            before = wm.n_tets
+            r = split_edge(*wm.arrays, wm.T[t, i], wm.T[t, j], t, wm.qm, 6, star, qbuf, slots)
+            if r > 0:
+                ne += 1
+                assert wm.n_tets == before + r // 2  # n -> 2n
+        for i in range(4):
+            if wm.T[t, 0] < 0:
+                break
+            before = wm.n_tets
+            snap = {tuple(sorted(x)) for x in wm.T[wm.alive()]}
+            r = split_face(*wm.arrays, t, i, wm.qm, 6, star, qbuf, slots)
+            if r > 0:
+                nf += 1
+                assert r == 6 and wm.n_tets == before + 4  # 2 -> 6
+            else:  # a rejected split is undone exactly
+                assert {tuple(sorted(x)) for x in wm.T[wm.alive()]} == snap
+    assert ne > 0
+    out = wm.to_tetmesh()
+    check_invariants(ball, out)
+    assert quality_summary(out)["min_dihedral_min"] >= quality_summary(ball)["min_dihedral_min"]
+
+
+def test_contraction_and_41():
+    # a vertex of degree 4 inside a tet: contraction = 4-1 flip
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.87, 0], [0.5, 0.29, 0.8], [0.5, 0.29, 0.02]], float)
+    tets = [[4, 1, 2, 3], [0, 4, 2, 3], [0, 1, 4, 3], [0, 1, 2, 4]]
+    mesh = TetMesh(pts, tets, orient="fix")
+    wm = WorkMesh(mesh)
+    star, _, slots = _bufs()
+    r = contract_edge(*wm.arrays, 4, 0, wm.qm, star, slots)
+    assert r == 1
+    out = wm.to_tetmesh()
+    assert out.n_tets == 1 and out.n_points == 4
+    check_invariants(mesh, out, frozen=False)
+
+
+@pytest.mark.parametrize("insert", [False, True])
+def test_pipeline_frozen(ball, insert):
+    out, st = improve_tet_mesh(ball, insert_nodes=insert, max_rounds=6)
+    check_invariants(ball, out)
+    q0, q1 = quality_summary(ball), quality_summary(out)
+    assert q1["min_dihedral_min"] > q0["min_dihedral_min"]
+    assert q1["slivers"] == 0
+    assert st["final_min_quality"] >= st["initial_min_quality"]
+    if not insert:
+        assert out.n_points == ball.n_points
+        assert np.array_equal(out.points, ball.points) is False  # interior moved
+        assert np.array_equal(out.points[ball.boundary_vertices], ball.points[ball.boundary_vertices])
+
+
+def test_pipeline_slide_box():
+    box = small_box()
+    out, st = improve_tet_mesh(box, insert_nodes=False, boundary="slide", max_rounds=4)
+    check_invariants(box, out, frozen=False)
+    # every boundary point is still on the cube's surface, corners fixed
+    bp = out.points[out.boundary_vertices]
+    on_face = np.isclose(np.abs(bp), 0.5, atol=1e-12).any(axis=1)
+    assert on_face.all()
+    corners = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (-.5, .5)])
+    for c in corners:
+        assert np.isclose(out.points, c, atol=0).all(axis=1).any()
+    moved = np.linalg.norm(out.points[: box.n_points] - box.points, axis=1)[box.boundary_vertices]
+    assert moved.max() > 0  # boundary vertices did slide
+
+
+def test_pipeline_quality_choices(ball):
+    for quality in ("min_dihedral", "solid_angle"):
+        out, st = improve_tet_mesh(ball, quality=quality, insert_nodes=False, max_rounds=2)
+        check_invariants(ball, out)
