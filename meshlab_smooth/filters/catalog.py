@@ -5,6 +5,7 @@ from __future__ import annotations
 import pymeshlab
 
 from ..errors import FilterError
+from . import native
 from .registry import closest_filter_names, get_filter, our_filters
 
 
@@ -22,26 +23,16 @@ def filter_parameter_list_text(filter_name: str) -> str:
         close = closest_filter_names(filter_name)
         hint = f"; did you mean {', '.join(close)}?" if close else ""
         raise FilterError(f"unknown filter '{filter_name}'{hint}")
-    import contextlib
-    import io
-    import os
-    import sys
-    import tempfile
-
-    # pymeshlab prints from C++ to the process's stdout: capture file descriptor 1.
-    with tempfile.TemporaryFile(mode="w+") as tmp:
-        sys.stdout.flush()
-        saved = os.dup(1)
-        try:
-            os.dup2(tmp.fileno(), 1)
-            with contextlib.redirect_stdout(io.StringIO()) as py_out:
-                pymeshlab.print_filter_parameter_list(filter_name)
-            sys.stdout.flush()
-        finally:
-            os.dup2(saved, 1)
-            os.close(saved)
-        tmp.seek(0)
-        return (tmp.read() + py_out.getvalue()).rstrip()
+    values = native.native_parameter_defaults(filter_name)
+    lines = [f"{filter_name} filter - list of parameter names:"]
+    if values is None:
+        lines.append("\t(pymeshlab cannot list them without suitable meshes loaded)")
+    for key, value in (values or {}).items():
+        shown = f"{value.value():g}%" if isinstance(value, pymeshlab.PercentageValue) else repr(value)
+        lines.append(f"\t{key} : {type(value).__name__} = {shown}")
+    lines.append("(defaults computed on a 1x1x1 cube, as pymeshlab documents them; percentages and "
+                 "mesh-dependent values follow the input mesh)")
+    return "\n".join(lines)
 
 
 def print_filter_parameter_list(filter_name: str) -> None:

@@ -67,8 +67,8 @@ def closest_native_names(display_name: str, n: int = 3) -> list[str]:
 
 
 @functools.lru_cache(maxsize=None)
-def native_parameter_names(filter_name: str) -> frozenset[str] | None:
-    """Keyword names of a native filter, or None when pymeshlab cannot list them here.
+def native_parameter_defaults(filter_name: str) -> dict[str, Any] | None:
+    """Default keyword values of a native filter, or None when pymeshlab cannot list them here.
 
     pymeshlab lists defaults only with a mesh loaded, so we ask a scratch MeshSet
     holding a unit cube (the same mesh pymeshlab's own documentation uses).
@@ -76,9 +76,15 @@ def native_parameter_names(filter_name: str) -> frozenset[str] | None:
     ms = pymeshlab.MeshSet()
     ms.create_cube()
     try:
-        return frozenset(ms.filter_parameter_values(filter_name))
+        return dict(ms.filter_parameter_values(filter_name))
     except Exception:  # filters needing several meshes, rasters, ...
         return None
+
+
+def native_parameter_names(filter_name: str) -> frozenset[str] | None:
+    """Keyword names of a native filter, or None when pymeshlab cannot list them here."""
+    defaults = native_parameter_defaults(filter_name)
+    return None if defaults is None else frozenset(defaults)
 
 
 def convert_native_param(filter_name: str, attrs: dict[str, str]) -> tuple[str, Any]:
