@@ -102,7 +102,7 @@ def test_pipeline_frozen(ball, insert):
 
 def test_pipeline_slide_box():
     box = small_box()
-    out, st = improve_tet_mesh(box, insert_nodes=False, boundary="slide", max_rounds=4)
+    out, st = improve_tet_mesh(box, insert_nodes=False, boundary="slide", max_rounds=4, threshold=0.8)
     check_invariants(box, out, frozen=False)
     # every boundary point is still on the cube's surface, corners fixed
     bp = out.points[out.boundary_vertices]

@@ -29,9 +29,13 @@ from meshlab_smooth.tet.improve.node_operators import (
 from meshlab_smooth.tet.improve.smoothing import M_OPTIMIZE, ACCEPT_IMPROVE, smooth_sweep
 from meshlab_smooth.tet.mesh import TetMesh
 
-#: Default quality below which a tet is worked on (combined measure: about 42 deg
-#: of dihedral / 0.35 of normalized solid angle).
-DEFAULT_THRESHOLD = 0.6
+#: Default quality below which a tet is worked on (combined measure: about 35 deg
+#: of dihedral / 0.29 of normalized solid angle). On the benchmark inputs a queue
+#: this narrow reaches a better worst quality, sooner, than a wider one (0.6).
+DEFAULT_THRESHOLD = 0.5
+#: Thresholds of optional earlier stages (those below ``threshold`` are used first);
+#: none by default (a 0.5 stage before 0.6 did worse than either alone).
+STAGES: tuple = ()
 
 
 def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
@@ -56,7 +60,8 @@ def _run(wm: WorkMesh, sweep, *args):
 def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: int = 30,
                       time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
                       max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
-                      contract: bool = True, progress=None) -> dict:
+                      contract: bool = True, patience: int = 3, band: float = np.inf,
+                      progress=None) -> dict:
     """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics."""
     if edge_choice not in ("LE", "LT"):
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
@@ -66,10 +71,18 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
              "contractions": 0, "initial_min_quality": wm.min_quality()}
     stall = 0
     best = stats["initial_min_quality"]
+    # stages of rising thresholds: the worst tets first get all the effort, then a
+    # wider queue polishes what the first stage could not reach
+    stages = [t for t in STAGES if t < threshold] + [threshold]
+    stage = 0
     for rnd in range(max_rounds):
+        threshold = min(stages[stage], wm.min_quality() + band)
         bad = _bad(wm, threshold)
         if len(bad) == 0:
-            break
+            if stage + 1 == len(stages):
+                break
+            stage += 1
+            continue
         ops = 0
         n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide")
         stats["flips"] += n
@@ -102,10 +115,11 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             stall = 0
         else:
             stall += 1
-        if stall >= 3 and ops == 0 and moved == 0:
-            break
-        if stall >= 6:
-            break
+        if stall >= patience:
+            if stage + 1 == len(stages):
+                break
+            stage += 1
+            stall = 0
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             break
     stats["final_min_quality"] = wm.min_quality()
@@ -138,7 +152,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Rounds over the queue of bad tets.
     time_limit : float, optional
         Seconds after which no new round starts; default none.
-    threshold : float, default 0.6
+    threshold : float, default 0.5
         Quality below which a tet is queued (1 is the regular tet).
     max_ring : int, default 20
         Largest edge ring considered by edge removal.
@@ -147,6 +161,9 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         longest edge of the largest triangle.
     contract : bool, default True
         Try edge contraction (node removal) on bad tets (only with ``insert_nodes``).
+        (``improve_work_mesh`` also takes ``patience``, default 3: rounds without a
+        better worst quality before stopping, and ``band``, default inf: work only on
+        tets within this much of the current worst.)
     feature_angle : float, default 30.0
         Feature edge angle (degrees) for ``boundary="slide"``.
     verbose : bool, default False
