@@ -105,6 +105,7 @@ def triangulate_bw_3d(pts, rank, first, order, seed):
     size = 1024
     stack, cav, bf, bo, hkey, hval, hused = new_scratch(size)
     seeds = np.empty(1, dtype=np.int64)
+    no_rows = np.empty(0, dtype=np.int64)
     state = np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
     stamp = 0
     for k in range(order.shape[0]):
@@ -122,5 +123,5 @@ def triangulate_bw_3d(pts, rank, first, order, seed):
         if cnt[0] + nb - ncav - cnt[1] + 8 > tets.shape[0]:
             newcap = max(tets.shape[0] * 3 // 2, cnt[0] + nb + 64)
             tets, nbr, mark, free = grow_mesh(tets, nbr, mark, free, newcap)
-        start = fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, hused, n)
+        start = fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, hused, n, no_rows)
     return tets, nbr, cnt[0]

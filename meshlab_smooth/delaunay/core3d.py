@@ -232,13 +232,14 @@ def _edge_key(u, v, n):
 
 
 @numba.njit(cache=True)
-def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, hused, n):
+def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, hused, n, out_rows):
     """Replace the cavity rows ``cav[:ncav]`` by the tetrahedra (bf[k], p) over
     its boundary faces ``bf[k]`` (oriented inwards, outer neighbour ``bo[k]``).
 
     ``hkey`` (size a power of two, all -1), ``hval`` and ``hused`` are scratch
     for matching the new faces around p by their boundary edge; ``hkey`` is
-    left all -1. Returns one new row.
+    left all -1. The new rows are written to ``out_rows[:nb]`` if it is long
+    enough. Returns one new row.
     """
     for k in range(ncav):
         kill_row(tets, free, cnt, cav[k])
@@ -254,6 +255,8 @@ def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, huse
         tets[r, 1] = f1
         tets[r, 2] = f2
         tets[r, 3] = p
+        if k < out_rows.shape[0]:
+            out_rows[k] = r
         o = bo[k]
         nbr[r, 3] = o
         nbr[o, slot_not_in(tets, o, f0, f1, f2)] = r
