@@ -87,9 +87,16 @@ def shared_surface(name: str) -> TetMesh | None:
         return None
     import trimesh
 
+    from meshlab_smooth.errors import MeshInputError
+
     s = trimesh.load(path, force="mesh", process=True)
-    return generate_tet_mesh(s.vertices, s.faces, max_volume=default_max_volume(s.vertices, s.faces),
-                             mode="thesis", name=name)
+    s.merge_vertices(merge_tex=True, merge_norm=True)  # UV seams split the surface
+    try:
+        return generate_tet_mesh(s.vertices, s.faces, max_volume=default_max_volume(s.vertices, s.faces),
+                                 mode="thesis", name=name)
+    except MeshInputError as exc:
+        print(f"{name:<10} skipped: {str(exc)[:150]}")
+        return None
 
 
 def elbow() -> TetMesh | None:
@@ -357,7 +364,7 @@ def main(argv=None):
     for name, make in inputs:
         tet = make()
         if tet is None:
-            print(f"{name:<10} skipped (not in {SHARED})")
+            print(f"{name:<10} skipped (absent from {SHARED} or not usable)")
             continue
         bench_input(name, tet, thesis_rows=not args.quick and name in ("icosphere", "torus"), results=results)
     tg = targets(results)

@@ -161,9 +161,12 @@ def radius_ratio(P, a, b, c, d):
         fx, fy, fz = P[k, 0] - P[i, 0], P[k, 1] - P[i, 1], P[k, 2] - P[i, 2]
         nx, ny, nz = _cross(ex, ey, ez, fx, fy, fz)
         area += 0.5 * math.sqrt(nx * nx + ny * ny + nz * nz)
-    if vol == 0.0:
+    # a (nearly) flat tet: its vertices are nearly cocircular-coplanar, where the
+    # Ptolemy product rounds to 0 and R / r becomes 0 / 0; it is the worst sliver
+    if vol == 0.0 or prod <= 0.0:
         return np.inf
-    return math.sqrt(prod) * area / (216.0 * vol * vol)
+    rr = math.sqrt(prod) * area / (216.0 * vol * vol)
+    return rr if rr >= 1.0 else np.inf  # below the ideal 1 only by cancellation
 
 
 @numba.njit(cache=True)
