@@ -65,12 +65,12 @@ def assert_empty_circles(p, t, kept):
     cen = np.stack([ux, uy], 1)
     rad = np.linalg.norm(a - cen, axis=1)
     tree = cKDTree(p[kept])
-    for k, cand in enumerate(tree.query_ball_point(cen, rad * (1 + 1e-6) + 1e-12)):
-        if not cand:
-            continue
-        q = p[kept[cand]]
-        s = incircle(a[k], b[k], c[k], q)
-        assert not np.any(s > 0), f"triangle {t[k]} has point {kept[np.array(cand)[s > 0][0]]} in its circumcircle"
+    cands = tree.query_ball_point(cen, rad * (1 + 1e-6) + 1e-12)
+    which = np.repeat(np.arange(len(t)), [len(c_) for c_ in cands])
+    pt = kept[np.concatenate([np.asarray(c_, dtype=np.int64) for c_ in cands])]
+    s = incircle(a[which], b[which], c[which], p[pt])
+    bad = np.nonzero(s > 0)[0]
+    assert bad.size == 0, f"triangle {t[which[bad[0]]]} has point {pt[bad[0]]} in its circumcircle"
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -195,11 +195,14 @@ def check_cdt(p, res, segments):
     for tri in t.tolist():
         for k in range(3):
             apex[(tri[k], tri[(k + 1) % 3])] = tri[(k + 2) % 3]
-    for (a, b), c in apex.items():
-        if (b, a) not in apex or tuple(sorted((a, b))) in cons:
-            continue
-        d = apex[(b, a)]
-        assert incircle(p[a], p[b], p[c], p[d]) <= 0, f"edge {(a, b)} not locally Delaunay"
+    quads = [
+        (a, b, c, apex[(b, a)])
+        for (a, b), c in apex.items()
+        if (b, a) in apex and tuple(sorted((a, b))) not in cons
+    ]
+    q = np.array(quads, dtype=np.int64)
+    s = incircle(p[q[:, 0]], p[q[:, 1]], p[q[:, 2]], p[q[:, 3]])
+    assert np.all(s <= 0), f"edge {q[np.argmax(s), :2]} not locally Delaunay"
     return und
 
 
