@@ -242,3 +242,14 @@ def test_shape_metrics_invariant_under_similarity_and_even_permutation():
                 continue
             assert np.allclose(other[k], q[k], rtol=1e-7, atol=1e-9), k
     assert np.allclose(tet_quality(moved, tets)["volume"], 3.7**3 * q["volume"])
+
+
+def test_flat_tet_with_cocircular_vertices_is_a_sliver_not_perfect():
+    """Four points almost on one circle: the Cayley-Menger product cancels to 0 there;
+    the radius ratio must be huge (a sliver), never 0."""
+    theta = np.array([0.0, 1.3, 2.9, 4.4])
+    for lift in (1e-3, 1e-6, 1e-9):
+        points = np.c_[np.cos(theta), np.sin(theta), [0.0, 0.0, 0.0, lift]]
+        tets = np.array([[0, 1, 2, 3]])
+        rr = tet_quality(points, tets, metrics=["radius_ratio"], inverted_is_worst=False)["radius_ratio"]
+        assert rr[0] > 10.0 and rr[0] > 0.1 / lift

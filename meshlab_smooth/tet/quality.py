@@ -198,11 +198,17 @@ def tet_quality(
             if "max_dihedral" in want:
                 out["max_dihedral"] = np.where(bad, 180.0, dih.max(axis=1))
         if "radius_ratio" in want:
-            L = g.edge_len
-            a, b, c = L[:, 0] * L[:, 5], L[:, 1] * L[:, 4], L[:, 2] * L[:, 3]
-            prod = np.clip((a + b + c) * (a + b - c) * (a - b + c) * (-a + b + c), 0.0, None)
-            # R = sqrt(prod) / (24 V), r = 3 V / area  ->  R / (3 r) = sqrt(prod) area / (216 V^2)
-            rr = np.sqrt(prod) * area / (216.0 * absvol * absvol)
+            # Circumcentre offset from vertex 0: n / (2 det) with
+            # n = |u|^2 (v x w) + |v|^2 (w x u) + |w|^2 (u x v); so R = |n| / (2 |det|),
+            # r = |det| / (2 area) and R / (3 r) = |n| area / (3 det^2). Unlike the
+            # Cayley-Menger product, n does not cancel to 0 for flat tets whose four
+            # vertices are nearly cocircular, so those slivers get a huge ratio, not 0.
+            p = g.p
+            u, v, w = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+            n = (np.einsum("ij,ij->i", u, u)[:, None] * np.cross(v, w)
+                 + np.einsum("ij,ij->i", v, v)[:, None] * np.cross(w, u)
+                 + np.einsum("ij,ij->i", w, w)[:, None] * np.cross(u, v))
+            rr = np.linalg.norm(n, axis=1) * area / (3.0 * g.det * g.det)
             out["radius_ratio"] = _worst(rr, bad, np.inf)
         if "aspect_ratio" in want:
             ar = g.edge_len.max(axis=1) * area / (2.0 * np.sqrt(6.0) * 3.0 * absvol)
