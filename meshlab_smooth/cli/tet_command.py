@@ -60,7 +60,7 @@ def run_tet(args) -> int:
     if args.improve:
         if get_filter("apply_tet_mesh_improvement") is None:
             raise FilterError("--improve needs the filter apply_tet_mesh_improvement, which is not available")
-        ms.apply_tet_mesh_improvement()
+        ms.apply_tet_mesh_improvement(verbose=not args.quiet)
         after = quality_summary(ms.current_tet_mesh())
     if args.output:
         ms.save_tetrahedral_mesh(file_name=args.output)
