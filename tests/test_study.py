@@ -266,6 +266,13 @@ def test_open_surface_for_tets_is_a_clear_error(files, tmp_path):
         run_study([files["open"]], tets=True, out_dir=tmp_path / "o", progress=False)
 
 
+@pytest.mark.shared
+def test_degenerate_surface_is_a_clear_error(shared_meshes, tmp_path):
+    bad = shared_meshes / "bad" / "wallhole_degenerate.obj"
+    with pytest.raises(MeshInputError, match=r"wallhole_degenerate\.obj.*zero-area faces"):
+        run_study([bad], out_dir=tmp_path / "o", progress=False)
+
+
 def test_unknown_method_and_bad_iterations(files, tmp_path):
     with pytest.raises(FilterError, match="unknown smoothing method 'lloyd'; known methods: .*odt"):
         run_study([files["planar"]], methods="odt,lloyd", out_dir=tmp_path / "o", progress=False)
@@ -277,11 +284,12 @@ def test_cli(files, tmp_path):
     from meshlab_smooth.cli.main import main
 
     out = tmp_path / "cli"
-    assert main(["study", str(files["planar"]), "--methods", "smart_laplacian", "--iterations", "1",
-                 "--out", str(out), "--no-figures", "-q"]) == 0
+    assert main(["study", str(files["planar"]), "--methods", "smart_laplacian", "--methods", "odt",
+                 "--iterations", "1", "--out", str(out), "--no-figures", "-q"]) == 0
     data = json.loads((out / "results.json").read_text())
-    assert [(r["method"], r["flip_mode"]) for r in data["runs"]] == [("smart_laplacian", "none"),
-                                                                     ("smart_laplacian", "flips")]
+    assert [(r["method"], r["flip_mode"]) for r in data["runs"]] == [
+        ("smart_laplacian", "none"), ("smart_laplacian", "flips"), ("odt", "none"), ("odt", "flips")]
+    assert "--methods smart_laplacian,odt" in (out / "report.md").read_text()
     # a fresh process, as a user runs it: one line on stderr, exit code 2, no traceback
     code = "import sys; from meshlab_smooth.cli.main import main; sys.exit(main())"
     proc = subprocess.run([sys.executable, "-c", code, "study", str(files["open"]), "--tets",

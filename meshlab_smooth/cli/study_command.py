@@ -22,8 +22,9 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("meshes", nargs="*", metavar="MESH",
                    help="surface mesh (planar meshes are studied in 2D) or tet mesh file (.mesh, .vtu, .vtk, "
                    ".msh, .node/.ele ...); none: the bundled samples and a small TetGen mesh")
-    p.add_argument("--methods", metavar="M[,M...]",
-                   help="smoothing methods to compare (default: every method of each engine)")
+    p.add_argument("--methods", metavar="M[,M...]", action="append",
+                   help="smoothing methods to compare, comma separated or repeated "
+                   "(default: every method of each engine)")
     p.add_argument("--out", default="study_out", metavar="DIR", help="output folder (default: study_out)")
     p.add_argument("--seed", type=int, default=0, help="seed of the vertex visiting order (default 0)")
     p.add_argument("--iterations", type=int, metavar="N",
@@ -44,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     from ..study import run_study
 
     command = "meshlab-smooth study " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["study"] else None
-    result = run_study(args.meshes or None, methods=args.methods, out_dir=args.out, seed=args.seed,
+    methods = ",".join(args.methods) if args.methods else None
+    result = run_study(args.meshes or None, methods=methods, out_dir=args.out, seed=args.seed,
                        iterations=args.iterations, tolerance=args.tolerance, tets=args.tets,
                        max_volume=args.max_volume, figures=not args.no_figures, progress=not args.quiet,
                        command=command.strip() if command else None)

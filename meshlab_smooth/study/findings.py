@@ -97,6 +97,54 @@ def _best_quality(R: _Runs, kind, mode, mapping, thesis_name, claim, source) -> 
             "evidence": "mean min angle of the thesis's methods, best first: " + "; ".join(parts) + "."}
 
 
+def _odt_without_flips(R: _Runs) -> dict:
+    claim = ("Without flipping, smart Laplacian and average circumcenter improve 2D quality more than ODT")
+    source = "thesis sec. 4.1, Figure 4.1"
+    parts, holds = [], []
+    for name in R.names("planar"):
+        sl, ac, odt = (R.get(name, m, "none") for m in ("smart_laplacian", "average_circumcenter", "odt"))
+        if None in (sl, ac, odt):
+            continue
+        q = [x["quality"]["quality_score"] for x in (sl, ac, odt)]
+        holds.append(q[2] < q[0] and q[2] < q[1])
+        parts.append(f"{name} (without flips) mean min angle: smart_laplacian {_f(q[0])}, average_circumcenter "
+                     f"{_f(q[1])}, odt {_f(q[2])}; radius ratio > 2: " + ", ".join(
+                         f"{x['method']} {x['quality']['radius_ratio_gt_2']}" for x in (sl, ac, odt)))
+    if not holds:
+        return _none(claim, source, "needs a planar input with smart_laplacian, average_circumcenter and odt")
+    return {"claim": claim, "source": source, "holds": all(holds), "evidence": "; ".join(parts) + "."}
+
+
+def _pairwise_slivers_3d(R: _Runs, better: str, worse: str, modes, claim: str, source: str) -> dict:
+    """``better`` leaves fewer slivers than ``worse`` in each of ``modes`` on every tet input."""
+    parts, holds = [], []
+    for name in R.names("tet"):
+        for mode in modes:
+            a, b = R.get(name, better, mode), R.get(name, worse, mode)
+            if a is None or b is None:
+                continue
+            holds.append(a["quality"]["slivers"] < b["quality"]["slivers"])
+            parts.append(f"{name} {mode}: {better} {a['quality']['slivers']}, {worse} {b['quality']['slivers']}")
+    if not holds:
+        return _none(claim, source, f"needs a tet input with {better} and {worse}")
+    return {"claim": claim, "source": source, "holds": all(holds), "evidence": "slivers: " + "; ".join(parts) + "."}
+
+
+def _most_slivers_naive(R: _Runs, method: str, claim: str, source: str) -> dict:
+    parts, holds = [], []
+    for name in R.names("tet"):
+        rs = [r for r in R.mode_runs(name, "naive") if r["method"] in THESIS_3D.values()]
+        m = R.get(name, method, "naive")
+        if m is None or len(rs) < 2:
+            continue
+        holds.append(m["quality"]["slivers"] == max(r["quality"]["slivers"] for r in rs))
+        parts.append(f"{name}: " + ", ".join(f"{r['method']} {r['quality']['slivers']}" for r in rs))
+    if not holds:
+        return _none(claim, source, f"needs a tet input with {method} and another thesis method")
+    return {"claim": claim, "source": source, "holds": all(holds),
+            "evidence": "slivers with naive flipping: " + "; ".join(parts) + "."}
+
+
 def _slowest(R: _Runs) -> dict:
     claim, source = "ODT is the slowest 2D method, taking the most sweeps to converge", "thesis sec. 5.1"
     parts, holds = [], []
@@ -226,6 +274,7 @@ def check_findings(data: dict) -> list[dict]:
     R = _Runs(data)
     return [
         _flipping_improves(R, "planar"),
+        _odt_without_flips(R),
         _best_quality(R, "planar", "flips", THESIS_2D, "ODT", "ODT gives the best 2D quality with flipping",
                       "thesis sec. 4.1, 5.3"),
         _slowest(R),
@@ -247,6 +296,11 @@ def check_findings(data: dict) -> list[dict]:
                  "thesis sec. 4.2, Table 4.4",
                  lambda s, o, *_: s > o, methods=("odt", "aspect_ratio")),
         _fewest_slivers_3d(R),
+        _pairwise_slivers_3d(R, "aspect_ratio", "odt", ("none", "naive"),
+                             "Aspect ratio smoothing leaves fewer slivers than ODT, with and without flipping",
+                             "thesis sec. 4.3, Tables 4.3, 4.4"),
+        _most_slivers_naive(R, "smart_laplacian", "Smart Laplacian with naive flipping leaves the most slivers",
+                            "thesis Table 4.4 (liver, hand)"),
         _laplacian_3d(R),
         _label_agreement(R, "tet"),
     ]
