@@ -31,7 +31,7 @@ GHOST = -1
 DEAD = -2
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def ghost_slot(tri, t):
     """Slot of the ghost vertex in triangle t, or -1 for a real triangle."""
     if tri[t, 0] == GHOST:
@@ -43,12 +43,12 @@ def ghost_slot(tri, t):
     return -1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def orient_pts(pts, a, b, c):
     return orient2d_nb(pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1], pts[c, 0], pts[c, 1])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def incircle_tri(pts, rank, tri, t, p):
     a = tri[t, 0]
     b = tri[t, 1]
@@ -73,7 +73,7 @@ def conflict(pts, rank, tri, nbr, t, p):
     return incircle_tri(pts, rank, tri, nbr[t, g], p) > 0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rand(state):
     # xorshift64*: cheap randomness for the stochastic walk
     x = state[0]

@@ -39,7 +39,7 @@ DEAD = -2
 FACE = np.array([[1, 3, 2], [0, 2, 3], [0, 3, 1], [0, 1, 2]], dtype=np.int64)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def ghost_slot(tets, t):
     """Slot of the ghost vertex in t, or -1 for a real tetrahedron."""
     for i in range(4):
@@ -48,7 +48,7 @@ def ghost_slot(tets, t):
     return -1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def orient_pts(pts, a, b, c, d):
     return orient3d_xyz(
         pts[a, 0], pts[a, 1], pts[a, 2], pts[b, 0], pts[b, 1], pts[b, 2],
@@ -56,7 +56,7 @@ def orient_pts(pts, a, b, c, d):
     )
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def insphere_tet(pts, rank, tets, t, p):
     a = tets[t, 0]
     b = tets[t, 1]
@@ -69,7 +69,7 @@ def insphere_tet(pts, rank, tets, t, p):
     )
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def face_orient(pts, tets, t, i, p):
     """orient3d of the inward face opposite slot i of t with point p."""
     return orient_pts(pts, tets[t, FACE[i, 0]], tets[t, FACE[i, 1]], tets[t, FACE[i, 2]], p)
@@ -87,7 +87,7 @@ def conflict(pts, rank, tets, nbr, t, p):
     return insphere_tet(pts, rank, tets, nbr[t, g], p) > 0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rand(state):
     x = state[0]
     x ^= x >> 12
@@ -224,7 +224,7 @@ def init_tetrahedron(pts, tets, nbr, free, cnt, a, b, c, d):
     return t
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _edge_key(u, v, n):
     if u > v:
         u, v = v, u

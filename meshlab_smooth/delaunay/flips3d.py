@@ -50,7 +50,7 @@ FLIP_22 = 4
 FLIP_STUCK = -1  # not locally Delaunay, but no flip applies now
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def slot_of(tets, t, v):
     """Slot of vertex v in tetrahedron t, or -1."""
     for s in range(4):
@@ -59,7 +59,7 @@ def slot_of(tets, t, v):
     return -1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def slot_not_in(tets, x, a, b, c):
     """Slot of the vertex of tetrahedron x that is none of a, b, c."""
     for s in range(4):
@@ -298,7 +298,7 @@ def flip22(tets, nbr, t, i, j, k, spare):
     return flat
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _orient_rows(points, v0, v1, v2, v3):
     return orient3d_xyz(
         points[v0, 0], points[v0, 1], points[v0, 2], points[v1, 0], points[v1, 1], points[v1, 2],

@@ -27,7 +27,7 @@ import numpy as np
 SPLITTER = 134217729.0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def two_sum(a, b):
     """Return (x, y) with x = fl(a + b) and x + y == a + b exactly (Knuth)."""
     x = a + b
@@ -36,14 +36,14 @@ def two_sum(a, b):
     return x, (a - av) + (b - bv)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def fast_two_sum(a, b):
     """Two-Sum that requires |a| >= |b| (or a == 0); three flops (Dekker)."""
     x = a + b
     return x, b - (x - a)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def two_diff(a, b):
     """Return (x, y) with x = fl(a - b) and x + y == a - b exactly."""
     x = a - b
@@ -52,7 +52,7 @@ def two_diff(a, b):
     return x, (a - av) + (bv - b)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def split(a):
     """Dekker's split: a == hi + lo with hi, lo of at most 26 significant bits."""
     c = SPLITTER * a
@@ -61,7 +61,7 @@ def split(a):
     return hi, a - hi
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def two_product(a, b):
     """Return (x, y) with x = fl(a * b) and x + y == a * b exactly (Dekker/Veltkamp,
     no fused multiply-add needed)."""
@@ -204,14 +204,25 @@ def exp_mul(e, f):
     that component."""
     if e.shape[0] < f.shape[0]:
         e, f = f, e
-    acc = np.zeros(1)
-    accn = 1
+    if e.shape[0] == 1:
+        x, y = two_product(e[0], f[0])
+        if y == 0.0:
+            out = np.empty(1)
+            out[0] = x
+            return out
+        out = np.empty(2)
+        out[0] = y
+        out[1] = x
+        return out
+    cap = 2 * e.shape[0] * f.shape[0]
+    acc = np.empty(cap)
+    out = np.empty(cap)
     tmp = np.empty(2 * e.shape[0])
-    for j in range(f.shape[0]):
+    accn = scale_expansion(e.shape[0], e, f[0], acc)
+    for j in range(1, f.shape[0]):
         tn = scale_expansion(e.shape[0], e, f[j], tmp)
-        h = np.empty(accn + tn)
-        n = fast_expansion_sum(accn, acc, tn, tmp, h)
-        acc = h
+        n = fast_expansion_sum(accn, acc, tn, tmp, out)
+        acc, out = out, acc
         accn = n
     accn = compress(accn, acc, acc)
     return acc[:accn].copy()

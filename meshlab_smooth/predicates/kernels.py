@@ -70,7 +70,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from . import _rational
-from .expansion import exp_add, exp_from_diff, exp_mul, exp_sign, exp_sub
+from .expansion import exp_add, exp_from_diff, exp_mul, exp_sign
 
 _EPS = 2.0**-53
 # Shewchuk's static bounds, times (1 + 2**-40): the slack covers gradual-underflow
@@ -95,9 +95,14 @@ KIND_ORIENT2D = 0
 KIND_INCIRCLE = 1
 KIND_ORIENT3D = 2
 KIND_INSPHERE = 3
+# Per kind: polynomial degree, dimension, number of points, reference point,
+# lifted. Read from an array so numba does not specialise the exact stage for
+# each literal kind (which would compile it four times).
+_SPEC = np.array([[2, 2, 3, 2, 0], [4, 2, 4, 3, 1], [3, 3, 4, 0, 0], [5, 3, 5, 4, 1]], dtype=np.int64)
+_KINDS = np.arange(4, dtype=np.int64)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _sgn(x):
     if x > 0.0:
         return 1
@@ -150,116 +155,105 @@ def _fallback(kind, coords):
 # ---------------------------------------------------------------------------
 
 
+_MAXLEN = 96  # longest compressed entry expansion (a lifted coordinate) kept
+# Laplace expansion of a 4x4 determinant by the 2x2 minors of rows (0, 1) and
+# their complements in rows (2, 3): column pairs, complementary pairs, signs.
+_PAIRS = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
+_COMPL = np.array([[2, 3], [1, 3], [1, 2], [0, 3], [0, 2], [0, 1]], dtype=np.int64)
+_PSIGN = np.array([1, -1, 1, 1, -1, 1], dtype=np.int64)
+
+
 @numba.njit(cache=True)
-def orient2d_exact(ax, ay, bx, by, cx, cy):
-    """Exact orient2d (no filter); see module docstring for the convention."""
-    co = np.array([ax, ay, bx, by, cx, cy])
+def _minor2(ent, lens, r0, r1, c0, c1):
+    """Exact 2x2 minor of rows r0, r1 and columns c0, c1."""
+    a = exp_mul(ent[r0, c0, : lens[r0, c0]], ent[r1, c1, : lens[r1, c1]])
+    b = exp_mul(ent[r0, c1, : lens[r0, c1]], ent[r1, c0, : lens[r1, c0]])
+    return exp_add(a, -b)
+
+
+@numba.njit(cache=True)
+def _exact_core(co, dim, npts, ref, lifted):
+    """Exact sign of det M, where the rows of M are p_k - p_ref for every point
+    k != ref (in order) of the flat coordinate array ``co`` (npts points of
+    dimension dim), with an extra last column |p_k - p_ref|^2 if ``lifted``.
+
+    Entries are expansions (coordinate differences are exact two-term
+    expansions, lifts exact sums of squares); the determinant is a Laplace
+    expansion over 2x2 minors, written with loops to keep the code small.
+    """
+    n = npts - 1
+    ent = np.zeros((n, n, _MAXLEN))
+    lens = np.zeros((n, n), dtype=np.int64)
+    r = 0
+    for k in range(npts):
+        if k == ref:
+            continue
+        lift = np.zeros(1)
+        for c in range(dim):
+            e = exp_from_diff(co[k * dim + c], co[ref * dim + c])
+            ent[r, c, : e.shape[0]] = e
+            lens[r, c] = e.shape[0]
+            if lifted:
+                lift = exp_add(lift, exp_mul(e, e))
+        if lifted:
+            ent[r, dim, : lift.shape[0]] = lift
+            lens[r, dim] = lift.shape[0]
+        r += 1
+    if n == 2:
+        return exp_sign(_minor2(ent, lens, 0, 1, 0, 1))
+    acc = np.zeros(1)
+    if n == 3:
+        for j in range(3):
+            c0 = 1 if j == 0 else 0
+            c1 = 1 if j == 2 else 2
+            term = exp_mul(ent[0, j, : lens[0, j]], _minor2(ent, lens, 1, 2, c0, c1))
+            acc = exp_add(acc, -term if j == 1 else term)
+        return exp_sign(acc)
+    for q in range(6):
+        top = _minor2(ent, lens, 0, 1, _PAIRS[q, 0], _PAIRS[q, 1])
+        bot = _minor2(ent, lens, 2, 3, _COMPL[q, 0], _COMPL[q, 1])
+        term = exp_mul(top, bot)
+        acc = exp_add(acc, -term if _PSIGN[q] < 0 else term)
+    return exp_sign(acc)
+
+
+@numba.njit(cache=True)
+def _exact(kind, co):
+    """Exact sign of predicate ``kind`` for the flat coordinates ``co``."""
     keep = co.copy()
-    st = _rescale(co, 2)
+    st = _rescale(co, _SPEC[kind, 0])
     if st == 2:
         return 0
     if st == 1:
-        return _fallback(KIND_ORIENT2D, keep)
-    acx = exp_from_diff(co[0], co[4])
-    acy = exp_from_diff(co[1], co[5])
-    bcx = exp_from_diff(co[2], co[4])
-    bcy = exp_from_diff(co[3], co[5])
-    return exp_sign(exp_sub(exp_mul(acx, bcy), exp_mul(acy, bcx)))
+        return _fallback(kind, keep)
+    # orient2d: rows a-c, b-c; incircle: Shewchuk's determinant (rows p-d, lifted);
+    # orient3d: det[b-a, c-a, d-a]; insphere: minus Shewchuk's determinant.
+    s = _exact_core(co, _SPEC[kind, 1], _SPEC[kind, 2], _SPEC[kind, 3], _SPEC[kind, 4] != 0)
+    return -s if kind == KIND_INSPHERE else s
+
+
+@numba.njit(cache=True)
+def orient2d_exact(ax, ay, bx, by, cx, cy):
+    """Exact orient2d (no filter); see module docstring for the convention."""
+    return _exact(_KINDS[0], np.array([ax, ay, bx, by, cx, cy]))
 
 
 @numba.njit(cache=True)
 def incircle_exact(ax, ay, bx, by, cx, cy, dx, dy):
     """Exact incircle (no filter)."""
-    co = np.array([ax, ay, bx, by, cx, cy, dx, dy])
-    keep = co.copy()
-    st = _rescale(co, 4)
-    if st == 2:
-        return 0
-    if st == 1:
-        return _fallback(KIND_INCIRCLE, keep)
-    adx = exp_from_diff(co[0], co[6])
-    ady = exp_from_diff(co[1], co[7])
-    bdx = exp_from_diff(co[2], co[6])
-    bdy = exp_from_diff(co[3], co[7])
-    cdx = exp_from_diff(co[4], co[6])
-    cdy = exp_from_diff(co[5], co[7])
-    alift = exp_add(exp_mul(adx, adx), exp_mul(ady, ady))
-    blift = exp_add(exp_mul(bdx, bdx), exp_mul(bdy, bdy))
-    clift = exp_add(exp_mul(cdx, cdx), exp_mul(cdy, cdy))
-    bc = exp_sub(exp_mul(bdx, cdy), exp_mul(cdx, bdy))
-    ca = exp_sub(exp_mul(cdx, ady), exp_mul(adx, cdy))
-    ab = exp_sub(exp_mul(adx, bdy), exp_mul(bdx, ady))
-    det = exp_add(exp_add(exp_mul(alift, bc), exp_mul(blift, ca)), exp_mul(clift, ab))
-    return exp_sign(det)
+    return _exact(_KINDS[1], np.array([ax, ay, bx, by, cx, cy, dx, dy]))
 
 
 @numba.njit(cache=True)
 def orient3d_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     """Exact orient3d (no filter), package convention (+1 = positive volume)."""
-    co = np.array([ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz])
-    keep = co.copy()
-    st = _rescale(co, 3)
-    if st == 2:
-        return 0
-    if st == 1:
-        return _fallback(KIND_ORIENT3D, keep)
-    adx = exp_from_diff(co[0], co[9])
-    ady = exp_from_diff(co[1], co[10])
-    adz = exp_from_diff(co[2], co[11])
-    bdx = exp_from_diff(co[3], co[9])
-    bdy = exp_from_diff(co[4], co[10])
-    bdz = exp_from_diff(co[5], co[11])
-    cdx = exp_from_diff(co[6], co[9])
-    cdy = exp_from_diff(co[7], co[10])
-    cdz = exp_from_diff(co[8], co[11])
-    bc = exp_sub(exp_mul(bdx, cdy), exp_mul(cdx, bdy))
-    ca = exp_sub(exp_mul(cdx, ady), exp_mul(adx, cdy))
-    ab = exp_sub(exp_mul(adx, bdy), exp_mul(bdx, ady))
-    det = exp_add(exp_add(exp_mul(adz, bc), exp_mul(bdz, ca)), exp_mul(cdz, ab))
-    # det is Shewchuk's orient3d = det[a-d, b-d, c-d] = -det[b-a, c-a, d-a].
-    return -exp_sign(det)
+    return _exact(_KINDS[2], np.array([ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz]))
 
 
 @numba.njit(cache=True)
 def insphere_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     """Exact insphere (no filter), package convention."""
-    co = np.array([ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez])
-    keep = co.copy()
-    st = _rescale(co, 5)
-    if st == 2:
-        return 0
-    if st == 1:
-        return _fallback(KIND_INSPHERE, keep)
-    aex = exp_from_diff(co[0], co[12])
-    aey = exp_from_diff(co[1], co[13])
-    aez = exp_from_diff(co[2], co[14])
-    bex = exp_from_diff(co[3], co[12])
-    bey = exp_from_diff(co[4], co[13])
-    bez = exp_from_diff(co[5], co[14])
-    cex = exp_from_diff(co[6], co[12])
-    cey = exp_from_diff(co[7], co[13])
-    cez = exp_from_diff(co[8], co[14])
-    dex = exp_from_diff(co[9], co[12])
-    dey = exp_from_diff(co[10], co[13])
-    dez = exp_from_diff(co[11], co[14])
-    ab = exp_sub(exp_mul(aex, bey), exp_mul(bex, aey))
-    bc = exp_sub(exp_mul(bex, cey), exp_mul(cex, bey))
-    cd = exp_sub(exp_mul(cex, dey), exp_mul(dex, cey))
-    da = exp_sub(exp_mul(dex, aey), exp_mul(aex, dey))
-    ac = exp_sub(exp_mul(aex, cey), exp_mul(cex, aey))
-    bd = exp_sub(exp_mul(bex, dey), exp_mul(dex, bey))
-    abc = exp_add(exp_sub(exp_mul(aez, bc), exp_mul(bez, ac)), exp_mul(cez, ab))
-    bcd = exp_add(exp_sub(exp_mul(bez, cd), exp_mul(cez, bd)), exp_mul(dez, bc))
-    cda = exp_add(exp_add(exp_mul(cez, da), exp_mul(dez, ac)), exp_mul(aez, cd))
-    dab = exp_add(exp_add(exp_mul(dez, ab), exp_mul(aez, bd)), exp_mul(bez, da))
-    alift = exp_add(exp_add(exp_mul(aex, aex), exp_mul(aey, aey)), exp_mul(aez, aez))
-    blift = exp_add(exp_add(exp_mul(bex, bex), exp_mul(bey, bey)), exp_mul(bez, bez))
-    clift = exp_add(exp_add(exp_mul(cex, cex), exp_mul(cey, cey)), exp_mul(cez, cez))
-    dlift = exp_add(exp_add(exp_mul(dex, dex), exp_mul(dey, dey)), exp_mul(dez, dez))
-    left = exp_sub(exp_mul(dlift, abc), exp_mul(clift, dab))
-    right = exp_sub(exp_mul(blift, cda), exp_mul(alift, bcd))
-    # Shewchuk's insphere; the package convention is its negative.
-    return -exp_sign(exp_add(left, right))
+    return _exact(_KINDS[3], np.array([ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez]))
 
 
 # ---------------------------------------------------------------------------
