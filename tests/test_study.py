@@ -264,6 +264,8 @@ def test_missing_file_is_a_clear_error(tmp_path):
 def test_open_surface_for_tets_is_a_clear_error(files, tmp_path):
     with pytest.raises(MeshInputError, match=r"patch\.ply.*not closed"):
         run_study([files["open"]], tets=True, out_dir=tmp_path / "o", progress=False)
+    with pytest.raises(MeshInputError, match="volume factor must be a positive number"):
+        run_study([files["planar"]], tets=True, volume_factor=0.0, out_dir=tmp_path / "o", progress=False)
 
 
 @pytest.mark.shared

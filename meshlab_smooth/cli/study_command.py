@@ -36,6 +36,9 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
                    "they must be closed")
     p.add_argument("--max-volume", type=float, metavar="V",
                    help="TetGen volume bound with --tets (default: regular tet of the mean surface edge)")
+    p.add_argument("--volume-factor", type=float, default=1.0, metavar="F",
+                   help="with --tets and no --max-volume: volume bound F times the regular tet of the mean "
+                   "surface edge (default 1; larger: fewer tets)")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar; print nothing but errors")
 
@@ -44,12 +47,15 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..study import run_study
 
-    command = "meshlab-smooth study " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if sys.argv[1:2] == ["study"] else None
+    # quote the command as typed when run from a shell; run_study rebuilds it otherwise
+    command = None
+    if sys.argv[1:2] == ["study"]:
+        command = " ".join(["meshlab-smooth", "study"] + [shlex.quote(a) for a in sys.argv[2:]])
     methods = ",".join(args.methods) if args.methods else None
     result = run_study(args.meshes or None, methods=methods, out_dir=args.out, seed=args.seed,
                        iterations=args.iterations, tolerance=args.tolerance, tets=args.tets,
-                       max_volume=args.max_volume, figures=not args.no_figures, progress=not args.quiet,
-                       command=command.strip() if command else None)
+                       max_volume=args.max_volume, volume_factor=args.volume_factor,
+                       figures=not args.no_figures, progress=not args.quiet, command=command)
     if not args.quiet:
         failed = sum(r["error"] is not None for r in result.runs)
         print(f"study: {len(result.runs)} runs on {len(result.data['inputs'])} meshes in {result.seconds:.1f} s"

@@ -137,7 +137,7 @@ def save_comparison_figure(path, kind: str, rows, title: str = "") -> Path:
         rr_all.append((h, over))
     ymax_r = max(max(int(h.max(initial=0)), o) for h, o in rr_all) or 1
     width = redges[1] - redges[0]
-    grid = fig.add_gridspec(len(rows), 3, width_ratios=(1.25, 1.0, 1.0), left=0.01, right=0.9,
+    grid = fig.add_gridspec(len(rows), 3, width_ratios=(1.25, 1.0, 1.0), left=0.01, right=0.87,
                             bottom=0.45 / fig.get_figheight(), top=1.0 - 0.6 / fig.get_figheight(),
                             wspace=0.22, hspace=0.4)
     for i, (label, mesh, v) in enumerate(rows):
@@ -172,7 +172,7 @@ def save_comparison_figure(path, kind: str, rows, title: str = "") -> Path:
         ax.tick_params(labelsize=7)
     if title:  # fixed margins (the grid above): tight_layout would cost a full extra draw
         fig.suptitle(title, fontsize=11, y=1.0 - 0.15 / fig.get_figheight())
-    cax = fig.add_axes((0.925, 0.3, 0.012, 0.4))
+    cax = fig.add_axes((0.895, 0.3, 0.012, 0.4))
     fig.colorbar(ScalarMappable(Normalize(0.0, vmax), cmap=cmap), cax=cax, label=angle_name)
     try:
         fig.savefig(path, format="png")

@@ -112,6 +112,8 @@ def tetrahedralize(surface: SurfaceMesh, name: str, max_volume: float | None = N
     """
     from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh
 
+    if not (volume_factor > 0 and np.isfinite(volume_factor)):
+        raise MeshInputError(f"{name}: the TetGen volume factor must be a positive number, got {volume_factor}")
     if max_volume is None:
         from meshlab_smooth.tet.generate import check_closed_surface
 
@@ -121,7 +123,8 @@ def tetrahedralize(surface: SurfaceMesh, name: str, max_volume: float | None = N
                              name=f"{name} (to tetrahedralize)")
 
 
-def load_input(item, *, tets: bool = False, max_volume: float | None = None, index: int = 0) -> StudyInput:
+def load_input(item, *, tets: bool = False, max_volume: float | None = None, volume_factor: float = 1.0,
+               index: int = 0) -> StudyInput:
     """Make a :class:`StudyInput` of a path, a mesh object or a StudyInput.
 
     Parameters
@@ -132,7 +135,10 @@ def load_input(item, *, tets: bool = False, max_volume: float | None = None, ind
     tets : bool, default False
         Study surfaces as the TetGen tet mesh of their inside (they must be closed).
     max_volume : float or None, default None
-        TetGen volume bound with ``tets`` (None: the regular tet of the mean surface edge).
+        TetGen volume bound with ``tets`` (None: ``volume_factor`` times the regular tet of
+        the mean surface edge).
+    volume_factor : float, default 1.0
+        See ``max_volume``; larger gives fewer, bigger tets.
     index : int, default 0
         Position in the input list, for the name of unnamed meshes.
 
@@ -148,7 +154,7 @@ def load_input(item, *, tets: bool = False, max_volume: float | None = None, ind
     if isinstance(item, SurfaceMesh):
         name = f"mesh{index}"
         if tets:
-            return StudyInput(name, "tet", tetrahedralize(item, name, max_volume), source="SurfaceMesh object -> TetGen")
+            return StudyInput(name, "tet", tetrahedralize(item, name, max_volume, volume_factor), source="SurfaceMesh object -> TetGen")
         return StudyInput(name, "planar" if item.is_planar else "surface", item, source="SurfaceMesh object")
     if not isinstance(item, (str, Path)):
         raise MeshInputError(f"study input {index}: expected a file path or a mesh, got {type(item).__name__}")
@@ -166,7 +172,7 @@ def load_input(item, *, tets: bool = False, max_volume: float | None = None, ind
 
     surface = load_surface(path)
     if tets:
-        mesh = tetrahedralize(surface, str(path), max_volume)
+        mesh = tetrahedralize(surface, str(path), max_volume, volume_factor)
         return StudyInput(name, "tet", mesh, source=f"{path} -> TetGen (thesis mode)")
     return StudyInput(name, "planar" if surface.is_planar else "surface", surface, source=str(path))
 

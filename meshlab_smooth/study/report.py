@@ -123,7 +123,7 @@ def build_tables(data: dict) -> list[dict]:
             q_head = ["triangles", "min angle", "p5", "mean", "< 30 deg", "radius ratio p50", "radius ratio max",
                       "radius ratio > 2", f"radius ratio >= {BAD_TRIANGLE_RADIUS_RATIO:g}"]
         tables.append({
-            "id": f"{name}-quality", "input": name, "title": f"{name}: quality ({ang} angles in degrees)",
+            "id": f"{name}-quality", "input": name, "title": f"{name}: quality ({ang} angles in degrees; radius ratio {'R/3r' if tet else 'R/2r'})",
             "header": ["method", "flipping"] + q_head,
             "rows": [_original_row(i, q_cols)] + _run_rows(data, name, q_cols)})
         if tet:

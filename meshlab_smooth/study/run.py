@@ -109,6 +109,7 @@ def _check_smoothable(inp: StudyInput) -> None:
 
 def run_study(inputs=None, methods=None, out_dir="study_out", seed: int = 0, iterations: int | None = None,
               tolerance: float = runners.TOLERANCE, tets: bool = False, max_volume: float | None = None,
+              volume_factor: float = 1.0,
               figures: bool = True, progress: bool = True, command: str | None = None) -> StudyResult:
     """Run the comparison study and write its report.
 
@@ -132,7 +133,10 @@ def run_study(inputs=None, methods=None, out_dir="study_out", seed: int = 0, ite
     tets : bool, default False
         Study surface files as the TetGen (thesis mode) tet mesh of their inside; they must be closed.
     max_volume : float or None, default None
-        TetGen volume bound with ``tets`` (None: the regular tet of the mean surface edge).
+        TetGen volume bound with ``tets`` (None: ``volume_factor`` times the regular tet of the
+        mean surface edge).
+    volume_factor : float, default 1.0
+        See ``max_volume``.
     figures : bool, default True
         Write the PNG figures.
     progress : bool, default True
@@ -164,7 +168,7 @@ def run_study(inputs=None, methods=None, out_dir="study_out", seed: int = 0, ite
     items = list(inputs) if inputs is not None else []
     used_default = not items
     study_inputs = default_inputs() if used_default else [
-        load_input(item, tets=tets, max_volume=max_volume, index=i) for i, item in enumerate(items)]
+        load_input(item, tets=tets, max_volume=max_volume, volume_factor=volume_factor, index=i) for i, item in enumerate(items)]
     _unique_names(study_inputs)
     for inp in study_inputs:
         _check_smoothable(inp)
@@ -236,10 +240,11 @@ def run_study(inputs=None, methods=None, out_dir="study_out", seed: int = 0, ite
     settings = {
         "seed": int(seed), "iterations": budgets, "tolerance": float(tolerance),
         "methods": wanted, "default_inputs": used_default, "tets": bool(tets), "max_volume": max_volume,
+        "volume_factor": float(volume_factor),
         "triangle_smoother": "smooth_surface(schedule='sequential', polish=False, boundary='fixed')",
         "tet_smoother": "smooth_tet_mesh(boundary='frozen'), one sweep per call",
         "warm_up_seconds": warm_seconds,
-        "command": command or _command(items, wanted, out, seed, iterations, tets),
+        "command": command or _command(items, wanted, out, seed, iterations, tets, max_volume, volume_factor),
     }
     data = {"format": "meshlab_smooth study results 1", "settings": settings, "inputs": input_records,
             "runs": runs}
@@ -274,7 +279,7 @@ def _label(runs: list[dict]) -> None:
             r["labels"] = {"speed": s, "quality": q, "grading": g}
 
 
-def _command(items, methods, out, seed, iterations, tets) -> str:
+def _command(items, methods, out, seed, iterations, tets, max_volume, volume_factor) -> str:
     parts = ["meshlab-smooth", "study"] + [str(i) for i in items if isinstance(i, (str, Path))]
     if methods:
         parts += ["--methods", ",".join(methods)]
@@ -283,6 +288,10 @@ def _command(items, methods, out, seed, iterations, tets) -> str:
         parts += ["--iterations", str(iterations)]
     if tets:
         parts.append("--tets")
+    if max_volume is not None:
+        parts += ["--max-volume", f"{max_volume:g}"]
+    if volume_factor != 1.0:
+        parts += ["--volume-factor", f"{volume_factor:g}"]
     return " ".join(parts)
 
 
