@@ -12,7 +12,8 @@ insertion point, which makes it independent of the triangulation.
 Near neighbours are found by sorting the points along a fixed oblique direction
 and scanning the window of points whose projections differ by at most the
 tolerance (plus the rounding error of the projection), which costs
-O(n log n) for all but adversarial inputs.
+O(n log n) for all but adversarial inputs; the close pairs are then resolved
+greedily in input order.
 """
 
 from __future__ import annotations
@@ -22,31 +23,59 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _scan(points, proj, order, pos, tol, slack, keep, dup_of):
+def _close_pairs(points, sproj, order, tol, slack):
+    """Pairs (i, k), i < k, closer than tol (or coincident), found by scanning the
+    points sorted by projection; returns (pairs, squared distances)."""
     n = points.shape[0]
     dim = points.shape[1]
     tol2 = tol * tol
     win = tol + slack
-    for k in range(n):
+    cap = 16
+    pairs = np.empty((cap, 2), dtype=np.int64)
+    d2s = np.empty(cap)
+    m = 0
+    for a in range(n):
+        b = a + 1
+        while b < n and sproj[b] - sproj[a] <= win:
+            i = order[a]
+            k = order[b]
+            d2 = 0.0
+            for c in range(dim):
+                t = points[i, c] - points[k, c]
+                d2 += t * t
+            if d2 < tol2 or d2 == 0.0:
+                if m == cap:
+                    cap *= 2
+                    p2 = np.empty((cap, 2), dtype=np.int64)
+                    p2[:m] = pairs[:m]
+                    pairs = p2
+                    e2 = np.empty(cap)
+                    e2[:m] = d2s[:m]
+                    d2s = e2
+                pairs[m, 0] = min(i, k)
+                pairs[m, 1] = max(i, k)
+                d2s[m] = d2
+                m += 1
+            b += 1
+    return pairs[:m], d2s[:m]
+
+
+@numba.njit(cache=True)
+def _greedy(pairs, d2s, keep, dup_of):
+    """Skip, in increasing index order, every point with a kept earlier point in
+    its close pairs (the nearest such one is recorded)."""
+    m = pairs.shape[0]
+    j = 0
+    while j < m:
+        k = pairs[j, 1]
         best = -1
         bestd = np.inf
-        pk = pos[k]
-        # look both ways along the sorted projections
-        for direction in (-1, 1):
-            j = pk + direction
-            while 0 <= j < n:
-                i = order[j]
-                if abs(proj[i] - proj[k]) > win:
-                    break
-                if i < k and keep[i]:
-                    d2 = 0.0
-                    for c in range(dim):
-                        t = points[i, c] - points[k, c]
-                        d2 += t * t
-                    if (d2 < tol2 or d2 == 0.0) and d2 < bestd:
-                        bestd = d2
-                        best = i
-                j += direction
+        while j < m and pairs[j, 1] == k:
+            i = pairs[j, 0]
+            if keep[i] and d2s[j] < bestd:
+                bestd = d2s[j]
+                best = i
+            j += 1
         if best >= 0:
             keep[k] = False
             dup_of[k] = best
@@ -76,13 +105,14 @@ def find_duplicates(points, tolerance=1e-8):
     u = np.array([0.7548776662466927, 0.5698402909980532, 0.3242718253053543][:dim])
     u = u / np.linalg.norm(u)
     proj = pts @ u
-    order = np.argsort(proj, kind="stable")
-    pos = np.empty(n, dtype=np.int64)
-    pos[order] = np.arange(n)
+    order = np.argsort(proj)
     scale = float(np.abs(pts).max()) if n else 0.0
     slack = 8.0 * dim * np.finfo(float).eps * scale
     keep = np.ones(n, dtype=np.bool_)
     dup_of = np.full(n, -1, dtype=np.int64)
     if n:
-        _scan(pts, proj, order, pos, tol, slack, keep, dup_of)
+        pairs, d2s = _close_pairs(pts, proj[order], order, tol, slack)
+        if len(pairs):
+            srt = np.lexsort((pairs[:, 0], pairs[:, 1]))
+            _greedy(pairs[srt], d2s[srt], keep, dup_of)
     return keep, dup_of

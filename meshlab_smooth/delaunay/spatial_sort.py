@@ -1,7 +1,8 @@
 """Insertion orders for incremental Delaunay construction.
 
-``hilbert_order`` sorts points along a Hilbert curve on a 2**16 (2D) or 2**21
-(3D) grid over their bounding box, so consecutive points are close and the
+``hilbert_order`` sorts points along a Hilbert curve on a grid over their
+bounding box (resolution chosen from the number of points, see
+:func:`hilbert_keys`), so consecutive points are close and the
 walking point location starting from the previous insertion takes few steps
 (J. Skilling, "Programming the Hilbert curve", AIP Conf. Proc. 707, 2004, for
 the index computation).
@@ -62,11 +63,18 @@ def _hilbert_keys(q, bits):
     return keys
 
 
-def hilbert_keys(points):
-    """Hilbert-curve keys (int64) of points (n, 2) or (n, 3) over their bounding box."""
+def hilbert_keys(points, bits=None):
+    """Hilbert-curve keys (int64) of points (n, 2) or (n, 3) over their bounding box.
+
+    ``bits`` per coordinate defaults to about log2(n)/dim + 3 (at most 16 in 2D,
+    21 in 3D): fine enough that cells hold a few points on average, coarse
+    enough to keep the key computation cheap.
+    """
     pts = np.asarray(points, dtype=np.float64)
     dim = pts.shape[1]
-    bits = 16 if dim == 2 else 21
+    if bits is None:
+        need = int(np.ceil(np.log2(max(len(pts), 2)) / dim)) + 3
+        bits = min(need, 16 if dim == 2 else 21)
     lo = pts.min(axis=0)
     span = float((pts.max(axis=0) - lo).max()) if len(pts) else 0.0
     if span == 0.0:
