@@ -180,21 +180,26 @@ def _grading_2d(R: _Runs) -> dict:
     return {"claim": claim, "source": source, "holds": all(holds), "evidence": "; ".join(parts) + "."}
 
 
-def _slivers(R: _Runs, mode: str, claim: str, source: str, test, methods=None, key="slivers") -> dict:
+def _slivers(R: _Runs, mode: str, claim: str, source: str, test, methods=None, key="slivers",
+             lowering: bool = False) -> dict:
     """Sliver test per run; holds when a majority of methods pass on every tet input
-    (every one of ``methods`` when given). ``key``: "slivers" or "slivers_interior"."""
+    (every one of ``methods`` when given). ``key``: "slivers" or "slivers_interior".
+    ``lowering``: a claim that counts go down, not testable on inputs without slivers."""
     parts, outcomes = [], []
     for name in R.names("tet"):
         orig = R.inputs[name]["original"][key]
         rs = [r for r in R.mode_runs(name, mode) if methods is None or r["method"] in methods]
         if not rs:
             continue
+        if lowering and orig == 0:
+            parts.append(f"{name}: no slivers to lower (not counted)")
+            continue
         ok = [test(r["quality"][key], orig, R, name, r["method"]) for r in rs]
         outcomes.append(ok)
         parts.append(f"{name}: original {orig}; " + ", ".join(f"{r['method']} {r['quality'][key]}" for r in rs)
                      + f" ({sum(ok)}/{len(ok)} methods)")
     if not outcomes:
-        return _none(claim, source, f"no tet input with runs {mode}")
+        return _none(claim, source, f"no tet input with slivers and runs {mode}")
     rule = (all(all(o) for o in outcomes) if methods is not None
             else all(sum(o) * 2 > len(o) for o in outcomes))
     return {"claim": claim, "source": source, "holds": rule,
@@ -282,16 +287,17 @@ def check_findings(data: dict) -> list[dict]:
         _label_agreement(R, "planar"),
         _flipping_improves(R, "surface"),
         _slivers(R, "none", "Smoothing without flipping lowers the sliver count", "thesis Table 4.3",
-                 lambda s, o, *_: s < o),
+                 lambda s, o, *_: s < o, lowering=True),
         _slivers(R, "none", "Smoothing without flipping lowers the count of slivers it can reach "
                  "(those with an interior vertex)", "thesis Table 4.3, restricted to movable slivers",
-                 lambda s, o, *_: s < o, key="slivers_interior"),
+                 lambda s, o, *_: s < o, key="slivers_interior", lowering=True),
         _slivers(R, "naive", "Naive immediate flipping in 3D multiplies slivers", "thesis Table 4.4, sec. 5.2",
                  lambda s, o, *_: s > o),
         _slivers(R, "guarded", "Guarded flipping lowers the sliver count (below the input and below naive flipping)",
                  "issue 7; thesis sec. 5.2 asks for this check",
                  lambda s, o, R_, name, m: s < o and (R_.get(name, m, "naive") is None
-                                                       or s < R_.get(name, m, "naive")["quality"]["slivers"])),
+                                                       or s < R_.get(name, m, "naive")["quality"]["slivers"]),
+                 lowering=True),
         _slivers(R, "naive", "ODT and aspect ratio with naive flipping raise the sliver count",
                  "thesis sec. 4.2, Table 4.4",
                  lambda s, o, *_: s > o, methods=("odt", "aspect_ratio")),
