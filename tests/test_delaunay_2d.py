@@ -336,3 +336,98 @@ def test_flip22_on_a_quad():
     assert not is_flippable_2d(pts, tri, nbr, 0, int(np.nonzero(nbr[0] == -1)[0][0]))
     flip22_2d(tri, nbr, 0, shared)  # flipping back restores the first pair
     assert simplex_set(tri) == {(0, 1, 2), (0, 2, 3)}
+
+
+# ---------------------------------------------------------------------------
+# the MeshSet filter
+# ---------------------------------------------------------------------------
+
+
+def _meshset_with(vertices, faces):
+    import pymeshlab
+
+    from meshlab_smooth.filters import MeshSet
+
+    ms = MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=np.asarray(vertices, float), face_matrix=np.asarray(faces, np.int32)))
+    return ms
+
+
+def _fan(n):
+    """A valid but far from Delaunay triangulation: a fan from vertex 0 of a convex
+    polygon (random points of an ellipse: no four cocircular)."""
+    ang = np.sort(np.random.default_rng(n).uniform(0, 2 * np.pi, n))
+    v = np.c_[np.cos(ang), 0.6 * np.sin(ang), np.zeros(n)]
+    f = np.array([[0, k, k + 1] for k in range(1, n - 1)])
+    return v, f
+
+
+def test_filter_planar_retriangulation_xy():
+    rng = np.random.default_rng(0)
+    v = np.c_[rng.random((150, 2)), np.full(150, 2.5)]
+    f = Delaunay(v[:, :2]).simplices[:, [0, 2, 1]]  # clockwise: normals along -z
+    ms = _meshset_with(v, f)
+    out = ms.generate_delaunay_triangulation_2d()
+    faces = np.asarray(ms.current_mesh().face_matrix())
+    assert simplex_set(faces) == simplex_set(f)
+    assert out["normal"] == [0.0, 0.0, -1.0] and out["n_triangles"] == len(f)
+    # orientation of the input kept: all clockwise in xy
+    assert np.all(orient2d(v[faces[:, 0], :2], v[faces[:, 1], :2], v[faces[:, 2], :2]) == -1)
+    assert np.array_equal(np.asarray(ms.current_mesh().vertex_matrix()), v)
+
+
+def test_filter_planar_retriangulation_tilted_and_fan():
+    v, f = _fan(24)
+    rot = np.linalg.qr(np.random.default_rng(1).standard_normal((3, 3)))[0]
+    w = v @ rot.T + [3.0, -1.0, 2.0]
+    ms = _meshset_with(w, f)
+    out = ms.generate_delaunay_triangulation_2d(method="lawson")
+    faces = np.asarray(ms.current_mesh().face_matrix())
+    assert simplex_set(faces) == simplex_set(delaunay_2d(v[:, :2]).triangles)
+    assert simplex_set(faces) != simplex_set(f)
+    assert out["max_plane_distance"] < 1e-12
+    # normals agree with the input fan's
+    n_old = np.cross(w[f[:, 1]] - w[f[:, 0]], w[f[:, 2]] - w[f[:, 0]]).sum(0)
+    n_new = np.cross(w[faces[:, 1]] - w[faces[:, 0]], w[faces[:, 2]] - w[faces[:, 0]])
+    assert np.all(n_new @ n_old > 0)
+
+
+def test_filter_planar_constrained_boundary_and_errors():
+    from meshlab_smooth.errors import FilterError
+
+    rng = np.random.default_rng(2)
+    poly = _star_polygon(30, rng)
+    inner = rng.uniform(-0.3, 0.3, (100, 2))
+    v2 = np.vstack([poly, inner])
+    # faces: a CDT of the polygon so its boundary is the polygon
+    segs = np.stack([np.arange(30), (np.arange(30) + 1) % 30], 1)
+    t = delaunay_2d(v2, segments=segs).triangles
+    # keep only triangles inside the polygon (centroid test on the star polygon)
+    cen = v2[t].mean(1)
+    ang = np.arctan2(poly[:, 1], poly[:, 0])
+    inside = []
+    for c in cen:
+        a = np.arctan2(c[1], c[0])
+        k = np.searchsorted(np.sort(ang), a) % 30
+        j = (k - 1) % 30
+        o = orient2d(poly[np.argsort(ang)][j], poly[np.argsort(ang)][k], c)
+        inside.append(o > 0)
+    f = t[np.array(inside)]
+    ms = _meshset_with(np.c_[v2, np.zeros(len(v2))], f)
+    out = ms.generate_delaunay_triangulation_2d(plane="xy", constrain_boundary=True)
+    faces = np.asarray(ms.current_mesh().face_matrix())
+    und = set(map(tuple, np.sort(edges_of(faces), axis=1).tolist()))
+    assert all(tuple(sorted(s)) in und for s in segs.tolist())
+    assert out["n_constrained_edges"] >= 30
+    # not planar
+    w = np.c_[v2, np.zeros(len(v2))]
+    w[5, 2] = 0.05
+    ms = _meshset_with(w, f)
+    with pytest.raises(FilterError, match="not planar"):
+        ms.generate_delaunay_triangulation_2d()
+    with pytest.raises(FilterError, match="not planar in the xy plane"):
+        ms.generate_delaunay_triangulation_2d(plane="xy")
+    # collinear vertices
+    ms = _meshset_with(np.c_[np.arange(5.0), np.zeros(5), np.zeros(5)], np.zeros((0, 3)))
+    with pytest.raises(FilterError, match="collinear"):
+        ms.generate_delaunay_triangulation_2d()

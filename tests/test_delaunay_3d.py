@@ -361,3 +361,37 @@ def test_classify_and_flip_restores_delaunay_after_moving_points():
     assert tet_volumes(q, tets[live].astype(np.int64)).sum() == pytest.approx(vol_before, rel=1e-12)
     kinds = [classify_face(q, tets, nbr, t, i)[0] for t in live for i in range(4)]
     assert all(k in (FLIP_NONE, FLIP_STUCK) for k in kinds)
+
+
+# ---------------------------------------------------------------------------
+# the MeshSet filter
+# ---------------------------------------------------------------------------
+
+
+def test_filter_tetrahedralization_attaches_tet_mesh():
+    import pymeshlab
+
+    from meshlab_smooth.errors import FilterError
+    from meshlab_smooth.filters import MeshSet
+
+    rng = np.random.default_rng(7)
+    v = np.vstack([rng.random((250, 3)), _grid(3, 3, 3) * 0.5])
+    ms = MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=v), "cloud")
+    source = ms.current_mesh_id()
+    out = ms.generate_delaunay_tetrahedralization(method="flips")
+    tet = ms.current_tet_mesh()
+    assert ms.current_mesh_id() != source and ms.tet_meshes[source] is tet
+    ref = delaunay_3d(v)
+    assert out["n_tets"] == len(ref.tets) == tet.n_tets
+    got = {tuple(sorted(map(tuple, tet.points[t].tolist()))) for t in tet.tets}
+    want = {tuple(sorted(map(tuple, v[t].tolist()))) for t in ref.tets}
+    assert got == want
+    # the new current layer is the hull, triangulated with every boundary point: F = 2V - 4
+    hull = ms.current_mesh()
+    assert hull.face_number() == out["n_boundary_faces"] == 2 * hull.vertex_number() - 4
+    assert hull.vertex_number() > len(ConvexHull(v).vertices)  # grid points on the cube faces
+    ms2 = MeshSet()
+    ms2.add_mesh(pymeshlab.Mesh(vertex_matrix=np.c_[rng.random((30, 2)), np.ones(30)]))
+    with pytest.raises(FilterError, match="coplanar"):
+        ms2.generate_delaunay_tetrahedralization()
