@@ -76,7 +76,7 @@ def resolve(data, ref):
     return data
 
 
-def cell_matches(cell: str, value, decimals, scale) -> bool:
+def cell_matches(cell: str, value, decimals, scale, sig=None) -> bool:
     """Does a report cell show ``value`` (from results.json) at the shown precision?"""
     if isinstance(value, bool):
         return cell == ("yes" if value else "no")
@@ -85,6 +85,8 @@ def cell_matches(cell: str, value, decimals, scale) -> bool:
     if isinstance(value, int):
         return cell == str(value)
     shown = float(cell)
+    if sig is not None:
+        return math.isclose(shown, value * scale, rel_tol=0.5 * 10.0 ** (1 - sig), abs_tol=1e-300)
     tol = 0.5 * 10.0 ** -(3 if decimals is None else decimals) + 1e-12
     return abs(shown - value * scale) <= tol
 
@@ -125,7 +127,8 @@ def test_every_table_cell_is_the_runs_number(study):
                     assert cell == c["text"]
                     continue
                 value = resolve(data, c["ref"])
-                assert cell_matches(cell, value, c["decimals"], c["scale"]), (spec["title"], c["ref"], cell, value)
+                assert cell_matches(cell, value, c["decimals"], c["scale"], c.get("sig")), \
+                    (spec["title"], c["ref"], cell, value)
                 checked += 1
     assert checked > 200
 

@@ -38,9 +38,9 @@ def resolve(data: dict, ref):
     return v
 
 
-def format_value(value, decimals: int | None = None, scale: float = 1.0) -> str:
-    """How a table cell shows a value: ints as is, floats with ``decimals`` (after ``scale``),
-    booleans yes / no, inf / nan spelled out, strings as they are."""
+def format_value(value, decimals: int | None = None, scale: float = 1.0, sig: int | None = None) -> str:
+    """How a table cell shows a value: ints as is, floats with ``decimals`` (after ``scale``) or
+    ``sig`` significant digits, booleans yes / no, inf / nan spelled out, strings as they are."""
     if value is None:
         return "n/a"
     if isinstance(value, bool):
@@ -52,11 +52,19 @@ def format_value(value, decimals: int | None = None, scale: float = 1.0) -> str:
             return "nan"
         if math.isinf(value):
             return "inf" if value > 0 else "-inf"
+        if sig is not None:
+            return f"{value * scale:.{sig}g}"
         return f"{value * scale:.{3 if decimals is None else decimals}f}"
     return str(value)
 
 
+#: significant digits of values that span orders of magnitude (tiny angles of slivers)
+SIG = "sig3"
+
+
 def _ref(*path, d=None, scale=1.0) -> dict:
+    if d == SIG:
+        return {"ref": list(path), "decimals": None, "scale": scale, "sig": 3}
     return {"ref": list(path), "decimals": d, "scale": scale}
 
 
@@ -107,7 +115,7 @@ def build_tables(data: dict) -> list[dict]:
             "header": ["method", "flipping", "seconds", "sweeps", "converged", "moves", "flips"],
             "rows": _run_rows(data, name, sp_cols)})
         if tet:
-            q_cols = [(("quality", "elements"), None), (("quality", "angle_min"), 3), (("quality", "angle_p5"), 2),
+            q_cols = [(("quality", "elements"), None), (("quality", "angle_min"), SIG), (("quality", "angle_p5"), 2),
                       (("quality", "angle_mean"), 2), (("quality", "angle_lt_10"), None),
                       (("quality", "radius_ratio_p50"), 3), (("quality", "slivers"), None),
                       (("quality", "slivers_interior"), None),
@@ -127,7 +135,7 @@ def build_tables(data: dict) -> list[dict]:
             "header": ["method", "flipping"] + q_head,
             "rows": [_original_row(i, q_cols)] + _run_rows(data, name, q_cols)})
         if tet:
-            s_cols = [(("quality", "min_solid_angle_normalized"), 4),
+            s_cols = [(("quality", "min_solid_angle_normalized"), SIG),
                       (("quality", "share_below_solid_angle_bound"), 2, 100.0)]
             tables.append({
                 "id": f"{name}-solid-angle", "input": name,
@@ -173,7 +181,7 @@ def render_table(data: dict, table: dict) -> str:
             if "text" in c:
                 cells.append(c["text"])
             else:
-                cells.append(format_value(resolve(data, c["ref"]), c["decimals"], c["scale"]))
+                cells.append(format_value(resolve(data, c["ref"]), c["decimals"], c["scale"], c.get("sig")))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
