@@ -133,18 +133,6 @@ def locate(pts, tri, nbr, start, p, state, ntri):
     return -1
 
 
-class Mesh2D:
-    """Plain holder of the arrays of a 2D triangulation under construction
-    (used from Python; the kernels take the arrays)."""
-
-    def __init__(self, cap):
-        self.tri = np.full((cap, 3), DEAD, dtype=np.int32)
-        self.nbr = np.full((cap, 3), -1, dtype=np.int32)
-        self.free = np.empty(cap, dtype=np.int32)
-        # counters: [0] rows used (high water), [1] free-stack size
-        self.cnt = np.zeros(2, dtype=np.int64)
-
-
 @numba.njit(cache=True)
 def new_row(tri, free, cnt):
     """Index of an unused row (free stack first)."""

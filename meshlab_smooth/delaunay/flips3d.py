@@ -91,20 +91,14 @@ def flip23(tets, nbr, t, i, new):
     b = tets[u, slot_not_in(tets, u, A0, A1, A2)]
     rows = (np.int64(t), np.int64(u), np.int64(new))
     fs = (fs0, fs1, fs2)
-    Av = (np.int64(A0), np.int64(A1), np.int64(A2))
-    nt = np.empty(3, dtype=np.int64)
-    nu = np.empty(3, dtype=np.int64)
-    bt = np.empty(3, dtype=np.int64)
-    bu = np.empty(3, dtype=np.int64)
-    for k in range(3):
-        m = Av[(k + 1) % 3]
-        l = Av[(k + 2) % 3]
-        x = nbr[t, fs[k]]  # face {a} + F \ A_k
-        y = nbr[u, slot_of(tets, u, Av[k])]  # face {b} + F \ A_k
-        nt[k] = x
-        nu[k] = y
-        bt[k] = slot_not_in(tets, x, a, m, l) if x >= 0 else -1
-        bu[k] = slot_not_in(tets, y, b, m, l) if y >= 0 else -1
+    # outer neighbours and the slots in them that point back (read before writing)
+    nt0, bt0, nu0, bu0 = _outer23(tets, nbr, t, u, a, b, fs0, A0, A1, A2)
+    nt1, bt1, nu1, bu1 = _outer23(tets, nbr, t, u, a, b, fs1, A1, A2, A0)
+    nt2, bt2, nu2, bu2 = _outer23(tets, nbr, t, u, a, b, fs2, A2, A0, A1)
+    nt = (nt0, nt1, nt2)
+    nu = (nu0, nu1, nu2)
+    bt = (bt0, bt1, bt2)
+    bu = (bu0, bu1, bu2)
     v0 = tets[t, 0]
     v1 = tets[t, 1]
     v2 = tets[t, 2]
@@ -127,6 +121,17 @@ def flip23(tets, nbr, t, i, new):
             nbr[nt[k], bt[k]] = rows[k]
         if nu[k] >= 0:
             nbr[nu[k], bu[k]] = rows[k]
+
+
+@numba.njit(cache=True)
+def _outer23(tets, nbr, t, u, a, b, fsk, ak, am, al):
+    """For the new tetrahedron replacing face vertex ak: the outer neighbours
+    across {a, am, al} (from t) and {b, am, al} (from u), with back slots."""
+    x = np.int64(nbr[t, fsk])
+    y = np.int64(nbr[u, slot_of(tets, u, ak)])
+    bx = np.int64(slot_not_in(tets, x, a, am, al)) if x >= 0 else np.int64(-1)
+    by = np.int64(slot_not_in(tets, y, b, am, al)) if y >= 0 else np.int64(-1)
+    return x, bx, y, by
 
 
 @numba.njit(cache=True)
