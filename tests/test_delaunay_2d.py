@@ -431,3 +431,16 @@ def test_filter_planar_constrained_boundary_and_errors():
     ms = _meshset_with(np.c_[np.arange(5.0), np.zeros(5), np.zeros(5)], np.zeros((0, 3)))
     with pytest.raises(FilterError, match="collinear"):
         ms.generate_delaunay_triangulation_2d()
+
+
+@pytest.mark.parametrize("exp2", [-1000, -400, 400, 1020])
+def test_power_of_two_scaling_gives_same_triangulation(exp2):
+    """Scaling by 2**k is exact, so every predicate, the lexicographic ranks and
+    hence the triangulation are unchanged, even near the float range limits."""
+    rng = np.random.default_rng(4)
+    p = np.round(rng.uniform(-1, 1, (400, 2)) * 2**20) / 2**20
+    p = np.vstack([p, _grid(6, 6) / 8])  # some cocircular points too
+    ref = delaunay_2d(p)
+    got = delaunay_2d(p * 2.0**exp2)
+    assert simplex_set(got.triangles) == simplex_set(ref.triangles)
+    assert np.array_equal(got.skipped, ref.skipped)

@@ -395,3 +395,14 @@ def test_filter_tetrahedralization_attaches_tet_mesh():
     ms2.add_mesh(pymeshlab.Mesh(vertex_matrix=np.c_[rng.random((30, 2)), np.ones(30)]))
     with pytest.raises(FilterError, match="coplanar"):
         ms2.generate_delaunay_tetrahedralization()
+
+
+@pytest.mark.parametrize("exp2", [-1000, 1020])
+def test_power_of_two_scaling_gives_same_tetrahedralization(exp2):
+    rng = np.random.default_rng(5)
+    p = np.round(rng.uniform(-1, 1, (300, 3)) * 2**20) / 2**20
+    p = np.vstack([p, _grid(3, 3, 3) / 4])
+    ref = delaunay_3d(p)
+    for method in METHODS:
+        got = delaunay_3d(p * 2.0**exp2, method=method)
+        assert simplex_set(got.tets) == simplex_set(ref.tets)

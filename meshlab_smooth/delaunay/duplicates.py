@@ -23,9 +23,10 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _close_pairs(points, sproj, order, tol, slack):
-    """Pairs (i, k), i < k, closer than tol (or coincident), found by scanning the
-    points sorted by projection; returns (pairs, squared distances)."""
+def _close_pairs(raw, points, sproj, order, tol, slack):
+    """Pairs (i, k), i < k, closer than tol in the scaled ``points`` or with equal
+    ``raw`` coordinates, found by scanning the points sorted by projection;
+    returns (pairs, squared scaled distances)."""
     n = points.shape[0]
     dim = points.shape[1]
     tol2 = tol * tol
@@ -40,10 +41,12 @@ def _close_pairs(points, sproj, order, tol, slack):
             i = order[a]
             k = order[b]
             d2 = 0.0
+            same = True
             for c in range(dim):
                 t = points[i, c] - points[k, c]
                 d2 += t * t
-            if d2 < tol2 or d2 == 0.0:
+                same = same and raw[i, c] == raw[k, c]
+            if (d2 < tol2 and tol2 > 0.0) or same:
                 if m == cap:
                     cap *= 2
                     p2 = np.empty((cap, 2), dtype=np.int64)
@@ -97,22 +100,27 @@ def find_duplicates(points, tolerance=1e-8):
         For skipped points the index of the nearest earlier kept point within
         the tolerance; -1 for kept points.
     """
-    pts = np.ascontiguousarray(points, dtype=np.float64)
-    n, dim = pts.shape
-    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) if n else 0.0
+    raw = np.ascontiguousarray(points, dtype=np.float64)
+    n, dim = raw.shape
+    keep = np.ones(n, dtype=np.bool_)
+    dup_of = np.full(n, -1, dtype=np.int64)
+    if n == 0:
+        return keep, dup_of
+    # Work in coordinates scaled by a power of two to |x| < 1, so that squared
+    # distances cannot overflow for huge input; exact coincidence is still
+    # checked on the raw coordinates.
+    big = float(np.abs(raw).max())
+    pts = np.ldexp(raw, -int(np.frexp(big)[1])) if big > 0 else raw
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
     tol = float(tolerance) * diag
     # A fixed oblique direction avoids the many ties an axis would give on grids.
     u = np.array([0.7548776662466927, 0.5698402909980532, 0.3242718253053543][:dim])
     u = u / np.linalg.norm(u)
     proj = pts @ u
     order = np.argsort(proj)
-    scale = float(np.abs(pts).max()) if n else 0.0
-    slack = 8.0 * dim * np.finfo(float).eps * scale
-    keep = np.ones(n, dtype=np.bool_)
-    dup_of = np.full(n, -1, dtype=np.int64)
-    if n:
-        pairs, d2s = _close_pairs(pts, proj[order], order, tol, slack)
-        if len(pairs):
-            srt = np.lexsort((pairs[:, 0], pairs[:, 1]))
-            _greedy(pairs[srt], d2s[srt], keep, dup_of)
+    slack = 8.0 * dim * np.finfo(float).eps
+    pairs, d2s = _close_pairs(raw, pts, proj[order], order, tol, slack)
+    if len(pairs):
+        srt = np.lexsort((pairs[:, 0], pairs[:, 1]))
+        _greedy(pairs[srt], d2s[srt], keep, dup_of)
     return keep, dup_of

@@ -75,6 +75,10 @@ def hilbert_keys(points, bits=None):
     if bits is None:
         need = int(np.ceil(np.log2(max(len(pts), 2)) / dim)) + 3
         bits = min(need, 16 if dim == 2 else 21)
+    if len(pts):
+        big = float(np.abs(pts).max())
+        if big > 0:  # power-of-two scaling: no overflow in the differences below
+            pts = np.ldexp(pts, -int(np.frexp(big)[1]))
     lo = pts.min(axis=0)
     span = float((pts.max(axis=0) - lo).max()) if len(pts) else 0.0
     if span == 0.0:
