@@ -1,0 +1,90 @@
+"""Small numba geometry helpers on 3-vectors held in rows of float64 arrays.
+
+Shared by the flip kernels and the sequential smoothing kernels; each is a
+plain scalar computation (no allocation), so numba inlines them cheaply.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, inline="always")
+def sub(P, a, b):  # pragma: no cover - compiled
+    """``P[a] - P[b]`` as a tuple."""
+    return P[a, 0] - P[b, 0], P[a, 1] - P[b, 1], P[a, 2] - P[b, 2]
+
+
+@numba.njit(cache=True, inline="always")
+def cross(u, w):  # pragma: no cover - compiled
+    return u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]
+
+
+@numba.njit(cache=True, inline="always")
+def dot(u, w):  # pragma: no cover - compiled
+    return u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+
+
+@numba.njit(cache=True, inline="always")
+def norm(u):  # pragma: no cover - compiled
+    return math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+
+
+@numba.njit(cache=True)
+def unit(u):  # pragma: no cover - compiled
+    """``u / |u|`` and ``|u|`` (zero vector for zero length)."""
+    n = norm(u)
+    if n == 0.0:
+        return (0.0, 0.0, 0.0), 0.0
+    return (u[0] / n, u[1] / n, u[2] / n), n
+
+
+@numba.njit(cache=True)
+def angle_between(u, w):  # pragma: no cover - compiled
+    """Unsigned angle (radians) between vectors ``u`` and ``w`` (atan2: accurate near 0 and pi)."""
+    return math.atan2(norm(cross(u, w)), dot(u, w))
+
+
+@numba.njit(cache=True)
+def corner_angle(P, v, a, b):  # pragma: no cover - compiled
+    """Angle at ``P[v]`` of triangle ``(v, a, b)``."""
+    return angle_between(sub(P, a, v), sub(P, b, v))
+
+
+@numba.njit(cache=True)
+def tri_cross(P, a, b, c):  # pragma: no cover - compiled
+    """``(P[b] - P[a]) x (P[c] - P[a])`` (twice the area times the unit normal)."""
+    return cross(sub(P, b, a), sub(P, c, a))
+
+
+@numba.njit(cache=True)
+def tri_min_angle(P, a, b, c):  # pragma: no cover - compiled
+    """Smallest interior angle (radians) of triangle ``(a, b, c)``; 0 for a degenerate one."""
+    x = corner_angle(P, a, b, c)
+    y = corner_angle(P, b, c, a)
+    z = math.pi - x - y
+    m = min(x, y, z)
+    return m if m > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
+def tri_max_edge_sq(P, a, b, c):  # pragma: no cover - compiled
+    u = sub(P, b, a)
+    w = sub(P, c, b)
+    s = sub(P, a, c)
+    return max(dot(u, u), dot(w, w), dot(s, s))
+
+
+@numba.njit(cache=True)
+def rows_cross(P, F):  # pragma: no cover - compiled
+    """(m, 3) unnormalised normals of faces ``F`` in positions ``P``."""
+    out = np.empty((F.shape[0], 3))
+    for f in range(F.shape[0]):
+        c = tri_cross(P, F[f, 0], F[f, 1], F[f, 2])
+        out[f, 0] = c[0]
+        out[f, 1] = c[1]
+        out[f, 2] = c[2]
+    return out

@@ -1,0 +1,567 @@
+"""Delaunay edge flips on triangle surfaces (Lawson's algorithm with a queue).
+
+An interior edge ``a-b`` shared by triangles ``(a, b, c)`` and ``(b, a, d)``
+is replaced by ``c-d`` (triangles ``(c, a, d)`` and ``(d, b, c)``) when it is
+not Delaunay and the flip is safe:
+
+* **planar meshes**: ``d`` lies strictly inside the circumcircle of ``(a, b, c)``
+  by the exact predicate :func:`meshlab_smooth.predicates.kernels.incircle_nb`,
+  and both new triangles are strictly counter-clockwise by the exact
+  :func:`~meshlab_smooth.predicates.kernels.orient2d_nb` (the quad is convex).
+  Lawson's algorithm then terminates in the Delaunay triangulation of the
+  vertices (with the boundary edges kept);
+* **curved surfaces**: the four points are nearly coplanar, the angles
+  opposite the edge sum to more than ``pi + angle_tol`` (the Delaunay criterion
+  alpha + beta <= pi of the planar case, measured in 3D), the flip strictly
+  lowers that sum, neither new triangle is degenerate or folded onto the other,
+  and the new normals stay within ``max_normal_angle`` of the reference normal
+  of the old pair (so no face folds against the input).
+
+  *Nearly coplanar* is measured by the gap between the old and the new diagonal
+  (the distance between the lines ``ab`` and ``cd``, i.e. the height of the
+  tetrahedron ``abcd`` over them), which must be at most
+  ``tan(dihedral_angle / 2) / 2`` times ``|cd|``: for a symmetric quad this is
+  exactly "the two triangles' normals differ by at most ``dihedral_angle``",
+  but unlike the normals of a needle triangle (noise, typical of marching
+  cubes) the gap is well defined for any shape. It is also the largest change
+  of the surface the flip makes. With a distance guard (the input surface and
+  a limit, as the smoother passes it), the two new triangles must also stay
+  within the limit of the input surface at every sample point
+  (:func:`meshlab_smooth.smoothing.projection.face_far_nb`).
+
+In both cases the edge must not be a boundary or locked (feature) edge, and
+``c-d`` must not already be an edge (which would make the mesh non-manifold).
+Flips keep the vertex set, the Euler characteristic and manifoldness.
+
+The thesis uses this as Algorithm 2 (makeDelaunay) after every vertex move
+(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D
+and 3D", ch. 2.1.2 and 3.1); Lawson's flip algorithm: C. L. Lawson,
+"Software for C1 surface interpolation", 1977.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.flips.adjacency import build_adjacency, has_edge_nb
+from meshlab_smooth.flips.nbgeom import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
+from meshlab_smooth.predicates.kernels import incircle_nb, orient2d_nb
+from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_surface_nb
+
+#: default largest angle (degrees) between the normals of the two triangles of a flipped edge
+DEFAULT_DIHEDRAL_ANGLE = 20.0
+#: default largest angle (degrees) between a new triangle's normal and the old pair's reference normal
+DEFAULT_MAX_NORMAL_ANGLE = 60.0
+#: tolerance (radians) on alpha + beta > pi for curved surfaces
+DEFAULT_ANGLE_TOL = 1e-9
+#: twice the area of a non-degenerate triangle exceeds this times its longest edge squared
+DEGENERATE_TOL = 1e-12
+
+
+@numba.njit(cache=True)
+def _twin_slot(F, g, a, b):  # pragma: no cover - compiled
+    """Slot ``j`` of half-edge ``b -> a`` in face ``g`` (-1 if absent)."""
+    for j in range(3):
+        if F[g, j] == b and F[g, (j + 1) % 3] == a:
+            return j
+    return -1
+
+
+@numba.njit(cache=True)
+def _unit_tri_normal(P, a, b, c):  # pragma: no cover - compiled
+    """Unit normal of ``(a, b, c)`` and whether it is non-degenerate."""
+    cr = tri_cross(P, a, b, c)
+    n = norm(cr)
+    if n <= DEGENERATE_TOL * tri_max_edge_sq(P, a, b, c) or n == 0.0:
+        return (0.0, 0.0, 0.0), False
+    return (cr[0] / n, cr[1] / n, cr[2] / n), True
+
+
+@numba.njit(cache=True)
+def _crossing_far(V, a, b, c, d, foot, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
+    """True if the point of segment ``cd`` closest to line ``ab`` is farther than ``limit`` from the input."""
+    ux = V[d, 0] - V[c, 0]
+    uy = V[d, 1] - V[c, 1]
+    uz = V[d, 2] - V[c, 2]
+    vx = V[b, 0] - V[a, 0]
+    vy = V[b, 1] - V[a, 1]
+    vz = V[b, 2] - V[a, 2]
+    wx = V[c, 0] - V[a, 0]
+    wy = V[c, 1] - V[a, 1]
+    wz = V[c, 2] - V[a, 2]
+    uu = ux * ux + uy * uy + uz * uz
+    uv = ux * vx + uy * vy + uz * vz
+    vv = vx * vx + vy * vy + vz * vz
+    uw = ux * wx + uy * wy + uz * wz
+    vw = vx * wx + vy * wy + vz * wz
+    den = uu * vv - uv * uv
+    if den <= 0.0:
+        return False
+    t = (uv * vw - vv * uw) / den
+    t = min(1.0, max(0.0, t))
+    px = V[c, 0] + t * ux
+    py = V[c, 1] + t * uy
+    pz = V[c, 2] + t * uz
+    _, _, _, d2, _, _ = walk_to_surface_nb(px, py, pz, foot, V0, F0, vptr, vidx, max_steps)
+    return d2 > limit * limit
+
+
+@numba.njit(cache=True)
+def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
+                 g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, buf):  # pragma: no cover - compiled
+    """Should half-edge ``(f, i)`` be flipped? Returns the twin slot in ``N[f, i]``, or -1."""
+    g = N[f, i]
+    if g < 0 or locked[f, i]:
+        return -1
+    a = F[f, i]
+    b = F[f, (i + 1) % 3]
+    c = F[f, (i + 2) % 3]
+    j = _twin_slot(F, g, a, b)
+    if j < 0:
+        return -1
+    d = F[g, (j + 2) % 3]
+    if c == d:
+        return -1
+    if not (allowed[a] or allowed[b]):
+        return -1
+    if planar:
+        if incircle_nb(P2[a, 0], P2[a, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1], P2[d, 0], P2[d, 1]) <= 0:
+            return -1
+        if orient2d_nb(P2[c, 0], P2[c, 1], P2[a, 0], P2[a, 1], P2[d, 0], P2[d, 1]) <= 0:
+            return -1
+        if orient2d_nb(P2[d, 0], P2[d, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1]) <= 0:
+            return -1
+    else:
+        # gap between the lines ab and cd: |det(b-a, c-a, d-a)| / |(b-a) x (d-c)|
+        ab = sub(V, b, a)
+        cd = sub(V, d, c)
+        w = cross(ab, cd)
+        wl = norm(w)
+        lcd = norm(cd)
+        if wl <= DEGENERATE_TOL * norm(ab) * lcd or wl == 0.0:
+            return -1  # parallel diagonals: not a convex quad
+        gap = abs(dot(sub(V, c, a), w)) / wl
+        if gap > gap_ratio * lcd:
+            return -1  # a crease: flipping would change the shape
+        alpha = corner_angle(V, c, a, b)
+        beta = corner_angle(V, d, b, a)
+        if alpha + beta <= math.pi + angle_tol:
+            return -1
+        n1, ok1 = _unit_tri_normal(V, c, a, d)
+        n2, ok2 = _unit_tri_normal(V, d, b, c)
+        if not (ok1 and ok2):
+            return -1
+        if dot(n1, n2) <= 0.0:
+            return -1
+        r = (RN[f, 0] + RN[g, 0], RN[f, 1] + RN[g, 1], RN[f, 2] + RN[g, 2])
+        rn = norm(r)
+        if rn > 0.0:
+            r = (r[0] / rn, r[1] / rn, r[2] / rn)
+            if dot(n1, r) < cos_ref or dot(n2, r) < cos_ref:
+                return -1
+        gamma = corner_angle(V, a, c, d)
+        delta = corner_angle(V, b, d, c)
+        if gamma + delta >= alpha + beta - angle_tol:
+            return -1  # must strictly improve (guarantees termination)
+        if g_dist > 0.0:
+            foot = g_feet[c]
+            if face_far_nb(V, c, a, d, foot, g_feet[a], g_feet[d], g_V0, g_F0, g_vptr, g_vidx, g_dist, g_steps):
+                return -1
+            if face_far_nb(V, d, b, c, g_feet[d], g_feet[b], foot, g_V0, g_F0, g_vptr, g_vidx, g_dist, g_steps):
+                return -1
+            # the new diagonal passes farthest from the old surface where it crosses the old
+            # diagonal (not at its midpoint unless the quad is symmetric): sample there too
+            if _crossing_far(V, a, b, c, d, foot, g_V0, g_F0, g_vptr, g_vidx, g_dist, g_steps):
+                return -1
+    if has_edge_nb(c, d, F, N, vf, buf):
+        return -1
+    return j
+
+
+@numba.njit(cache=True)
+def _replace_neighbor(F, N, h, old, new, u, w):  # pragma: no cover - compiled
+    """In face ``h``, the half-edge ``u -> w`` now borders ``new`` instead of ``old``."""
+    if h < 0:
+        return
+    for p in range(3):
+        if N[h, p] == old and F[h, p] == u and F[h, (p + 1) % 3] == w:
+            N[h, p] = new
+            return
+
+
+@numba.njit(cache=True)
+def flip_edge_nb(f, i, j, F, N, vf, locked, RN):  # pragma: no cover - compiled
+    """Flip half-edge ``(f, i)`` whose twin is slot ``j`` of ``g = N[f, i]``, in place.
+
+    ``f = (a, b, c)``, ``g = (b, a, d)`` become ``f = (c, a, d)``, ``g = (d, b, c)``;
+    neighbours, locked flags, ``vf`` and the reference normals ``RN`` follow.
+    """
+    g = N[f, i]
+    a = F[f, i]
+    b = F[f, (i + 1) % 3]
+    c = F[f, (i + 2) % 3]
+    d = F[g, (j + 2) % 3]
+    h_bc = N[f, (i + 1) % 3]
+    h_ca = N[f, (i + 2) % 3]
+    h_ad = N[g, (j + 1) % 3]
+    h_db = N[g, (j + 2) % 3]
+    l_bc = locked[f, (i + 1) % 3]
+    l_ca = locked[f, (i + 2) % 3]
+    l_ad = locked[g, (j + 1) % 3]
+    l_db = locked[g, (j + 2) % 3]
+    F[f, 0] = c
+    F[f, 1] = a
+    F[f, 2] = d
+    N[f, 0] = h_ca
+    N[f, 1] = h_ad
+    N[f, 2] = g
+    locked[f, 0] = l_ca
+    locked[f, 1] = l_ad
+    locked[f, 2] = False
+    F[g, 0] = d
+    F[g, 1] = b
+    F[g, 2] = c
+    N[g, 0] = h_db
+    N[g, 1] = h_bc
+    N[g, 2] = f
+    locked[g, 0] = l_db
+    locked[g, 1] = l_bc
+    locked[g, 2] = False
+    _replace_neighbor(F, N, h_ad, g, f, d, a)
+    _replace_neighbor(F, N, h_bc, f, g, c, b)
+    if vf[a] == g:
+        vf[a] = f
+    if vf[b] == f:
+        vf[b] = g
+    r0 = RN[f, 0] + RN[g, 0]
+    r1 = RN[f, 1] + RN[g, 1]
+    r2 = RN[f, 2] + RN[g, 2]
+    rn = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    if rn > 0.0:
+        r0 /= rn
+        r1 /= rn
+        r2 /= rn
+    RN[f, 0] = r0
+    RN[f, 1] = r1
+    RN[f, 2] = r2
+    RN[g, 0] = r0
+    RN[g, 1] = r1
+    RN[g, 2] = r2
+
+
+@numba.njit(cache=True)
+def lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
+              g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, seeds, max_flips):  # pragma: no cover - compiled
+    """Lawson's flip loop over a FIFO queue of half-edges ``3 * f + i`` (Algorithm 2).
+
+    Every flip enqueues the four outer edges of its quad. Stops when the queue
+    is empty or after ``max_flips`` flips. Returns the number of flips.
+    """
+    cap = max(64, 2 * seeds.shape[0])
+    q = np.empty(cap, np.int64)
+    q[: seeds.shape[0]] = seeds
+    head = 0
+    tail = seeds.shape[0]
+    buf = np.empty(512, np.int64)
+    nflips = 0
+    while head < tail:
+        code = q[head]
+        head += 1
+        f = code // 3
+        i = code % 3
+        j = flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref,
+                         angle_tol, g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, buf)
+        if j < 0:
+            continue
+        g = N[f, i]
+        flip_edge_nb(f, i, j, F, N, vf, locked, RN)
+        nflips += 1
+        if nflips >= max_flips:
+            break
+        if tail + 4 > cap:
+            live = tail - head
+            if head >= cap // 2:
+                q[:live] = q[head:tail].copy()
+            else:
+                grown = np.empty(2 * cap, np.int64)
+                grown[:live] = q[head:tail]
+                q = grown
+                cap = 2 * cap
+            head = 0
+            tail = live
+        q[tail] = 3 * f
+        q[tail + 1] = 3 * f + 1
+        q[tail + 2] = 3 * g
+        q[tail + 3] = 3 * g + 1
+        tail += 4
+    return nflips
+
+
+@numba.njit(cache=True)
+def non_delaunay_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
+                    g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps):  # pragma: no cover - compiled
+    """(m, 3) bool: half-edge ``(f, i)`` (with ``f < N[f, i]``) passes :func:`flip_test_nb`."""
+    out = np.zeros(F.shape, np.bool_)
+    buf = np.empty(512, np.int64)
+    for f in range(F.shape[0]):
+        for i in range(3):
+            if N[f, i] > f:
+                out[f, i] = flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio,
+                                         cos_ref, angle_tol, g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist,
+                                         g_steps, buf) >= 0
+    return out
+
+
+# --------------------------------------------------------------------- python API
+def robust_face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(m, 3) unit sum of the area-weighted vertex normals of every face's corners.
+
+    Near-degenerate triangles (needles and caps) have numerically meaningless
+    normals; the area-weighted vertex normals around them are dominated by the
+    well-shaped neighbours, so their sum is the surface's normal there. Falls
+    back to the face's own normal where the sum vanishes.
+
+    Parameters
+    ----------
+    V : (n, 3) array
+        Positions.
+    F : (m, 3) int array
+        Faces.
+    """
+    from meshlab_smooth.mesh.geometry import face_normals, vertex_normals
+
+    vn = vertex_normals(V, F)
+    r = vn[F[:, 0]] + vn[F[:, 1]] + vn[F[:, 2]]
+    ln = np.linalg.norm(r, axis=1)
+    out = face_normals(V, F)
+    ok = ln > 1e-12
+    out[ok] = r[ok] / ln[ok, None]
+    return out
+
+
+class FlipState:
+    """The mutable connectivity of a mesh under flips, plus the flip rules.
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Manifold, consistently oriented mesh (else MeshInputError). Not modified.
+    planar : bool or None, default None
+        Use the exact planar predicates on the mesh's plane coordinates. None:
+        decide by :meth:`SurfaceMesh.planar_frame`.
+    locked_edges : (e,) bool array or None, default None
+        Edges (ids of ``surface.edges``) that must never flip, e.g. features.
+    dihedral_angle : float, default 20
+        Degrees; only nearly coplanar quads are flipped on surfaces: the gap between the two
+        diagonals must be at most ``tan(dihedral_angle / 2) / 2`` times the new diagonal's
+        length (for a symmetric quad: the triangles' normals differ by at most this angle).
+    max_normal_angle : float, default 60
+        Degrees; a new triangle's normal must stay within this of the reference normal (surfaces).
+    angle_tol : float, default 1e-9
+        Radians; an edge is non-Delaunay on a surface when alpha + beta > pi + angle_tol.
+    reference_normals : (m, 3) array or None, default None
+        Reference normal of every face (default: :func:`robust_face_normals` of the surface).
+    guard : tuple or None, default None
+        Distance guard ``(V0, F0, vptr, vidx, feet, limit, max_steps)`` from
+        :meth:`meshlab_smooth.smoothing.projection.InputSurface.guard`: new triangles must stay
+        within ``limit`` of that input surface (None: no guard).
+    name : str, default "mesh"
+        How the mesh is called in error messages.
+    """
+
+    def __init__(self, surface, planar=None, locked_edges=None, dihedral_angle=DEFAULT_DIHEDRAL_ANGLE,
+                 max_normal_angle=DEFAULT_MAX_NORMAL_ANGLE, angle_tol=DEFAULT_ANGLE_TOL,
+                 reference_normals=None, guard=None, name="mesh"):
+        self.F, self.N, self.vf = build_adjacency(surface, name=name)
+        m = self.F.shape[0]
+        self.locked = np.zeros((m, 3), dtype=bool)
+        if locked_edges is not None:
+            locked_edges = np.asarray(locked_edges, dtype=bool)
+            self.locked[:] = locked_edges[surface.face_edges]
+        if reference_normals is None:
+            reference_normals = robust_face_normals(surface.vertices, surface.faces)
+        self.RN = np.array(reference_normals, dtype=np.float64, copy=True)
+        frame = surface.planar_frame()
+        if planar is None:
+            planar = frame is not None
+        self.planar = bool(planar)
+        if self.planar and frame is None:
+            raise ValueError("planar=True but the mesh is not planar")
+        self.frame = frame if self.planar else None
+        self.gap_ratio = 0.5 * math.tan(math.radians(min(max(dihedral_angle, 0.0), 179.0)) / 2.0)
+        self.cos_ref = math.cos(math.radians(max_normal_angle))
+        self.angle_tol = float(angle_tol)
+        if guard is None:
+            guard = (np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int64), np.zeros(2, dtype=np.int64),
+                     np.zeros(1, dtype=np.int64), np.full(surface.n_vertices, -1, dtype=np.int64), -1.0, 0)
+        self.guard = guard
+
+    def rules(self) -> tuple:
+        """The rule arguments of the numba kernels after ``planar``:
+        ``(gap_ratio, cos_ref, angle_tol, *guard)``."""
+        return (self.gap_ratio, self.cos_ref, self.angle_tol) + tuple(self.guard)
+
+    def plane_coords(self, V: np.ndarray) -> np.ndarray:
+        """(n, 2) coordinates in the mesh plane (a dummy (1, 2) array for curved surfaces)."""
+        if not self.planar:
+            return np.zeros((1, 2))
+        origin, _, u, v = self.frame
+        D = V - origin
+        return np.ascontiguousarray(np.c_[D @ u, D @ v])
+
+    def flip(self, V: np.ndarray, seeds: np.ndarray | None = None, allowed: np.ndarray | None = None,
+             max_flips: int | None = None) -> int:
+        """Run Lawson's queue from ``seeds`` (half-edge codes 3f+i; default: every edge); return the flip count.
+
+        Parameters
+        ----------
+        V : (n, 3) array
+            Current positions (not changed).
+        seeds : (k,) int array or None, default None
+            Half-edges to test first; None: every interior edge.
+        allowed : (n,) bool array or None, default None
+            Only edges with an allowed endpoint flip; None: all.
+        max_flips : int or None, default None
+            Safety cap; None: 50 x the face count.
+        """
+        V = np.ascontiguousarray(V, dtype=np.float64)
+        n = V.shape[0]
+        if allowed is None:
+            allowed = np.ones(n, dtype=bool)
+        if seeds is None:
+            f, i = np.nonzero(self.N > np.arange(self.F.shape[0])[:, None])
+            seeds = 3 * f + i
+        if max_flips is None:
+            max_flips = 50 * max(self.F.shape[0], 1)
+        return int(lawson_nb(V, self.plane_coords(V), self.F, self.N, self.vf, self.locked, self.RN, allowed,
+                             self.planar, *self.rules(), np.ascontiguousarray(seeds, dtype=np.int64),
+                             int(max_flips)))
+
+    def non_delaunay(self, V: np.ndarray, allowed: np.ndarray | None = None) -> np.ndarray:
+        """(k, 2) vertex pairs of the edges a flip would change now.
+
+        Parameters
+        ----------
+        V : (n, 3) array
+            Current positions.
+        allowed : (n,) bool array or None, default None
+            As in :meth:`flip`.
+        """
+        V = np.ascontiguousarray(V, dtype=np.float64)
+        if allowed is None:
+            allowed = np.ones(V.shape[0], dtype=bool)
+        mask = non_delaunay_nb(V, self.plane_coords(V), self.F, self.N, self.vf, self.locked, self.RN,
+                               allowed, self.planar, *self.rules())
+        f, i = np.nonzero(mask)
+        return np.c_[self.F[f, i], self.F[f, (i + 1) % 3]]
+
+
+def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle=DEFAULT_DIHEDRAL_ANGLE,
+                     max_normal_angle=DEFAULT_MAX_NORMAL_ANGLE, selected=None, max_flips=None,
+                     max_distance=None, name="mesh"):
+    """Flip edges of ``surface`` until no safe flip is left (Lawson's algorithm).
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Manifold, consistently oriented input; not modified.
+    planar : bool or None, default None
+        Exact planar Delaunay (True), surface criterion (False), or decide from the geometry (None).
+    feature_angle : float or None, default None
+        Degrees; edges whose dihedral angle exceeds it are never flipped (None: no feature edges
+        beyond what ``dihedral_angle`` already excludes).
+    dihedral_angle : float, default 20
+        Degrees; see :class:`FlipState`.
+    max_normal_angle : float, default 60
+        Degrees; see :class:`FlipState`.
+    selected : (n,) bool array or None, default None
+        Only edges with at least one selected endpoint may flip (None: all).
+    max_flips : int or None, default None
+        Stop after this many flips (None: 50 x the face count, a safety cap).
+    max_distance : float or None, default None
+        New triangles must stay within this distance of the input surface (sampled; None: no limit).
+    name : str, default "mesh"
+        How the mesh is called in error messages.
+
+    Returns ``(new_surface, n_flips)``; the new surface has the same vertices
+    (positions, order, attributes) and new faces (face attributes are dropped
+    when any face changed).
+    """
+    locked = None
+    if feature_angle is not None:
+        from meshlab_smooth.smoothing.constraints import edge_dihedral_angles
+
+        # every sharp edge is locked (locking a noisy one costs nothing here)
+        locked = edge_dihedral_angles(surface) > float(feature_angle)
+    guard = None
+    if max_distance is not None:
+        from meshlab_smooth.smoothing.projection import InputSurface
+
+        inp = InputSurface(surface.vertices, surface.faces)
+        guard = inp.guard(inp.initial_feet(), float(max_distance))
+    state = FlipState(surface, planar=planar, locked_edges=locked, dihedral_angle=dihedral_angle,
+                      max_normal_angle=max_normal_angle, guard=guard, name=name)
+    allowed = None if selected is None else np.asarray(selected, dtype=bool)
+    n_flips = state.flip(surface.vertices, allowed=allowed, max_flips=max_flips)
+    out = surface.copy()
+    if n_flips:
+        out.faces = state.F
+        out.face_attributes = {}
+    return out, n_flips
+
+
+def is_delaunay(surface, *, planar=None, dihedral_angle=DEFAULT_DIHEDRAL_ANGLE,
+                max_normal_angle=DEFAULT_MAX_NORMAL_ANGLE) -> bool:
+    """True if no edge of ``surface`` would be flipped by :func:`flip_to_delaunay`.
+
+    For a planar mesh (``planar`` None or True) this is the exact empty-circumcircle
+    test of every interior edge (plus the convexity a flip needs); parameters as
+    in :func:`flip_to_delaunay`.
+    """
+    state = FlipState(surface, planar=planar, dihedral_angle=dihedral_angle, max_normal_angle=max_normal_angle)
+    return state.non_delaunay(surface.vertices).shape[0] == 0
+
+
+def locally_delaunay_planar(surface) -> np.ndarray:
+    """(k, 2) interior edges of a planar mesh whose opposite vertex lies strictly inside the
+    circumcircle (exact incircle), whether or not a flip could fix them (concave quads count).
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Planar, manifold, consistently oriented mesh.
+    """
+    frame = surface.planar_frame()
+    if frame is None:
+        raise ValueError("locally_delaunay_planar needs a planar mesh")
+    origin, _, u, v = frame
+    D = surface.vertices - origin
+    P = np.ascontiguousarray(np.c_[D @ u, D @ v])
+    return _bad_incircle_edges(P, np.ascontiguousarray(surface.faces, dtype=np.int64),
+                               np.ascontiguousarray(surface.face_neighbors, dtype=np.int64))
+
+
+@numba.njit(cache=True)
+def _bad_incircle_nb(P, F, N):  # pragma: no cover - compiled
+    out = np.zeros(F.shape, np.bool_)
+    for f in range(F.shape[0]):
+        for i in range(3):
+            g = N[f, i]
+            if g <= f:
+                continue
+            a = F[f, i]
+            b = F[f, (i + 1) % 3]
+            c = F[f, (i + 2) % 3]
+            d = F[g, 0] + F[g, 1] + F[g, 2] - a - b
+            if incircle_nb(P[a, 0], P[a, 1], P[b, 0], P[b, 1], P[c, 0], P[c, 1], P[d, 0], P[d, 1]) > 0:
+                out[f, i] = True
+    return out
+
+
+def _bad_incircle_edges(P, F, N):
+    mask = _bad_incircle_nb(P, F, N)
+    f, i = np.nonzero(mask)
+    return np.c_[F[f, i], F[f, (i + 1) % 3]]

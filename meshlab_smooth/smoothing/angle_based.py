@@ -1,0 +1,148 @@
+"""Angle-based smoothing target (Zhou and Shimada).
+
+For every neighbour ``x_j`` of ``x_i``, the edge ``x_j x_i`` splits the angle of
+the star polygon at ``x_j`` into ``alpha_1`` and ``alpha_2``; rotating ``x_i``
+about ``x_j`` by ``(alpha_2 - alpha_1) / 2`` puts it on the bisector of that
+angle. The target is the mean of these rotated points. It minimises, by a
+heuristic, the torsion-spring energy ``E = K/2 sum theta_j^2`` of eq. 2.3
+(thesis sec. 2.2.3, which did not implement it; we do). On a surface the
+angles and the rotation are taken in the tangent plane of ``x_i`` (normal
+``n_i``). Open stars (boundary vertices) have no polygon angles on the
+boundary side: they get the Laplacian target.
+
+Reference: T. Zhou, K. Shimada, "An angle-based approach to two-dimensional
+mesh smoothing", Proc. 9th International Meshing Roundtable (2000) 373-384;
+Shinde, "A comparative study of mesh smoothing methods with flipping in 2D and
+3D", sec. 2.2.3.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.smoothing.laplace import laplacian_target_nb, laplacian_targets
+from meshlab_smooth.smoothing.stars import accumulate, corners, vertex_normals
+
+
+def _tangent(u: np.ndarray, n: np.ndarray) -> np.ndarray:
+    return u - np.einsum("ij,ij->i", u, n)[:, None] * n
+
+
+def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = None,
+                        normals: np.ndarray | None = None, open_star: np.ndarray | None = None,
+                        **_) -> np.ndarray:
+    """(n, 3) Zhou-Shimada target of every vertex.
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+        Current positions.
+    F : (m, 3) int array
+        Current faces.
+    N : (m, 3) int array
+        Face across each half-edge (-1 on the boundary); required.
+    normals : (n, 3) array or None, default None
+        Vertex normals (default: area-weighted normals of ``V, F``).
+    open_star : (n,) bool array or None, default None
+        Vertices with an open star (they get the Laplacian target); None: those
+        with a boundary half-edge.
+    """
+    if N is None:
+        raise ValueError("angle_based_targets needs the face adjacency N")
+    n = V.shape[0]
+    if normals is None:
+        normals = vertex_normals(V, F)
+    i, a, b = corners(F)
+    g = N.reshape(-1)
+    if open_star is None:
+        open_star = np.zeros(n, dtype=bool)
+        open_star[i[g < 0]] = True
+        open_star[a[g < 0]] = True
+    ok = (g >= 0) & ~open_star[i]
+    i, a, b, g = i[ok], a[ok], b[ok], g[ok]
+    d = F[g].sum(axis=1) - i - a
+    nn = normals[i]
+    u = _tangent(V[i] - V[a], nn)
+    w1 = _tangent(V[b] - V[a], nn)
+    w2 = _tangent(V[d] - V[a], nn)
+    t1 = np.arctan2(np.einsum("ij,ij->i", nn, np.cross(u, w1)), np.einsum("ij,ij->i", u, w1))
+    t2 = np.arctan2(np.einsum("ij,ij->i", nn, np.cross(u, w2)), np.einsum("ij,ij->i", u, w2))
+    beta = 0.5 * (t1 + t2)
+    rot = V[a] + np.cos(beta)[:, None] * u + np.sin(beta)[:, None] * np.cross(nn, u)
+    s = accumulate(i, rot, n)
+    k = np.bincount(i, minlength=n)
+    out = laplacian_targets(V, F)
+    use = (k > 0) & ~open_star
+    out[use] = s[use] / k[use, None]
+    return out
+
+
+@numba.njit(cache=True)
+def _signed_angle(ux, uy, uz, wx, wy, wz, nx, ny, nz):  # pragma: no cover - compiled
+    cx = uy * wz - uz * wy
+    cy = uz * wx - ux * wz
+    cz = ux * wy - uy * wx
+    return math.atan2(nx * cx + ny * cy + nz * cz, ux * wx + uy * wy + uz * wz)
+
+
+@numba.njit(cache=True)
+def angle_based_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
+    """Per-vertex :func:`angle_based_targets` over the counter-clockwise ``star`` of ``v``."""
+    if is_open or count < 3:
+        return laplacian_target_nb(v, V, F, star, count, is_open, nrm)
+    nx, ny, nz = nrm[0], nrm[1], nrm[2]
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    prev_a = -1
+    f = star[count - 1]
+    k = 0
+    while F[f, k] != v:
+        k += 1
+    prev_a = F[f, (k + 1) % 3]
+    for t in range(count):
+        f = star[t]
+        k = 0
+        while F[f, k] != v:
+            k += 1
+        a = F[f, (k + 1) % 3]
+        b = F[f, (k + 2) % 3]
+        d = prev_a  # third vertex of the face across spoke v-a
+        prev_a = a
+        # tangent-plane vectors at a
+        ux = V[v, 0] - V[a, 0]
+        uy = V[v, 1] - V[a, 1]
+        uz = V[v, 2] - V[a, 2]
+        p = ux * nx + uy * ny + uz * nz
+        ux -= p * nx
+        uy -= p * ny
+        uz -= p * nz
+        w1x = V[b, 0] - V[a, 0]
+        w1y = V[b, 1] - V[a, 1]
+        w1z = V[b, 2] - V[a, 2]
+        p = w1x * nx + w1y * ny + w1z * nz
+        w1x -= p * nx
+        w1y -= p * ny
+        w1z -= p * nz
+        w2x = V[d, 0] - V[a, 0]
+        w2y = V[d, 1] - V[a, 1]
+        w2z = V[d, 2] - V[a, 2]
+        p = w2x * nx + w2y * ny + w2z * nz
+        w2x -= p * nx
+        w2y -= p * ny
+        w2z -= p * nz
+        beta = 0.5 * (_signed_angle(ux, uy, uz, w1x, w1y, w1z, nx, ny, nz)
+                      + _signed_angle(ux, uy, uz, w2x, w2y, w2z, nx, ny, nz))
+        cb = math.cos(beta)
+        sb = math.sin(beta)
+        # n x u
+        qx = ny * uz - nz * uy
+        qy = nz * ux - nx * uz
+        qz = nx * uy - ny * ux
+        sx += V[a, 0] + cb * ux + sb * qx
+        sy += V[a, 1] + cb * uy + sb * qy
+        sz += V[a, 2] + cb * uz + sb * qz
+    return sx / count, sy / count, sz / count

@@ -1,0 +1,125 @@
+"""Aspect-ratio based smoothing target (thesis sec. 2.2.6, after Lo's aspect-ratio smoothing).
+
+For every triangle ``T = (x_i, a, b)`` of the star, ``x_i`` is moved along the
+circumcircle of ``T`` to the point farthest from the opposite edge ``ab``: the
+apex ``c_T + R_T m_T`` of the isosceles triangle over ``ab`` (``c_T``, ``R_T``
+the circumcenter and radius, ``m_T`` the unit in-plane normal of ``ab``
+pointing to ``x_i``'s side). The target is the mean of these points. Only
+vertices whose longest incident edge is more than ``ratio`` (1.5) times their
+shortest incident edge move, as in the thesis; the others keep their place.
+
+References: S. H. Lo, "A new mesh generation scheme for arbitrary planar
+domains", IJNME 21 (1985) (aspect-ratio smoothing); Shinde, "A comparative
+study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.6 and
+figure 2.9.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.smoothing.cvt import circumcenter_nb
+from meshlab_smooth.smoothing.stars import (accumulate, circumcenters, corner_counts, corners, face_frames,
+                                            spoke_length_ratio)
+
+#: vertices move only when longest / shortest incident edge exceeds this (thesis sec. 2.2.6)
+EDGE_RATIO = 1.5
+
+
+def aspect_ratio_targets(V: np.ndarray, F: np.ndarray, normals: np.ndarray | None = None,
+                         ratio: float = EDGE_RATIO, **_) -> np.ndarray:
+    """(n, 3) aspect-ratio target of every vertex (its own position where it should not move).
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+        Current positions.
+    F : (m, 3) int array
+        Current faces.
+    normals : (n, 3) array or None, default None
+        Vertex normals, used as the plane of zero-area faces.
+    ratio : float, default 1.5
+        Move only vertices whose longest / shortest incident edge exceeds this.
+    """
+    n = V.shape[0]
+    cross, ta, fn = face_frames(V, F)
+    C = circumcenters(V, F, cross)
+    i, a, b = corners(F)
+    fc = np.repeat(np.arange(F.shape[0]), 3)
+    nc = fn[fc]
+    if normals is not None:
+        deg = ta[fc] == 0
+        nc[deg] = normals[i[deg]]
+    md = np.cross(nc, V[b] - V[a])
+    ln = np.linalg.norm(md, axis=1)
+    ok = ln > 0
+    md[ok] /= ln[ok, None]
+    R = np.linalg.norm(V[a] - C[fc], axis=1)
+    apex = C[fc] + R[:, None] * md
+    s = accumulate(i, apex, n)
+    k = corner_counts(F, n)
+    out = V.copy()
+    move = (k > 0) & (spoke_length_ratio(V, F) > ratio)
+    out[move] = s[move] / k[move, None]
+    return out
+
+
+@numba.njit(cache=True)
+def aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
+    """Per-vertex :func:`aspect_ratio_targets` (with the default ratio 1.5)."""
+    lmin = np.inf
+    lmax = 0.0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for t in range(count):
+        f = star[t]
+        k = 0
+        while F[f, k] != v:
+            k += 1
+        a = F[f, (k + 1) % 3]
+        b = F[f, (k + 2) % 3]
+        for u in (a, b):
+            dx = V[u, 0] - V[v, 0]
+            dy = V[u, 1] - V[v, 1]
+            dz = V[u, 2] - V[v, 2]
+            L = math.sqrt(dx * dx + dy * dy + dz * dz)
+            lmin = min(lmin, L)
+            lmax = max(lmax, L)
+        cx, cy, cz, ta = circumcenter_nb(V, v, a, b)
+        ux = V[a, 0] - V[v, 0]
+        uy = V[a, 1] - V[v, 1]
+        uz = V[a, 2] - V[v, 2]
+        wx = V[b, 0] - V[v, 0]
+        wy = V[b, 1] - V[v, 1]
+        wz = V[b, 2] - V[v, 2]
+        qx = uy * wz - uz * wy
+        qy = uz * wx - ux * wz
+        qz = ux * wy - uy * wx
+        ql = math.sqrt(qx * qx + qy * qy + qz * qz)
+        if ql > 0.0:
+            nx, ny, nz = qx / ql, qy / ql, qz / ql
+        else:
+            nx, ny, nz = nrm[0], nrm[1], nrm[2]
+        ex = V[b, 0] - V[a, 0]
+        ey = V[b, 1] - V[a, 1]
+        ez = V[b, 2] - V[a, 2]
+        mx = ny * ez - nz * ey
+        my = nz * ex - nx * ez
+        mz = nx * ey - ny * ex
+        ml = math.sqrt(mx * mx + my * my + mz * mz)
+        if ml > 0.0:
+            mx, my, mz = mx / ml, my / ml, mz / ml
+        rx = V[a, 0] - cx
+        ry = V[a, 1] - cy
+        rz = V[a, 2] - cz
+        R = math.sqrt(rx * rx + ry * ry + rz * rz)
+        sx += cx + R * mx
+        sy += cy + R * my
+        sz += cz + R * mz
+    if count == 0 or not (lmax > EDGE_RATIO * lmin):
+        return V[v, 0], V[v, 1], V[v, 2]
+    return sx / count, sy / count, sz / count

@@ -1,0 +1,123 @@
+"""Optimal Delaunay Triangulation (ODT) smoothing target (Chen and Xu; thesis eq. 2.5).
+
+For the function ``f(x) = |x|^2`` (uniform meshes), the vertex position that
+minimises the linear interpolation error over its star is
+
+    x* = -1 / (2 |Omega_i|) * sum_{T_j in Omega_i} grad|T_j|(x_i) * sum_{x_k in T_j, k != i} |x_k|^2
+
+where ``|Omega_i|`` is the star area and ``grad|T_j|`` the gradient of the
+area of ``T_j`` with respect to ``x_i`` (half the opposite edge length times the
+unit in-plane normal of that edge, pointing towards ``x_i``). Because the
+gradients of a closed star sum to zero, the origin can be put at ``x_i``
+(``|x_k|^2 -> |x_k - x_i|^2``), which we do for accuracy; each triangle uses its
+own plane, so on a curved surface the target is the ODT target of the star
+unfolded triangle by triangle and is then taken into the tangent plane by the
+framework.
+
+Relation to CVT: for an interior vertex of a planar mesh this target is
+*algebraically identical* to the area-weighted centroid of circumcenters
+``sum |T_j| c_j / |Omega_i|`` (eq. 2.4, :func:`meshlab_smooth.smoothing.cvt.cvt_targets`):
+per triangle ``(x_i = 0, a, b)``, ``-1/2 grad|T| (|a|^2 + |b|^2) = |T| c_T +
+(phi(b) - phi(a)) / 4`` with ``phi(x) = |x|^2 J x`` (``J`` the rotation by 90
+degrees), and the ``phi`` terms cancel around a closed star. So for uniform
+density ODT and this CVT variant have the same fixed points (and the same
+iterates); they differ only on curved stars (per-triangle planes) and on open
+stars, where ODT's formula is not defined and this module uses the CVT form.
+``tests/test_smoothing_methods.py`` checks the identity.
+
+References: L. Chen, J. Xu, "Optimal Delaunay triangulations", J. Comput.
+Math. 22 (2004); L. Chen, M. Holst, "Efficient mesh optimization schemes based
+on Optimal Delaunay Triangulations", CMAME 200 (2011); Shinde, "A comparative
+study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.5.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.smoothing.cvt import cvt_target_nb, cvt_targets
+from meshlab_smooth.smoothing.stars import accumulate, corners, face_frames
+
+
+def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,
+                normals: np.ndarray | None = None, **_) -> np.ndarray:
+    """(n, 3) ODT target of every vertex (eq. 2.5; CVT form for open stars).
+
+    Parameters
+    ----------
+    V : (n, 3) float array
+        Current positions.
+    F : (m, 3) int array
+        Current faces.
+    open_star : (n,) bool array or None, default None
+        Vertices whose star is not closed (boundary vertices); None: none.
+    normals : (n, 3) array or None, default None
+        Vertex normals, used as the plane of zero-area faces (whose own normal is undefined).
+    """
+    n = V.shape[0]
+    cross, ta, fn = face_frames(V, F)
+    i, a, b = corners(F)
+    nc = np.repeat(fn, 3, axis=0)
+    if normals is not None:
+        deg = np.repeat(ta == 0, 3)
+        nc[deg] = normals[i[deg]]
+    g = 0.5 * np.cross(nc, V[b] - V[a])
+    w = np.einsum("ij,ij->i", V[a] - V[i], V[a] - V[i]) + np.einsum("ij,ij->i", V[b] - V[i], V[b] - V[i])
+    S = accumulate(i, g * w[:, None], n)
+    area = accumulate(i, np.repeat(0.5 * ta, 3), n)
+    out = V.copy()
+    ok = area > 0
+    out[ok] = V[ok] - S[ok] / (2.0 * area[ok, None])
+    if open_star is not None and open_star.any():
+        c = cvt_targets(V, F)
+        out[open_star] = c[open_star]
+    return out
+
+
+@numba.njit(cache=True)
+def odt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
+    """Per-vertex :func:`odt_targets` over the ordered ``star`` faces of ``v``."""
+    if is_open:
+        return cvt_target_nb(v, V, F, star, count, is_open, nrm)
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    area = 0.0
+    for t in range(count):
+        f = star[t]
+        k = 0
+        while F[f, k] != v:
+            k += 1
+        a = F[f, (k + 1) % 3]
+        b = F[f, (k + 2) % 3]
+        ux = V[a, 0] - V[v, 0]
+        uy = V[a, 1] - V[v, 1]
+        uz = V[a, 2] - V[v, 2]
+        wx = V[b, 0] - V[v, 0]
+        wy = V[b, 1] - V[v, 1]
+        wz = V[b, 2] - V[v, 2]
+        cx = uy * wz - uz * wy
+        cy = uz * wx - ux * wz
+        cz = ux * wy - uy * wx
+        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+        if ta > 0.0:
+            nx, ny, nz = cx / ta, cy / ta, cz / ta
+        else:
+            nx, ny, nz = nrm[0], nrm[1], nrm[2]
+        ex = wx - ux
+        ey = wy - uy
+        ez = wz - uz
+        gx = 0.5 * (ny * ez - nz * ey)
+        gy = 0.5 * (nz * ex - nx * ez)
+        gz = 0.5 * (nx * ey - ny * ex)
+        wgt = ux * ux + uy * uy + uz * uz + wx * wx + wy * wy + wz * wz
+        sx += gx * wgt
+        sy += gy * wgt
+        sz += gz * wgt
+        area += 0.5 * ta
+    if area <= 0.0:
+        return V[v, 0], V[v, 1], V[v, 2]
+    return V[v, 0] - sx / (2.0 * area), V[v, 1] - sy / (2.0 * area), V[v, 2] - sz / (2.0 * area)

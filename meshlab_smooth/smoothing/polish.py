@@ -1,0 +1,213 @@
+"""Final worst-element pass: maximise the smallest angle around the worst triangles.
+
+After smoothing, the vertices of the triangles whose smallest angle is below
+``angle`` degrees are revisited one at a time, worst first. For each, a
+compass (pattern) search in the tangent plane (along the curve for sliding
+vertices) looks for the position that maximises the smallest angle of its star:
+from the current point, try ``directions`` points at distance ``h`` (first a
+third of the shortest spoke), each projected onto the input surface or curve and
+checked like any other move (no face inverts or folds, within ``max_distance``);
+move to the best one that improves the star, or halve ``h`` when none does.
+The max-min angle objective is not smooth (the minimum switches between faces),
+which a compass search handles without gradients. After each move the star is
+made Delaunay again by flips. A move never lowers the star's smallest angle, so
+the mesh's smallest angle never decreases.
+
+This is the local optimisation-based smoothing of Freitag and Ollivier-Gooch
+(max-min angle over the star), restricted to the worst elements, as the
+combined Laplacian/optimisation schemes do: L. A. Freitag, C. Ollivier-Gooch,
+"Tetrahedral mesh improvement using swapping and smoothing", IJNME 40 (1997);
+L. A. Freitag, "On combining Laplacian and optimization-based mesh smoothing
+techniques", AMD 220 (1997). Compass search: T. G. Kolda, R. M. Lewis,
+V. Torczon, "Optimization by direct search", SIAM Review 45 (2003).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.flips.adjacency import star_nb
+from meshlab_smooth.smoothing.vertex_ops import (FIXED, SLIDE, flip_around_nb, place_nb, star_close_nb,
+                                                 star_normal_nb, star_quality_nb, star_valid_nb)
+
+#: faces with a smallest angle under this many degrees have their vertices polished
+DEFAULT_POLISH_ANGLE = 40.0
+
+
+@numba.njit(cache=True)
+def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol, kind, prev,
+              nxt, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps, max_distance,
+              flips, directions, max_iter, max_flips):  # pragma: no cover - compiled
+    """Compass-search every vertex of ``cands`` in order. Returns (moved, flips)."""
+    star = np.empty(512, np.int64)
+    P2 = V[:, :2]
+    moved = 0
+    nflips = 0
+    for v in cands:
+        if kind[v] == FIXED:
+            continue
+        count, is_open = star_nb(v, F, N, vf, star)
+        if count <= 0:
+            continue
+        nrm = star_normal_nb(v, V, F, star, count)
+        # search directions: tangent basis (e1, e2), or the curve tangent
+        if kind[v] == SLIDE:
+            e0 = V[nxt[v], 0] - V[prev[v], 0]
+            e1 = V[nxt[v], 1] - V[prev[v], 1]
+            e2 = V[nxt[v], 2] - V[prev[v], 2]
+            el = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            if el == 0.0:
+                continue
+            ax, ay, az = e0 / el, e1 / el, e2 / el
+            bx, by, bz = 0.0, 0.0, 0.0
+            ndir = 2
+        else:
+            # any unit vector orthogonal to nrm
+            if abs(nrm[0]) < 0.6:
+                tx, ty, tz = 1.0, 0.0, 0.0
+            else:
+                tx, ty, tz = 0.0, 1.0, 0.0
+            p = tx * nrm[0] + ty * nrm[1] + tz * nrm[2]
+            tx -= p * nrm[0]
+            ty -= p * nrm[1]
+            tz -= p * nrm[2]
+            tl = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if tl == 0.0:
+                continue
+            ax, ay, az = tx / tl, ty / tl, tz / tl
+            bx = nrm[1] * az - nrm[2] * ay
+            by = nrm[2] * ax - nrm[0] * az
+            bz = nrm[0] * ay - nrm[1] * ax
+            ndir = directions
+        lmin = np.inf
+        for t in range(count):
+            f = star[t]
+            for k in range(3):
+                u = F[f, k]
+                if u != v:
+                    dx = V[u, 0] - V[v, 0]
+                    dy = V[u, 1] - V[v, 1]
+                    dz = V[u, 2] - V[v, 2]
+                    lmin = min(lmin, math.sqrt(dx * dx + dy * dy + dz * dz))
+        h = lmin / 3.0
+        hmin = lmin * 1e-3
+        x0, x1, x2 = V[v, 0], V[v, 1], V[v, 2]
+        foot = feet[v]
+        seg = segs[v]
+        q0 = star_quality_nb(v, x0, x1, x2, V, F, star, count)
+        improved = False
+        for _ in range(max_iter):
+            bq = q0
+            found = False
+            by0, by1, by2 = x0, x1, x2
+            bfoot = foot
+            bseg = seg
+            for k in range(ndir):
+                if ndir == 2:
+                    sgn = 1.0 if k == 0 else -1.0
+                    c0, c1, c2 = sgn * ax, sgn * ay, sgn * az
+                else:
+                    ang = 2.0 * math.pi * k / ndir
+                    ca = math.cos(ang)
+                    sa = math.sin(ang)
+                    c0 = ca * ax + sa * bx
+                    c1 = ca * ay + sa * by
+                    c2 = ca * az + sa * bz
+                y0, y1, y2, yf, ys = place_nb(v, x0 + h * c0, x1 + h * c1, x2 + h * c2, kind, project, V0, F0,
+                                              vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps)
+                q = star_quality_nb(v, y0, y1, y2, V, F, star, count)
+                if q <= bq + 1e-12:
+                    continue
+                if not star_valid_nb(v, y0, y1, y2, V, F, star, count, RN, cos_ref):
+                    continue
+                if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, yf, V, F, star, count, V0, F0, vptr,
+                                                           vidx, feet, max_distance, max_steps):
+                    continue
+                bq = q
+                found = True
+                by0, by1, by2 = y0, y1, y2
+                bfoot = yf
+                bseg = ys
+            if found:
+                x0, x1, x2 = by0, by1, by2
+                foot = bfoot
+                seg = bseg
+                q0 = bq
+                improved = True
+            else:
+                h *= 0.5
+                if h < hmin:
+                    break
+        if improved:
+            V[v, 0] = x0
+            V[v, 1] = x1
+            V[v, 2] = x2
+            feet[v] = foot
+            segs[v] = seg
+            moved += 1
+            if flips:
+                nflips += flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio,
+                                         cos_ref, angle_tol, V0, F0, vptr, vidx, feet, max_distance,
+                                         max_steps, max_flips)
+    return moved, nflips
+
+
+def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 8, delaunay_flips: bool = True,
+                 directions: int = 12, max_iter: int = 60) -> dict:
+    """Polish the vertices of every face whose smallest angle is under ``angle`` degrees.
+
+    Parameters
+    ----------
+    run : framework ``_Run``
+        The smoothing state (positions, connectivity, constraints, input surface); updated in place.
+    angle : float, default 40
+        Degrees; faces under it are polished.
+    sweeps : int, default 8
+        Largest number of passes; a pass stops the loop when it moves nothing.
+    delaunay_flips : bool, default True
+        Flip around each moved vertex.
+    directions : int, default 12
+        Compass directions in the tangent plane.
+    max_iter : int, default 60
+        Largest number of compass steps per vertex.
+
+    Returns ``{"sweeps", "moved", "flips"}``.
+    """
+    from meshlab_smooth.smoothing.framework import _sin_min_angle
+
+    st = run.state
+    inp = run.input
+    n = run.V.shape[0]
+    allowed = np.ones(n, dtype=bool) if run.allowed is None else run.allowed
+    limit = math.sin(math.radians(angle))
+    total_moved = 0
+    total_flips = 0
+    done = 0
+    for _ in range(sweeps):
+        q = _sin_min_angle(run.V, st.F)
+        bad = np.flatnonzero(q < limit)
+        if bad.size == 0:
+            break
+        bad = bad[np.argsort(q[bad], kind="stable")]
+        verts = st.F[bad].reshape(-1)
+        _, first = np.unique(verts, return_index=True)
+        cands = verts[np.sort(first)]  # vertices of the worst faces first
+        cands = cands[run.kind[cands] != FIXED]
+        if cands.size == 0:
+            break
+        moved, nflips = polish_nb(
+            np.ascontiguousarray(cands, dtype=np.int64), run.V, st.F, st.N, st.vf, st.locked, st.RN, allowed,
+            st.planar, st.gap_ratio, st.cos_ref, st.angle_tol, run.kind, run.cons.curve_prev,
+            run.cons.curve_next, run.project, inp.V0, inp.F0, inp.vptr, inp.vidx, inp.S, inp.sptr, inp.sidx,
+            inp.through, run.feet, run.segs, inp.max_steps,
+            -1.0 if run.max_distance is None else run.max_distance, bool(delaunay_flips), int(directions),
+            int(max_iter), 50 * max(n, 1))
+        done += 1
+        total_moved += int(moved)
+        total_flips += int(nflips)
+        if moved == 0:
+            break
+    return {"sweeps": done, "moved": total_moved, "flips": total_flips}

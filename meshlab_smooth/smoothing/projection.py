@@ -1,0 +1,552 @@
+"""Closest points on the *input* surface and on its curves (boundary and feature lines).
+
+On a curved surface a smoothed vertex moves in its tangent plane and is then
+projected onto the input mesh, never onto the current one, so the shape cannot
+drift however many iterations run. Each vertex remembers its *foot face* (the
+input face its last projection landed on); the next projection is a greedy walk
+over the input faces: test every input face around the three corners of the
+foot face (exact point-triangle closest point), move to the nearest, repeat
+until the foot does not change. A point that moved less than an edge length
+needs one or two steps, so the cost is ~15-40 point-triangle tests per vertex
+and no search structure is built. Points whose walk does not settle within
+``max_steps`` fall back to a k-d tree over the input face centroids (built on
+first use). Curve vertices do the same over the input curve segments.
+
+Closest point on a triangle: C. Ericson, "Real-Time Collision Detection"
+(2005), sec. 5.1.5.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.flips.adjacency import vertex_stars_csr
+
+
+@numba.njit(cache=True)
+def closest_point_triangle(px, py, pz, V, a, b, c):  # pragma: no cover - compiled
+    """Closest point to ``p`` on triangle ``(V[a], V[b], V[c])`` and its squared distance."""
+    ax, ay, az = V[a, 0], V[a, 1], V[a, 2]
+    abx, aby, abz = V[b, 0] - ax, V[b, 1] - ay, V[b, 2] - az
+    acx, acy, acz = V[c, 0] - ax, V[c, 1] - ay, V[c, 2] - az
+    apx, apy, apz = px - ax, py - ay, pz - az
+    d1 = abx * apx + aby * apy + abz * apz
+    d2 = acx * apx + acy * apy + acz * apz
+    if d1 <= 0.0 and d2 <= 0.0:
+        qx, qy, qz = ax, ay, az
+    else:
+        bpx, bpy, bpz = px - V[b, 0], py - V[b, 1], pz - V[b, 2]
+        d3 = abx * bpx + aby * bpy + abz * bpz
+        d4 = acx * bpx + acy * bpy + acz * bpz
+        vc = d1 * d4 - d3 * d2
+        if d3 >= 0.0 and d4 <= d3:
+            qx, qy, qz = V[b, 0], V[b, 1], V[b, 2]
+        elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+            t = d1 / (d1 - d3)
+            qx, qy, qz = ax + t * abx, ay + t * aby, az + t * abz
+        else:
+            cpx, cpy, cpz = px - V[c, 0], py - V[c, 1], pz - V[c, 2]
+            d5 = abx * cpx + aby * cpy + abz * cpz
+            d6 = acx * cpx + acy * cpy + acz * cpz
+            vb = d5 * d2 - d1 * d6
+            va = d3 * d6 - d5 * d4
+            if d6 >= 0.0 and d5 <= d6:
+                qx, qy, qz = V[c, 0], V[c, 1], V[c, 2]
+            elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+                t = d2 / (d2 - d6)
+                qx, qy, qz = ax + t * acx, ay + t * acy, az + t * acz
+            elif va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+                t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+                qx = V[b, 0] + t * (V[c, 0] - V[b, 0])
+                qy = V[b, 1] + t * (V[c, 1] - V[b, 1])
+                qz = V[b, 2] + t * (V[c, 2] - V[b, 2])
+            else:
+                den = va + vb + vc
+                if den == 0.0:  # degenerate triangle: fall back to vertex a
+                    qx, qy, qz = ax, ay, az
+                else:
+                    v = vb / den
+                    w = vc / den
+                    qx = ax + abx * v + acx * w
+                    qy = ay + aby * v + acy * w
+                    qz = az + abz * v + acz * w
+    dx, dy, dz = px - qx, py - qy, pz - qz
+    return qx, qy, qz, dx * dx + dy * dy + dz * dz
+
+
+@numba.njit(cache=True)
+def closest_point_segment(px, py, pz, V, a, b):  # pragma: no cover - compiled
+    """Closest point to ``p`` on segment ``V[a]-V[b]`` and its squared distance."""
+    ax, ay, az = V[a, 0], V[a, 1], V[a, 2]
+    ux, uy, uz = V[b, 0] - ax, V[b, 1] - ay, V[b, 2] - az
+    uu = ux * ux + uy * uy + uz * uz
+    t = 0.0
+    if uu > 0.0:
+        t = ((px - ax) * ux + (py - ay) * uy + (pz - az) * uz) / uu
+        t = min(1.0, max(0.0, t))
+    qx, qy, qz = ax + t * ux, ay + t * uy, az + t * uz
+    dx, dy, dz = px - qx, py - qy, pz - qz
+    return qx, qy, qz, dx * dx + dy * dy + dz * dz
+
+
+@numba.njit(cache=True)
+def walk_to_surface_nb(px, py, pz, foot, V0, F0, vptr, vidx, max_steps):  # pragma: no cover - compiled
+    """Greedy walk from input face ``foot`` to the closest input face of point ``p``.
+
+    Returns ``(qx, qy, qz, d2, foot, settled)``.
+    """
+    f = foot
+    qx, qy, qz, best = closest_point_triangle(px, py, pz, V0, F0[f, 0], F0[f, 1], F0[f, 2])
+    for _ in range(max_steps):
+        nf = f
+        for k in range(3):
+            v = F0[f, k]
+            for t in range(vptr[v], vptr[v + 1]):
+                g = vidx[t]
+                if g == f:
+                    continue
+                x, y, z, d = closest_point_triangle(px, py, pz, V0, F0[g, 0], F0[g, 1], F0[g, 2])
+                if d < best:
+                    best = d
+                    nf = g
+                    qx, qy, qz = x, y, z
+        if nf == f:
+            return qx, qy, qz, best, f, True
+        f = nf
+    return qx, qy, qz, best, f, False
+
+
+@numba.njit(cache=True)
+def walk_to_curve_nb(px, py, pz, seg, V0, S, sptr, sidx, through, max_steps):  # pragma: no cover - compiled
+    """Greedy walk along input curve segments ``S`` from segment ``seg``; like :func:`walk_to_surface_nb`.
+
+    The walk passes from a segment to the next only through vertices with ``through``
+    set (sliding vertices), so it never turns a corner onto another curve.
+    """
+    s = seg
+    qx, qy, qz, best = closest_point_segment(px, py, pz, V0, S[s, 0], S[s, 1])
+    for _ in range(max_steps):
+        ns = s
+        for k in range(2):
+            v = S[s, k]
+            if not through[v]:
+                continue
+            for t in range(sptr[v], sptr[v + 1]):
+                g = sidx[t]
+                if g == s:
+                    continue
+                x, y, z, d = closest_point_segment(px, py, pz, V0, S[g, 0], S[g, 1])
+                if d < best:
+                    best = d
+                    ns = g
+                    qx, qy, qz = x, y, z
+        if ns == s:
+            return qx, qy, qz, best, s, True
+        s = ns
+    return qx, qy, qz, best, s, False
+
+
+@numba.njit(cache=True)
+def _project_many_surface(P, feet, V0, F0, vptr, vidx, max_steps, Q, out_feet, settled, d2):  # pragma: no cover
+    for k in range(P.shape[0]):
+        x, y, z, d, f, ok = walk_to_surface_nb(P[k, 0], P[k, 1], P[k, 2], feet[k], V0, F0, vptr, vidx, max_steps)
+        Q[k, 0] = x
+        Q[k, 1] = y
+        Q[k, 2] = z
+        out_feet[k] = f
+        settled[k] = ok
+        d2[k] = d
+
+
+@numba.njit(cache=True)
+def _project_many_curve(P, segs, V0, S, sptr, sidx, through, max_steps, Q, out_segs, settled, d2):  # pragma: no cover
+    for k in range(P.shape[0]):
+        x, y, z, d, s, ok = walk_to_curve_nb(P[k, 0], P[k, 1], P[k, 2], segs[k], V0, S, sptr, sidx, through,
+                                             max_steps)
+        Q[k, 0] = x
+        Q[k, 1] = y
+        Q[k, 2] = z
+        out_segs[k] = s
+        settled[k] = ok
+        d2[k] = d
+
+
+#: barycentric weights of the points where a face's distance to the input is sampled:
+#: centroid, edge midpoints, and the midpoints between the centroid and each corner
+SAMPLE_WEIGHTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5],
+                           [2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
+
+
+#: input vertices whose projection is outside a triangle by less than this (in barycentric
+#: coordinates) are sampled at the nearest point of the triangle's edge
+EDGE_BAND = 0.25
+
+
+@numba.njit(cache=True)
+def _sample_weights(s):  # pragma: no cover - compiled
+    if s == 0:
+        return 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0
+    if s == 1:
+        return 0.5, 0.5, 0.0
+    if s == 2:
+        return 0.0, 0.5, 0.5
+    if s == 3:
+        return 0.5, 0.0, 0.5
+    if s == 4:
+        return 2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0
+    if s == 5:
+        return 1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0
+    return 1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0
+
+
+@numba.njit(cache=True)
+def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover
+    """Largest distance to the input of the sample points of triangle ``(P[a], P[b], P[c])``.
+
+    Samples: the 7 points of :data:`SAMPLE_WEIGHTS`, and the feet (on the
+    triangle) of the corners of the input faces ``foot``, ``feet_b``, ``feet_c``
+    under its corners (-1: none) whose orthogonal projection falls inside it: the input's own creases and corners are where a flat triangle
+    over it is farthest from it, and fixed barycentric samples miss them.
+    Walks start at input face ``foot`` (0 is returned if ``foot`` < 0).
+
+    With ``limit`` > 0 this is a check, made cheap by upper bounds: a sample
+    whose distance to the input faces under the corners (or, for an input
+    vertex's foot, to that vertex) is within the limit needs no walk, and that
+    bound is what is counted; it stops at, and returns, the first value over
+    ``limit``. The result is then an upper bound of the sampled distance.
+    """
+    if foot < 0:
+        return 0.0
+    lim2 = limit * limit
+    worst = 0.0
+    f = foot
+    for s in range(7):
+        wa, wb, wc = _sample_weights(s)
+        px = wa * P[a, 0] + wb * P[b, 0] + wc * P[c, 0]
+        py = wa * P[a, 1] + wb * P[b, 1] + wc * P[c, 1]
+        pz = wa * P[a, 2] + wb * P[b, 2] + wc * P[c, 2]
+        if limit > 0.0:
+            # an upper bound first: the distance to the input faces under the corners
+            ub = np.inf
+            for g in (foot, feet_b, feet_c):
+                if g >= 0:
+                    _, _, _, d2 = closest_point_triangle(px, py, pz, V0, F0[g, 0], F0[g, 1], F0[g, 2])
+                    if d2 < ub:
+                        ub = d2
+                        f = g
+            if ub <= lim2:
+                worst = max(worst, ub)
+                continue
+        _, _, _, d2, f, _ = walk_to_surface_nb(px, py, pz, f, V0, F0, vptr, vidx, max_steps)
+        worst = max(worst, d2)
+        if limit > 0.0 and d2 > lim2:
+            return math.sqrt(worst)
+    # input vertices under the triangle
+    ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
+    wx, wy, wz = P[c, 0] - P[a, 0], P[c, 1] - P[a, 1], P[c, 2] - P[a, 2]
+    uu = ux * ux + uy * uy + uz * uz
+    uw = ux * wx + uy * wy + uz * wz
+    ww = wx * wx + wy * wy + wz * wz
+    den = uu * ww - uw * uw
+    if den <= 0.0:
+        return math.sqrt(worst)
+    # the input vertices around the input faces under the corners, each once
+    cand = np.empty(96, np.int64)
+    cface = np.empty(96, np.int64)
+    nc = 0
+    for k in range(3):
+        g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
+        if g0 < 0:
+            continue
+        for j in range(3):
+            u = F0[g0, j]
+            for t in range(vptr[u], vptr[u + 1]):
+                g = vidx[t]
+                for i in range(3):
+                    q = F0[g, i]
+                    seen = False
+                    for r in range(nc):
+                        if cand[r] == q:
+                            seen = True
+                            break
+                    if not seen and nc < cand.shape[0]:
+                        cand[nc] = q
+                        cface[nc] = g
+                        nc += 1
+    for r in range(nc):
+        q = cand[r]
+        g = cface[r]
+        qx, qy, qz = V0[q, 0] - P[a, 0], V0[q, 1] - P[a, 1], V0[q, 2] - P[a, 2]
+        du = qx * ux + qy * uy + qz * uz
+        dw = qx * wx + qy * wy + qz * wz
+        beta = (ww * du - uw * dw) / den
+        gamma = (uu * dw - uw * du) / den
+        alpha = 1.0 - beta - gamma
+        if min(alpha, beta, gamma) <= -EDGE_BAND:
+            continue  # far from the triangle
+        if alpha > 0.0 and beta > 0.0 and gamma > 0.0:
+            # under the triangle: its foot on the triangle
+            px = P[a, 0] + beta * ux + gamma * wx
+            py = P[a, 1] + beta * uy + gamma * wy
+            pz = P[a, 2] + beta * uz + gamma * wz
+        else:
+            # just outside an edge: the nearest point of that edge
+            if alpha <= beta and alpha <= gamma:
+                e0, e1 = b, c
+            elif beta <= gamma:
+                e0, e1 = c, a
+            else:
+                e0, e1 = a, b
+            ex, ey, ez = P[e1, 0] - P[e0, 0], P[e1, 1] - P[e0, 1], P[e1, 2] - P[e0, 2]
+            ee = ex * ex + ey * ey + ez * ez
+            if ee <= 0.0:
+                continue
+            tt = ((V0[q, 0] - P[e0, 0]) * ex + (V0[q, 1] - P[e0, 1]) * ey + (V0[q, 2] - P[e0, 2]) * ez) / ee
+            if tt <= 0.0 or tt >= 1.0:
+                continue
+            px, py, pz = P[e0, 0] + tt * ex, P[e0, 1] + tt * ey, P[e0, 2] + tt * ez
+        d2, f = _sample_distance(px, py, pz, V0[q, 0], V0[q, 1], V0[q, 2], f, g, foot, feet_b, feet_c, V0, F0,
+                                 vptr, vidx, lim2, limit > 0.0, max_steps)
+        worst = max(worst, d2)
+        if limit > 0.0 and d2 > lim2:
+            return math.sqrt(worst)
+    for k in range(3):
+        g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
+        if g0 < 0:
+            continue
+        g = g0
+        for i in range(3):
+            q = F0[g, i]
+            # where an edge of the triangle passes an input edge (an input crease)
+            q2 = F0[g, (i + 1) % 3]
+            for e in range(3):
+                e0 = a if e == 0 else (b if e == 1 else c)
+                e1 = b if e == 0 else (c if e == 1 else a)
+                ok, px, py, pz, sx, sy, sz = _segments_closest(P[e0, 0], P[e0, 1], P[e0, 2], P[e1, 0], P[e1, 1],
+                                                               P[e1, 2], V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0],
+                                                               V0[q2, 1], V0[q2, 2])
+                if not ok:
+                    continue
+                d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr, vidx,
+                                         lim2, limit > 0.0, max_steps)
+                worst = max(worst, d2)
+                if limit > 0.0 and d2 > lim2:
+                    return math.sqrt(worst)
+    return math.sqrt(worst)
+
+
+@numba.njit(cache=True)
+def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vidx, lim2, bounded,
+                     max_steps):  # pragma: no cover - compiled
+    """Squared distance of ``p`` to the input; returns it and the last foot.
+
+    ``bounded``: if an upper bound (``|p - s|^2`` for a point ``s`` of the input,
+    or the distance to input face ``g`` or to the faces ``fa, fb, fc`` under the
+    triangle's corners) is within ``lim2``, that bound is returned instead.
+    """
+    if bounded:
+        ub = (sx - px) ** 2 + (sy - py) ** 2 + (sz - pz) ** 2
+        if ub <= lim2:
+            return ub, f
+        for h in (g, fa, fb, fc):
+            if h >= 0:
+                _, _, _, d2 = closest_point_triangle(px, py, pz, V0, F0[h, 0], F0[h, 1], F0[h, 2])
+                if d2 < ub:
+                    ub = d2
+                    f = h
+        if ub <= lim2:
+            return ub, f
+    _, _, _, d2, f, _ = walk_to_surface_nb(px, py, pz, f, V0, F0, vptr, vidx, max_steps)
+    return d2, f
+
+
+@numba.njit(cache=True)
+def _segments_closest(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):  # pragma: no cover - compiled
+    """Closest points of segments ``ab`` and ``cd`` when both lie strictly inside them.
+
+    Returns ``(ok, p on ab, s on cd)``; ``ok`` is False for parallel segments or when
+    a closest point would be at an end of a segment.
+    """
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    vx, vy, vz = dx - cx, dy - cy, dz - cz
+    wx, wy, wz = ax - cx, ay - cy, az - cz
+    uu = ux * ux + uy * uy + uz * uz
+    uv = ux * vx + uy * vy + uz * vz
+    vv = vx * vx + vy * vy + vz * vz
+    uw = ux * wx + uy * wy + uz * wz
+    vw = vx * wx + vy * wy + vz * wz
+    den = uu * vv - uv * uv
+    if den <= 1e-12 * uu * vv:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    s = (uv * vw - vv * uw) / den
+    t = (uu * vw - uv * uw) / den
+    if s <= 0.0 or s >= 1.0 or t <= 0.0 or t >= 1.0:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    return True, ax + s * ux, ay + s * uy, az + s * uz, cx + t * vx, cy + t * vy, cz + t * vz
+
+
+@numba.njit(cache=True)
+def face_far_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
+    """True if a sample point of triangle ``(P[a], P[b], P[c])`` (input faces ``fa, fb, fc`` under its
+    corners) is farther than ``limit`` from the input (:func:`face_distance_nb`)."""
+    return face_distance_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps) > limit
+
+
+@numba.njit(cache=True)
+def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
+    """(k,) :func:`face_distance_nb` of every face id in ``faces``, walking from the foot of its first corner."""
+    out = np.zeros(faces.shape[0])
+    for t in range(faces.shape[0]):
+        f = faces[t]
+        out[t] = face_distance_nb(P, F[f, 0], F[f, 1], F[f, 2], feet[F[f, 0]], feet[F[f, 1]], feet[F[f, 2]],
+                                  V0, F0, vptr, vidx, limit, max_steps)
+    return out
+
+
+class InputSurface:
+    """The input mesh as a projection target (positions and faces are copied).
+
+    Parameters
+    ----------
+    vertices : (n, 3) array
+        Input positions.
+    faces : (m, 3) int array
+        Input faces.
+    curve_edges : (k, 2) int array or None, default None
+        Input vertex pairs of the curve segments (boundary / feature edges) that
+        sliding vertices are projected onto.
+    curve_through : (n,) bool array or None, default None
+        Vertices a curve walk may pass through (the sliding ones; default: those on
+        exactly two curve segments).
+    max_steps : int, default 8
+        Walk steps before falling back to the k-d tree.
+    """
+
+    def __init__(self, vertices, faces, curve_edges=None, curve_through=None, max_steps: int = 8):
+        self.V0 = np.ascontiguousarray(vertices, dtype=np.float64).copy()
+        self.F0 = np.ascontiguousarray(faces, dtype=np.int64).copy()
+        n = self.V0.shape[0]
+        self.vptr, self.vidx = vertex_stars_csr(self.F0, n)
+        self.max_steps = int(max_steps)
+        if curve_edges is None:
+            curve_edges = np.zeros((0, 2), dtype=np.int64)
+        self.S = np.ascontiguousarray(curve_edges, dtype=np.int64).reshape(-1, 2)
+        flat = self.S.reshape(-1)
+        order = np.argsort(flat, kind="stable")
+        self.sptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(flat, minlength=n), out=self.sptr[1:])
+        self.sidx = (order // 2).astype(np.int64)
+        if curve_through is None:
+            curve_through = np.diff(self.sptr) == 2
+        self.through = np.ascontiguousarray(curve_through, dtype=np.bool_)
+        self._tree = None
+        self._face_normals = None
+
+    @property
+    def face_normals(self) -> np.ndarray:
+        """(m, 3) unit normals of the input faces."""
+        if self._face_normals is None:
+            from meshlab_smooth.mesh.geometry import face_normals
+
+            self._face_normals = face_normals(self.V0, self.F0)
+        return self._face_normals
+
+    def guard(self, feet: np.ndarray, max_distance: float | None) -> tuple:
+        """Arguments ``(V0, F0, vptr, vidx, feet, limit, max_steps)`` of the flip kernels' distance guard."""
+        return (self.V0, self.F0, self.vptr, self.vidx, feet,
+                -1.0 if max_distance is None else float(max_distance), self.max_steps)
+
+    def faces_distance(self, P: np.ndarray, F: np.ndarray, faces: np.ndarray, feet: np.ndarray,
+                       limit: float = -1.0) -> np.ndarray:
+        """(k,) sampled distance to the input of faces ``faces`` of ``(P, F)`` (:func:`face_distance_nb`;
+        with ``limit`` > 0 a value over the limit may be the first one found); ``feet`` are the input
+        faces under the vertices of ``P``."""
+        return faces_distance_nb(np.ascontiguousarray(P), F, np.ascontiguousarray(faces, dtype=np.int64), feet,
+                                 self.V0, self.F0, self.vptr, self.vidx, float(limit), self.max_steps)
+
+    def initial_feet(self) -> np.ndarray:
+        """(n,) one input face incident to every input vertex (-1 if unreferenced)."""
+        n = self.V0.shape[0]
+        feet = np.full(n, -1, dtype=np.int64)
+        has = np.diff(self.vptr) > 0
+        feet[has] = self.vidx[self.vptr[:-1][has]]
+        return feet
+
+    def initial_segments(self) -> np.ndarray:
+        """(n,) one curve segment at every input vertex (-1 if none)."""
+        n = self.V0.shape[0]
+        segs = np.full(n, -1, dtype=np.int64)
+        has = np.diff(self.sptr) > 0
+        segs[has] = self.sidx[self.sptr[:-1][has]]
+        return segs
+
+    def _tree_query(self, P: np.ndarray, k: int = 12) -> np.ndarray:
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            self._tree = cKDTree(self.V0[self.F0].mean(axis=1))
+        k = min(k, self.F0.shape[0])
+        _, idx = self._tree.query(P, k=k)
+        return np.asarray(idx).reshape(len(P), k)
+
+    def project(self, P: np.ndarray, feet: np.ndarray):
+        """Closest points on the input surface of points ``P`` (k, 3), walking from input faces ``feet`` (k,).
+
+        Returns ``(Q, new_feet, dist)``.
+        """
+        P = np.ascontiguousarray(P, dtype=np.float64)
+        k = P.shape[0]
+        Q = np.empty((k, 3))
+        nf = np.empty(k, dtype=np.int64)
+        ok = np.empty(k, dtype=np.bool_)
+        d2 = np.empty(k)
+        if k == 0:
+            return Q, nf, d2
+        _project_many_surface(P, np.ascontiguousarray(feet, dtype=np.int64), self.V0, self.F0, self.vptr,
+                              self.vidx, self.max_steps, Q, nf, ok, d2)
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            # restart the walk from the best of the nearest input face centroids
+            cand = self._tree_query(P[bad])
+            best = cand[:, 0].copy()
+            bestd = np.full(bad.size, np.inf)
+            for c in range(cand.shape[1]):
+                Qc = np.empty((bad.size, 3))
+                fc = np.empty(bad.size, dtype=np.int64)
+                okc = np.empty(bad.size, dtype=np.bool_)
+                dc = np.empty(bad.size)
+                _project_many_surface(P[bad], cand[:, c].copy(), self.V0, self.F0, self.vptr, self.vidx, 0,
+                                      Qc, fc, okc, dc)
+                better = dc < bestd
+                best[better] = cand[better, c]
+                bestd[better] = dc[better]
+            Qb = np.empty((bad.size, 3))
+            fb = np.empty(bad.size, dtype=np.int64)
+            okb = np.empty(bad.size, dtype=np.bool_)
+            db = np.empty(bad.size)
+            _project_many_surface(P[bad], best, self.V0, self.F0, self.vptr, self.vidx, 4 * self.max_steps,
+                                  Qb, fb, okb, db)
+            take = db < d2[bad]
+            Q[bad[take]] = Qb[take]
+            nf[bad[take]] = fb[take]
+            d2[bad[take]] = db[take]
+        return Q, nf, np.sqrt(d2)
+
+    def project_curve(self, P: np.ndarray, segs: np.ndarray):
+        """Closest points on the input curves of points ``P``, walking from segments ``segs``.
+
+        Returns ``(Q, new_segs, dist)``. A sliding vertex stays on its own curve.
+        """
+        P = np.ascontiguousarray(P, dtype=np.float64)
+        k = P.shape[0]
+        Q = np.empty((k, 3))
+        ns = np.empty(k, dtype=np.int64)
+        ok = np.empty(k, dtype=np.bool_)
+        d2 = np.empty(k)
+        if k:
+            _project_many_curve(P, np.ascontiguousarray(segs, dtype=np.int64), self.V0, self.S, self.sptr,
+                                self.sidx, self.through, 8 * self.max_steps, Q, ns, ok, d2)
+        return Q, ns, np.sqrt(d2)

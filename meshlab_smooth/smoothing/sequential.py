@@ -1,0 +1,164 @@
+"""The sequential schedule: the thesis's Algorithm 1 exactly, one vertex at a time (numba).
+
+::
+
+    while i <= iterations:
+        for every movable vertex v:
+            v* <- smoothing(v, star(v))            # target of the method, in the tangent plane,
+                                                   # projected onto the input surface / curve
+            if flipflag:
+                if no face of the star inverts or folds with v at v*:
+                    v <- v*;  makeDelaunay(v)      # Lawson queue over the star's edges
+            else:
+                if worstQuality(v*) >= worstQuality(v) and nothing inverts:
+                    v <- v*
+
+(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D and
+3D", Algorithms 1 and 2.) Sliding (curve) vertices and the ``smart_laplacian``
+method always use the no-worse rule; ``max_distance`` refuses moves that take
+the star too far from the input. There is no backtracking: a refused vertex
+stays where it is for this sweep.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.flips.adjacency import star_nb
+from meshlab_smooth.smoothing.angle_based import angle_based_target_nb
+from meshlab_smooth.smoothing.aspect_ratio import aspect_ratio_target_nb
+from meshlab_smooth.smoothing.cvt import average_circumcenter_target_nb, cvt_target_nb
+from meshlab_smooth.smoothing.laplace import laplacian_target_nb
+from meshlab_smooth.smoothing.methods import CODES, SMART
+from meshlab_smooth.smoothing.odt import odt_target_nb
+from meshlab_smooth.smoothing.vertex_ops import (FIXED, FREE, SLIDE, flip_around_nb, place_nb, star_close_nb,
+                                                 star_normal_nb, star_quality_nb, star_valid_nb)
+
+_C = CODES
+
+
+@numba.njit(cache=True)
+def target_nb(code, v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
+    """Target of method ``code`` (see :data:`meshlab_smooth.smoothing.methods.CODES`) for vertex ``v``."""
+    if code == 0 or code == 1:
+        return laplacian_target_nb(v, V, F, star, count, is_open, nrm)
+    if code == 2:
+        return odt_target_nb(v, V, F, star, count, is_open, nrm)
+    if code == 3:
+        return cvt_target_nb(v, V, F, star, count, is_open, nrm)
+    if code == 4:
+        return average_circumcenter_target_nb(v, V, F, star, count, is_open, nrm)
+    if code == 5:
+        return aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm)
+    return angle_based_target_nb(v, V, F, star, count, is_open, nrm)
+
+
+@numba.njit(cache=True)
+def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref,
+             angle_tol, kind, prev, nxt, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
+             max_steps, max_distance, max_flips):  # pragma: no cover - compiled
+    """One sweep of Algorithm 1 over ``order``. Returns (moved, rejected, flips, largest move)."""
+    star = np.empty(512, np.int64)
+    P2 = V[:, :2]
+    moved = 0
+    rejected = 0
+    nflips = 0
+    big = 0.0
+    for v in order:
+        if kind[v] == FIXED:
+            continue
+        count, is_open = star_nb(v, F, N, vf, star)
+        if count <= 0:
+            continue
+        nrm = star_normal_nb(v, V, F, star, count)
+        t0, t1, t2 = target_nb(code, v, V, F, star, count, is_open, nrm)
+        d0 = t0 - V[v, 0]
+        d1 = t1 - V[v, 1]
+        d2 = t2 - V[v, 2]
+        if kind[v] == SLIDE:
+            e0 = V[nxt[v], 0] - V[prev[v], 0]
+            e1 = V[nxt[v], 1] - V[prev[v], 1]
+            e2 = V[nxt[v], 2] - V[prev[v], 2]
+            el = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            if el > 0.0:
+                e0 /= el
+                e1 /= el
+                e2 /= el
+            p = d0 * e0 + d1 * e1 + d2 * e2
+            d0, d1, d2 = p * e0, p * e1, p * e2
+        else:
+            p = d0 * nrm[0] + d1 * nrm[1] + d2 * nrm[2]
+            d0 -= p * nrm[0]
+            d1 -= p * nrm[1]
+            d2 -= p * nrm[2]
+        if not (math.isfinite(d0) and math.isfinite(d1) and math.isfinite(d2)):
+            continue
+        if d0 == 0.0 and d1 == 0.0 and d2 == 0.0:
+            continue
+        x0, x1, x2, foot, seg = place_nb(v, V[v, 0] + d0, V[v, 1] + d1, V[v, 2] + d2, kind, project, V0, F0,
+                                         vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps)
+        ok = star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref)
+        if ok and (smart or not flips or kind[v] == SLIDE):
+            q_old = star_quality_nb(v, V[v, 0], V[v, 1], V[v, 2], V, F, star, count)
+            q_new = star_quality_nb(v, x0, x1, x2, V, F, star, count)
+            ok = q_new >= q_old
+        if ok and max_distance > 0.0:
+            ok = star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, feet,
+                               max_distance, max_steps)
+        if not ok:
+            rejected += 1
+            continue
+        m0 = x0 - V[v, 0]
+        m1 = x1 - V[v, 1]
+        m2 = x2 - V[v, 2]
+        big = max(big, math.sqrt(m0 * m0 + m1 * m1 + m2 * m2))
+        V[v, 0] = x0
+        V[v, 1] = x1
+        V[v, 2] = x2
+        feet[v] = foot
+        segs[v] = seg
+        moved += 1
+        if flips:
+            nflips += flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio,
+                                     cos_ref, angle_tol, V0, F0, vptr, vidx, feet, max_distance, max_steps,
+                                     max_flips)
+    return moved, rejected, nflips, big
+
+
+def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats) -> None:
+    """Run Algorithm 1 for up to ``iterations`` sweeps on the state of ``run`` (a framework ``_Run``)."""
+    st = run.state
+    inp = run.input
+    n = run.V.shape[0]
+    allowed = np.ones(n, dtype=bool) if run.allowed is None else run.allowed
+    rng = None if seed is None else np.random.default_rng(seed)
+    movable = np.flatnonzero(run.kind != FIXED)
+    it = range(iterations)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc=f"{run.method} smoothing (sequential)", unit="sweep")
+    smart = run.method in SMART
+    for _ in it:
+        order = movable if rng is None else rng.permutation(movable)
+        moved, rejected, nflips, big = sweep_nb(
+            np.ascontiguousarray(order, dtype=np.int64), CODES[run.method], smart, bool(delaunay_flips), run.V,
+            st.F, st.N, st.vf, st.locked, st.RN, allowed, st.planar, st.gap_ratio, st.cos_ref, st.angle_tol,
+            run.kind, run.cons.curve_prev, run.cons.curve_next, run.project, inp.V0, inp.F0, inp.vptr, inp.vidx,
+            inp.S, inp.sptr, inp.sidx, inp.through, run.feet, run.segs, inp.max_steps,
+            -1.0 if run.max_distance is None else run.max_distance, 50 * max(n, 1))
+        rel = big / run.mean_edge if run.mean_edge > 0 else 0.0
+        stats["iterations"] += 1
+        stats["moved"].append(int(moved))
+        stats["rejected"].append(int(rejected))
+        stats["flips"].append(int(nflips))
+        stats["max_move"].append(float(rel))
+        if rel < tolerance and nflips == 0:
+            stats["converged"] = True
+            break
+
+
+__all__ = ["run_sequential", "sweep_nb", "target_nb", "FREE"]

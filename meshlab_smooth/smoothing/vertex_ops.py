@@ -1,0 +1,172 @@
+"""Numba kernels for moving one vertex: star normal, projection, validity and quality of a trial position.
+
+Used by the sequential schedule (:mod:`meshlab_smooth.smoothing.sequential`) and
+the worst-element pass (:mod:`meshlab_smooth.smoothing.polish`), which move one
+vertex at a time and flip around it immediately. The checks are those of the
+vectorized schedule in :mod:`meshlab_smooth.smoothing.framework`:
+
+* a trial position is *valid* if no face of the star becomes degenerate,
+  inverts (its normal turns by more than 90 degrees), or turns further than
+  ``max_normal_angle`` from its reference normal;
+* its *quality* is the smallest sin(min angle) over the star faces;
+* with ``max_distance`` > 0 every star face must be within that distance of
+  the input surface at its sample points.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from meshlab_smooth.flips.surface_flip import lawson_nb
+from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
+
+FREE, SLIDE, FIXED = 0, 1, 2
+_DEGENERATE = 1e-12
+
+
+@numba.njit(cache=True)
+def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
+    """Area-weighted unit normal of the star of ``v``."""
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    for t in range(count):
+        f = star[t]
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        ux = V[b, 0] - V[a, 0]
+        uy = V[b, 1] - V[a, 1]
+        uz = V[b, 2] - V[a, 2]
+        wx = V[c, 0] - V[a, 0]
+        wy = V[c, 1] - V[a, 1]
+        wz = V[c, 2] - V[a, 2]
+        sx += uy * wz - uz * wy
+        sy += uz * wx - ux * wz
+        sz += ux * wy - uy * wx
+    ln = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if ln > 0.0:
+        return sx / ln, sy / ln, sz / ln
+    return 0.0, 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
+    """Cross product, longest edge squared and sin(min angle) of face ``f`` with vertex ``v`` at ``x``."""
+    pts = np.empty((3, 3))
+    for k in range(3):
+        u = F[f, k]
+        if u == v:
+            pts[k, 0] = x0
+            pts[k, 1] = x1
+            pts[k, 2] = x2
+        else:
+            pts[k, 0] = V[u, 0]
+            pts[k, 1] = V[u, 1]
+            pts[k, 2] = V[u, 2]
+    ux = pts[1, 0] - pts[0, 0]
+    uy = pts[1, 1] - pts[0, 1]
+    uz = pts[1, 2] - pts[0, 2]
+    wx = pts[2, 0] - pts[0, 0]
+    wy = pts[2, 1] - pts[0, 1]
+    wz = pts[2, 2] - pts[0, 2]
+    ex = pts[2, 0] - pts[1, 0]
+    ey = pts[2, 1] - pts[1, 1]
+    ez = pts[2, 2] - pts[1, 2]
+    cx = uy * wz - uz * wy
+    cy = uz * wx - ux * wz
+    cz = ux * wy - uy * wx
+    l0 = math.sqrt(ux * ux + uy * uy + uz * uz)
+    l1 = math.sqrt(ex * ex + ey * ey + ez * ez)
+    l2 = math.sqrt(wx * wx + wy * wy + wz * wz)
+    ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+    lmax = max(l0, l1, l2)
+    prod = l0 * l1 * l2
+    s = ta * min(l0, l1, l2) / prod if prod > 0.0 else 0.0
+    return cx, cy, cz, lmax * lmax, min(s, 1.0)
+
+
+@numba.njit(cache=True)
+def star_quality_nb(v, x0, x1, x2, V, F, star, count):  # pragma: no cover - compiled
+    """Smallest sin(min angle) over the star faces with ``v`` at ``x``."""
+    q = 1.0
+    for t in range(count):
+        _, _, _, _, s = _face_with(V, F, star[t], v, x0, x1, x2)
+        q = min(q, s)
+    return q
+
+
+@numba.njit(cache=True)
+def star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref):  # pragma: no cover - compiled
+    """True if moving ``v`` to ``x`` keeps every star face non-degenerate, uninverted and unfolded."""
+    for t in range(count):
+        f = star[t]
+        cx, cy, cz, l2, _ = _face_with(V, F, f, v, x0, x1, x2)
+        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+        if ta <= _DEGENERATE * l2:
+            return False
+        ox, oy, oz, _, _ = _face_with(V, F, f, v, V[v, 0], V[v, 1], V[v, 2])
+        if cx * ox + cy * oy + cz * oz <= 0.0:
+            return False
+        if (cx * RN[f, 0] + cy * RN[f, 1] + cz * RN[f, 2]) < cos_ref * ta:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def place_nb(v, x0, x1, x2, kind, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
+             max_steps):  # pragma: no cover - compiled
+    """Project trial position ``x`` of ``v``: onto its input curve (sliding) or the input surface.
+
+    Returns ``(y0, y1, y2, foot, seg)``.
+    """
+    foot = feet[v]
+    seg = segs[v]
+    if kind[v] == SLIDE:
+        y0, y1, y2, _, seg, _ = walk_to_curve_nb(x0, x1, x2, seg, V0, S, sptr, sidx, through, 8 * max_steps)
+        return y0, y1, y2, foot, seg
+    if project and foot >= 0:
+        y0, y1, y2, _, foot, _ = walk_to_surface_nb(x0, x1, x2, foot, V0, F0, vptr, vidx, max_steps)
+        return y0, y1, y2, foot, seg
+    return x0, x1, x2, foot, seg
+
+
+@numba.njit(cache=True)
+def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, feet, max_distance,
+                  max_steps):  # pragma: no cover - compiled
+    """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
+    of the input (:func:`meshlab_smooth.smoothing.projection.face_far_nb`); always True if ``max_distance`` <= 0."""
+    if max_distance <= 0.0:
+        return True
+    P = np.empty((3, 3))
+    ff = np.empty(3, np.int64)
+    for t in range(count):
+        f = star[t]
+        for k in range(3):
+            u = F[f, k]
+            if u == v:
+                P[k, 0] = x0
+                P[k, 1] = x1
+                P[k, 2] = x2
+                ff[k] = foot
+            else:
+                P[k, 0] = V[u, 0]
+                P[k, 1] = V[u, 1]
+                P[k, 2] = V[u, 2]
+                ff[k] = feet[u]
+        if face_far_nb(P, 0, 1, 2, ff[0], ff[1], ff[2], V0, F0, vptr, vidx, max_distance, max_steps):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
+                   g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, max_flips):  # pragma: no cover - compiled
+    """makeDelaunay(v) (thesis Algorithm 2): Lawson's queue seeded with every edge of the star faces."""
+    seeds = np.empty(3 * count, np.int64)
+    for t in range(count):
+        for k in range(3):
+            seeds[3 * t + k] = 3 * star[t] + k
+    return lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
+                     g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, seeds, max_flips)
