@@ -87,7 +87,7 @@ def _snapshot(ax, kind, mesh, angle, vmax, cmap):
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
-    ax.set_box_aspect(np.maximum(hi - lo, 1e-3 * max(float((hi - lo).max()), 1e-300)), zoom=1.35)
+    ax.set_box_aspect(np.maximum(hi - lo, 1e-3 * max(float((hi - lo).max()), 1e-300)), zoom=1.15)
     if axis is not None:  # the kept tets lie below the cut: look at the cut from the + side of its axis
         elev, azim = {0: (15, 0), 1: (15, 90), 2: (65, -60)}[axis]
         ax.view_init(elev=elev, azim=azim)

@@ -145,6 +145,28 @@ def _most_slivers_naive(R: _Runs, method: str, claim: str, source: str) -> dict:
             "evidence": "slivers with naive flipping: " + "; ".join(parts) + "."}
 
 
+def _solid_angle_share(R: _Runs, mode: str) -> dict:
+    claim = (f"Smoothing {'with guarded flipping' if mode == 'guarded' else 'without flipping'} lowers the share "
+             "of tets below seed 0's conjectured solid-angle bound 0.175*pi/3 sr")
+    source = "seed 0 (\"On Measuring the Quality of 3-D Triangulation\"), conclusion"
+    parts, outcomes = [], []
+    for name in R.names("tet"):
+        orig = R.inputs[name]["original"]["share_below_solid_angle_bound"]
+        rs = R.mode_runs(name, mode)
+        if not rs:
+            continue
+        ok = [r["quality"]["share_below_solid_angle_bound"] < orig for r in rs]
+        outcomes.append(ok)
+        parts.append(f"{name}: original {100 * orig:.2f}%; " + ", ".join(
+            f"{r['method']} {100 * r['quality']['share_below_solid_angle_bound']:.2f}%" for r in rs)
+            + f" ({sum(ok)}/{len(ok)} methods)")
+    if not outcomes:
+        return _none(claim, source, f"no tet input with runs {mode}")
+    return {"claim": claim, "source": source, "holds": all(sum(o) * 2 > len(o) for o in outcomes),
+            "evidence": "share of tets below the bound: " + "; ".join(parts)
+                        + ". Holds when a majority of methods pass on every tet input."}
+
+
 def _slowest(R: _Runs) -> dict:
     claim, source = "ODT is the slowest 2D method, taking the most sweeps to converge", "thesis sec. 5.1"
     parts, holds = [], []
@@ -308,5 +330,7 @@ def check_findings(data: dict) -> list[dict]:
         _most_slivers_naive(R, "smart_laplacian", "Smart Laplacian with naive flipping leaves the most slivers",
                             "thesis Table 4.4 (liver, hand)"),
         _laplacian_3d(R),
+        _solid_angle_share(R, "none"),
+        _solid_angle_share(R, "guarded"),
         _label_agreement(R, "tet"),
     ]
