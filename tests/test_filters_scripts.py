@@ -223,3 +223,13 @@ def test_replacing_a_layer_keeps_every_layer_id():
     assert [ms.mesh_id_exists(i) for i in range(4)] == [True, False, True, False]
     assert ms.current_mesh().face_number() == n_faces
     assert ms.mesh(0).face_number() == 12
+
+
+def test_display_names_resolve_like_meshlab():
+    from meshlab_smooth.filters.native import native_name_for_display
+
+    assert native_name_for_display("Laplacian Smooth") == "apply_coord_laplacian_smoothing"
+    assert native_name_for_display("Remove Zero Area Faces") == "meshing_remove_null_faces"
+    # pymeshlab's keys.txt still spells this one "coherentely"
+    assert native_name_for_display("Re-Orient all faces coherently") == "meshing_re_orient_faces_coherently"
+    assert native_name_for_display("Laplacian Smoth") is None

@@ -86,7 +86,7 @@ def _run_server(argv: Sequence[str]) -> int:
 
         print(json.dumps({"before": to_json_safe(before), "after": to_json_safe(after)}, indent=2))
     elif not args.quiet:
-        print(compare_summaries(before, after))
+        print(compare_summaries(before, after, metrics=("min_angle", "max_angle", "radius_ratio")))
         if args.output:
             print(f"saved {args.output}")
     return 0

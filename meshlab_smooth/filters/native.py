@@ -52,8 +52,23 @@ def native_name_for_display(display_name: str) -> str | None:
     if display_name in native_names():
         return display_name
     old = _normalise(display_name)
-    new = _old_to_new().get(old, old)
-    return new if new in native_names() else None
+    table = _old_to_new()
+    new = table.get(old, old)
+    if new in native_names():
+        return new
+    # A few keys.txt entries are stale: MeshLab corrected a spelling in both the
+    # display name and the pymeshlab name ("coherentely" -> "coherently"), and the
+    # key still maps the old spelling to the old name. Only for those stale entries
+    # accept a near-identical spelling, so a typo in a script is still an error.
+    import difflib
+
+    def near(name: str, candidates) -> str | None:
+        close = difflib.get_close_matches(name, list(candidates), n=2, cutoff=0.95)
+        return close[0] if len(close) == 1 else None
+
+    stale = [k for k, v in table.items() if v not in native_names()]
+    key = near(old, stale)
+    return near(table[key], native_names()) if key else None
 
 
 def closest_native_names(display_name: str, n: int = 3) -> list[str]:

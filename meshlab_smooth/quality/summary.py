@@ -187,7 +187,8 @@ def _change(b, a) -> str:
     return ("+" if d > 0 else "") + _fmt(d)
 
 
-def compare_summaries(before: dict, after: dict, labels: tuple[str, str] = ("before", "after")) -> str:
+def compare_summaries(before: dict, after: dict, labels: tuple[str, str] = ("before", "after"),
+                      metrics=None) -> str:
     """Before / after table of two :func:`triangle_quality_summary` dicts.
 
     Parameters
@@ -196,6 +197,8 @@ def compare_summaries(before: dict, after: dict, labels: tuple[str, str] = ("bef
         Summaries of the same mesh before and after an operation.
     labels : (str, str), default ("before", "after")
         Column titles.
+    metrics : iterable of str, optional
+        Metrics to show; default all of them.
     """
     w = 12
     rows = [f"{'':<24}{labels[0]:>{w}}{labels[1]:>{w}}{'change':>{w}}"]
@@ -206,7 +209,7 @@ def compare_summaries(before: dict, after: dict, labels: tuple[str, str] = ("bef
     for key in ("vertices", "faces", "degenerate_faces", "nonmanifold_edges", "nonmanifold_vertices"):
         row(key, before.get(key), after.get(key))
     for name in before["metrics"]:
-        if name not in after["metrics"]:
+        if name not in after["metrics"] or (metrics is not None and name not in metrics):
             continue
         for s in _TABLE_STATS:
             row(f"{name} {s}", before["metrics"][name].get(s), after["metrics"][name].get(s))
