@@ -191,4 +191,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # run the imported module's main: subcommands register into that copy, not __main__
+    from meshlab_smooth.cli.main import main as _main
+
+    sys.exit(_main())
