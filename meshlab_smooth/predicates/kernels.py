@@ -13,7 +13,9 @@ to Python rationals through ``numba.objmode``.
 Reference: J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and
 Fast Robust Geometric Predicates", Discrete Comput. Geom. 18:305-363 (1997).
 The exact stage here is a two-stage variant of his adaptive scheme (filter,
-then exact), written independently from the paper.
+then exact), written independently from the paper; when every coordinate
+difference is exact and a small integer multiple of a common power of two
+(grids), the exact determinant is computed in int64 instead.
 
 Conventions (all return the int -1, 0 or +1)
 --------------------------------------------
@@ -70,7 +72,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from . import _rational
-from .expansion import exp_add, exp_from_diff, exp_mul, exp_sign
+from .expansion import exp_add, exp_from_diff, exp_mul, exp_sign, two_diff
 
 _EPS = 2.0**-53
 # Shewchuk's static bounds, times (1 + 2**-40): the slack covers gradual-underflow
@@ -217,6 +219,84 @@ def _exact_core(co, dim, npts, ref, lifted):
     return exp_sign(acc)
 
 
+# Largest |integer coordinate difference| for which the determinant of each kind
+# is exact in int64 (orient2d 2 M^2, incircle 24 M^4, orient3d 6 M^3, insphere
+# 72 M^5 below 2**63).
+_INT_LIMIT = np.array([2.0**30, 2.0**14, 2.0**20, 2.0**11])
+
+
+@numba.njit(cache=True)
+def _low_bit(d):
+    """Exponent of the lowest set bit of the nonzero double d."""
+    m, e = math.frexp(d)
+    mi = np.int64(abs(m) * 9007199254740992.0)  # m * 2**53, exact
+    tz = 0
+    while (mi & 1) == 0:
+        mi >>= 1
+        tz += 1
+    return e - 53 + tz
+
+
+@numba.njit(cache=True)
+def _int_det_sign(co, dim, npts, ref, lifted, limit):
+    """Sign of the determinant of :func:`_exact_core` in int64 arithmetic when
+    every coordinate difference is exact and, after division by their common
+    lowest power of two, an integer of magnitude <= ``limit`` (grids and other
+    small-integer input). Returns 2 when that does not hold."""
+    n = npts - 1
+    diffs = np.empty(n * dim)
+    r = 0
+    low = 10000
+    for k in range(npts):
+        if k == ref:
+            continue
+        for c in range(dim):
+            d, tail = two_diff(co[k * dim + c], co[ref * dim + c])
+            if tail != 0.0:
+                return 2  # the difference is not a double
+            diffs[r * dim + c] = d
+            if d != 0.0:
+                lb = _low_bit(d)
+                if lb < low:
+                    low = lb
+        r += 1
+    m = np.zeros((4, 4), dtype=np.int64)
+    for r in range(n):
+        lift = np.int64(0)
+        for c in range(dim):
+            v = math.ldexp(diffs[r * dim + c], -low) if low < 10000 else 0.0
+            if abs(v) > limit:
+                return 2
+            iv = np.int64(v)
+            m[r, c] = iv
+            lift += iv * iv
+        if lifted:
+            m[r, dim] = lift
+    if n == 2:
+        det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+    elif n == 3:
+        det = (
+            m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
+            - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+            + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0])
+        )
+    else:
+        det = np.int64(0)
+        for q in range(6):
+            a0 = _PAIRS[q, 0]
+            a1 = _PAIRS[q, 1]
+            b0 = _COMPL[q, 0]
+            b1 = _COMPL[q, 1]
+            top = m[0, a0] * m[1, a1] - m[0, a1] * m[1, a0]
+            bot = m[2, b0] * m[3, b1] - m[2, b1] * m[3, b0]
+            det += _PSIGN[q] * top * bot
+    if det > 0:
+        return 1
+    if det < 0:
+        return -1
+    return 0
+
+
 @numba.njit(cache=True)
 def _exact(kind, co):
     """Exact sign of predicate ``kind`` for the flat coordinates ``co``."""
@@ -228,7 +308,9 @@ def _exact(kind, co):
         return _fallback(kind, keep)
     # orient2d: rows a-c, b-c; incircle: Shewchuk's determinant (rows p-d, lifted);
     # orient3d: det[b-a, c-a, d-a]; insphere: minus Shewchuk's determinant.
-    s = _exact_core(co, _SPEC[kind, 1], _SPEC[kind, 2], _SPEC[kind, 3], _SPEC[kind, 4] != 0)
+    s = _int_det_sign(co, _SPEC[kind, 1], _SPEC[kind, 2], _SPEC[kind, 3], _SPEC[kind, 4] != 0, _INT_LIMIT[kind])
+    if s == 2:
+        s = _exact_core(co, _SPEC[kind, 1], _SPEC[kind, 2], _SPEC[kind, 3], _SPEC[kind, 4] != 0)
     return -s if kind == KIND_INSPHERE else s
 
 
