@@ -5,7 +5,8 @@ peak resident memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is that of
 the case alone; the baseline RSS after imports and warm-up is reported too. Our
 code is warmed up first on a small input (numba compilation, or loading the
 compiled cache) and that warm-up time is reported separately, not included in
-the timing. Points are uniform random in the unit square/cube, with the same
+the timing; one extra run per dimension with an empty numba cache directory
+measures the full compilation time. Points are uniform random in the unit square/cube, with the same
 seed for every implementation.
 
 Usage::
@@ -77,17 +78,28 @@ def child(dim, n, impl, seed, repeats):
     }))
 
 
-def run_case(dim, n, impl, seed, repeats, timeout):
+def run_case(dim, n, impl, seed, repeats, timeout, cold_cache=False):
+    """Run one case in a subprocess; with ``cold_cache`` numba gets an empty
+    cache directory, so the warm-up time is the full compilation time."""
+    import tempfile
+
     cmd = [sys.executable, str(Path(__file__).resolve()), "--child", str(dim), str(n), impl, str(seed), str(repeats)]
     env = dict(os.environ)
     env.setdefault("PYTHONPATH", str(HERE.parent))
+    if cold_cache:
+        tmp = tempfile.TemporaryDirectory(prefix="numba_cold_")
+        env["NUMBA_CACHE_DIR"] = tmp.name
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         return {"dim": dim, "n": n, "impl": impl, "error": f"timeout after {timeout} s"}
     if out.returncode != 0:
         return {"dim": dim, "n": n, "impl": impl, "error": out.stderr.strip().splitlines()[-1:]}
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    if cold_cache:
+        res["impl"] += " (cold cache)"
+        res["cold_cache"] = True
+    return res
 
 
 def main(argv=None):
@@ -99,6 +111,8 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=None, help="repeats per case, best time kept (default 3 below 1e6, else 1)")
     ap.add_argument("--seed", type=int, default=12345)
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per case")
+    ap.add_argument("--no-compile-time", action="store_true",
+                    help="skip the run with an empty numba cache that measures compilation time")
     ap.add_argument("--out", default=str(DEFAULT_OUT))
     ap.add_argument("--child", nargs=5, metavar=("DIM", "N", "IMPL", "SEED", "REPEATS"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -114,7 +128,12 @@ def main(argv=None):
         sizes = [10_000, 100_000, 1_000_000]
     dims = [int(d) for d in args.dims.split(",")]
     rows = []
+    compile_rows = []
     for dim in dims:
+        if not (args.quick or args.no_compile_time):
+            r = run_case(dim, 10_000, "ours:bowyer_watson", args.seed, 1, args.timeout, cold_cache=True)
+            compile_rows.append(r)
+            print(_format_row(r, None), flush=True)
         impls = ["ours:bowyer_watson", "scipy"]
         if args.all_methods:
             impls.insert(1, "ours:lawson" if dim == 2 else "ours:flips")
@@ -133,6 +152,9 @@ def main(argv=None):
                     r["ratio_to_scipy"] = r["time_s"] / ref
     print()
     print(_table(rows))
+    for r in compile_rows:
+        if "warmup_s" in r:
+            print(f"numba compilation (empty cache, {r['dim']}D path incl. predicates): {r['warmup_s']:.1f} s")
     summary = [r for r in rows if r["impl"] == "ours:bowyer_watson" and r["n"] >= 100_000 and "ratio_to_scipy" in r]
     ok = all(r["ratio_to_scipy"] <= 3.0 for r in summary)
     print(f"\ntarget (ours:bowyer_watson within 3x of Qhull at n >= 1e5): {'met' if ok else 'NOT met'}")
@@ -140,7 +162,7 @@ def main(argv=None):
     out.parent.mkdir(parents=True, exist_ok=True)
     meta = {"python": sys.version.split()[0], "platform": platform.platform(), "cpus": os.cpu_count(),
             "seed": args.seed, "date": time.strftime("%Y-%m-%d %H:%M:%S")}
-    out.write_text(json.dumps({"meta": meta, "results": rows, "target_met": ok}, indent=2))
+    out.write_text(json.dumps({"meta": meta, "results": rows, "compile": compile_rows, "target_met": ok}, indent=2))
     print(f"wrote {out}")
     return 0
 
