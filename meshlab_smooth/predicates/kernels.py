@@ -6,9 +6,10 @@ it with Shewchuk's static error bound (``ccwerrboundA``, ``iccerrboundA``,
 error that gradual underflow could add). When the bound cannot certify the sign
 the determinant is evaluated *exactly* with floating-point expansion arithmetic
 (:mod:`meshlab_smooth.predicates.expansion`) after an exact power-of-two
-rescaling of the input; only inputs whose coordinates span more than ~2**160
-binary orders of magnitude (where even expansions would underflow) fall back
-to Python rationals through ``numba.objmode``.
+rescaling of the input; only inputs whose nonzero coordinates differ in
+magnitude by more than about 2**158 (insphere; 2**210, 2**300 and 2**480 for
+incircle, orient3d and orient2d), where even expansions could underflow, fall
+back to Python rationals through ``numba.objmode``.
 
 Reference: J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and
 Fast Robust Geometric Predicates", Discrete Comput. Geom. 18:305-363 (1997).
