@@ -253,10 +253,9 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     den = uu * ww - uw * uw
     if den <= 0.0:
         return math.sqrt(worst)
-    # the input vertices around the input faces under the corners, each once
-    cand = np.empty(96, np.int64)
-    cface = np.empty(96, np.int64)
-    nc = 0
+    # the input faces around the corners of the input faces under the triangle's corners
+    rings = np.empty(128, np.int64)
+    nr = 0
     for k in range(3):
         g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
         if g0 < 0:
@@ -265,54 +264,74 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
             u = F0[g0, j]
             for t in range(vptr[u], vptr[u + 1]):
                 g = vidx[t]
-                for i in range(3):
-                    q = F0[g, i]
-                    seen = False
-                    for r in range(nc):
-                        if cand[r] == q:
-                            seen = True
-                            break
-                    if not seen and nc < cand.shape[0]:
-                        cand[nc] = q
-                        cface[nc] = g
-                        nc += 1
-    for r in range(nc):
-        q = cand[r]
-        g = cface[r]
-        qx, qy, qz = V0[q, 0] - P[a, 0], V0[q, 1] - P[a, 1], V0[q, 2] - P[a, 2]
-        du = qx * ux + qy * uy + qz * uz
-        dw = qx * wx + qy * wy + qz * wz
-        beta = (ww * du - uw * dw) / den
-        gamma = (uu * dw - uw * du) / den
-        alpha = 1.0 - beta - gamma
-        if min(alpha, beta, gamma) <= -EDGE_BAND:
-            continue  # far from the triangle
-        if alpha > 0.0 and beta > 0.0 and gamma > 0.0:
-            # under the triangle: its foot on the triangle
-            px = P[a, 0] + beta * ux + gamma * wx
-            py = P[a, 1] + beta * uy + gamma * wy
-            pz = P[a, 2] + beta * uz + gamma * wz
-        else:
-            # just outside an edge: the nearest point of that edge
-            if alpha <= beta and alpha <= gamma:
-                e0, e1 = b, c
-            elif beta <= gamma:
-                e0, e1 = c, a
-            else:
-                e0, e1 = a, b
-            ex, ey, ez = P[e1, 0] - P[e0, 0], P[e1, 1] - P[e0, 1], P[e1, 2] - P[e0, 2]
-            ee = ex * ex + ey * ey + ez * ez
-            if ee <= 0.0:
+                seen = False
+                for r in range(nr):
+                    if rings[r] == g:
+                        seen = True
+                        break
+                if not seen and nr < rings.shape[0]:
+                    rings[nr] = g
+                    nr += 1
+    bounded = limit > 0.0
+    for r in range(nr):
+        g = rings[r]
+        for i in range(3):
+            q = F0[g, i]
+            q2 = F0[g, (i + 1) % 3]
+            # 1. the input vertex q: its foot on the triangle, or the nearest point of
+            #    the nearest edge if it lies just outside (creases and corners of the input)
+            qx, qy, qz = V0[q, 0] - P[a, 0], V0[q, 1] - P[a, 1], V0[q, 2] - P[a, 2]
+            du = qx * ux + qy * uy + qz * uz
+            dw = qx * wx + qy * wy + qz * wz
+            beta = (ww * du - uw * dw) / den
+            gamma = (uu * dw - uw * du) / den
+            alpha = 1.0 - beta - gamma
+            near = min(alpha, beta, gamma) > -EDGE_BAND
+            if near:
+                inside = True
+                if alpha > 0.0 and beta > 0.0 and gamma > 0.0:
+                    px = P[a, 0] + beta * ux + gamma * wx
+                    py = P[a, 1] + beta * uy + gamma * wy
+                    pz = P[a, 2] + beta * uz + gamma * wz
+                else:
+                    if alpha <= beta and alpha <= gamma:
+                        e0, e1 = b, c
+                    elif beta <= gamma:
+                        e0, e1 = c, a
+                    else:
+                        e0, e1 = a, b
+                    ex, ey, ez = P[e1, 0] - P[e0, 0], P[e1, 1] - P[e0, 1], P[e1, 2] - P[e0, 2]
+                    ee = ex * ex + ey * ey + ez * ez
+                    tt = -1.0
+                    if ee > 0.0:
+                        tt = ((V0[q, 0] - P[e0, 0]) * ex + (V0[q, 1] - P[e0, 1]) * ey
+                              + (V0[q, 2] - P[e0, 2]) * ez) / ee
+                    inside = 0.0 < tt < 1.0
+                    px, py, pz = P[e0, 0] + tt * ex, P[e0, 1] + tt * ey, P[e0, 2] + tt * ez
+                if inside:
+                    d2, f = _sample_distance(px, py, pz, V0[q, 0], V0[q, 1], V0[q, 2], f, g, foot, feet_b,
+                                             feet_c, V0, F0, vptr, vidx, lim2, bounded, max_steps)
+                    worst = max(worst, d2)
+                    if bounded and d2 > lim2:
+                        return math.sqrt(worst)
+            # 2. where an edge of the triangle passes the input edge q-q2 (an input crease);
+            #    only edges near the triangle, each once (from the face where q < q2)
+            if q > q2:
                 continue
-            tt = ((V0[q, 0] - P[e0, 0]) * ex + (V0[q, 1] - P[e0, 1]) * ey + (V0[q, 2] - P[e0, 2]) * ez) / ee
-            if tt <= 0.0 or tt >= 1.0:
-                continue
-            px, py, pz = P[e0, 0] + tt * ex, P[e0, 1] + tt * ey, P[e0, 2] + tt * ez
-        d2, f = _sample_distance(px, py, pz, V0[q, 0], V0[q, 1], V0[q, 2], f, g, foot, feet_b, feet_c, V0, F0,
-                                 vptr, vidx, lim2, limit > 0.0, max_steps)
-        worst = max(worst, d2)
-        if limit > 0.0 and d2 > lim2:
-            return math.sqrt(worst)
+            for e in range(3):
+                e0 = a if e == 0 else (b if e == 1 else c)
+                e1 = b if e == 0 else (c if e == 1 else a)
+                ok, px, py, pz, sx, sy, sz = _segments_closest(P[e0, 0], P[e0, 1], P[e0, 2], P[e1, 0], P[e1, 1],
+                                                               P[e1, 2], V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0],
+                                                               V0[q2, 1], V0[q2, 2])
+                if not ok:
+                    continue
+                d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr, vidx,
+                                         lim2, bounded, max_steps)
+                worst = max(worst, d2)
+                if bounded and d2 > lim2:
+                    return math.sqrt(worst)
+    return math.sqrt(worst)
     for k in range(3):
         g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
         if g0 < 0:

@@ -1,0 +1,195 @@
+"""Surface smoothing filters (one per method) and the standalone Delaunay flip filter.
+
+Each ``apply_coord_<method>_smoothing`` filter runs
+:func:`meshlab_smooth.smoothing.smooth_surface` on the current layer: the
+reference thesis's smoothing framework with immediate Delaunay flipping
+(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D
+and 3D", Algorithms 1 and 2), on curved surfaces by moving in the tangent
+plane and projecting back onto the input surface. pymeshlab's own
+``apply_coord_laplacian_smoothing`` is untouched; our tangential Laplacian is
+``apply_coord_tangential_laplacian_smoothing``.
+
+The filters keep the vertex count and order and the per-vertex attributes
+(colour, quality, texture coordinates); flips change the faces, so per-face
+attributes are dropped when any edge flips. Everything is computed first and
+the layer is replaced once. Non-manifold meshes, zero-area faces and NaN
+coordinates are refused with a :class:`~meshlab_smooth.errors.MeshInputError`
+that says what and where (run ``filters/surface_cleanup.mlx`` first).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pymeshlab
+
+from ..errors import FilterError
+from .params import Param
+from .registry import register_filter
+
+_COMMON_TEXT = (
+    " Vertices move in their tangent plane and are projected back onto the input surface (planar "
+    "meshes stay exactly planar); with Delaunay flips the star is made Delaunay after the moves "
+    "(exact in-circle test on planar meshes), without flips a vertex moves only if the smallest angle of "
+    "its star does not drop. Boundary vertices are fixed or slide along the boundary; vertices on feature "
+    "edges (dihedral angle over the feature angle) slide along the feature, corners stay. Keeps the vertex "
+    "count, order and per-vertex attributes. Returns the quality summary before and after, iterations "
+    "and flip counts."
+)
+
+
+def _params(iterations: int = 50):
+    return [
+        Param.int("iterations", iterations, "Iterations", "Largest number of smoothing sweeps.", minimum=0),
+        Param.float("tolerance", 1e-3, "Tolerance",
+                    "Stop when the largest move of a sweep is below this fraction of the mean edge length.",
+                    minimum=0.0),
+        Param.bool("delaunay_flips", True, "Delaunay flips",
+                   "Flip edges to restore the Delaunay property after the moves (the thesis's flipflag)."),
+        Param.enum("boundary", ["fixed", "slide"], "fixed", "Boundary vertices",
+                   "fixed: boundary vertices stay; slide: they slide along their boundary curve (corners stay)."),
+        Param.float("feature_angle", 60.0, "Feature angle (deg)",
+                    "Edges whose faces' normals differ by more than this are features: never flipped, their "
+                    "vertices slide along them. 180 disables features.", minimum=0.0, maximum=180.0),
+        Param.abs_perc("max_distance", pymeshlab.PercentageValue(0.0), "Max distance from the input",
+                       "Refuse moves and flips that take the surface (sampled per face) farther than this from "
+                       "the input surface. 0: no limit (vertices still stay on the input surface)."),
+        Param.bool("selected", False, "Affect only selected vertices",
+                   "Move only the selected vertices (and flip only edges touching them)."),
+        Param.enum("schedule", ["vectorized", "sequential"], "vectorized", "Schedule",
+                   "vectorized: all vertices at once with per-vertex rejection (fast); sequential: the thesis's "
+                   "Algorithm 1 exactly, one vertex at a time, each move followed by flips."),
+        Param.bool("polish", True, "Polish the worst triangles",
+                   "Finish with a local max-min-angle optimisation of the vertices of triangles under 40 deg."),
+    ]
+
+
+def _selection(ms, selected: bool):
+    if not selected:
+        return None
+    mesh = ms.current_mesh()
+    sel = np.asarray(mesh.vertex_selection_array(), dtype=bool)
+    if not sel.any():
+        raise FilterError("selected=True but no vertex of the current mesh is selected")
+    return sel
+
+
+def _summary(surface) -> dict:
+    from ..quality.summary import triangle_quality_summary
+
+    q = triangle_quality_summary(surface)
+    m = q["metrics"]
+    return {
+        "min_angle": m["min_angle"]["min"],
+        "min_angle_p1": m["min_angle"]["p1"],
+        "max_angle": m["max_angle"]["max"],
+        "radius_ratio_max": m["radius_ratio"]["max"],
+        "min_angle_lt_30": q["min_angle_lt_30"],
+    }
+
+
+def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feature_angle, max_distance,
+            selected, schedule, polish):
+    from ..smoothing import smooth_surface
+
+    surface = ms.current_surface()
+    name = ms.current_mesh().label() or "current mesh"
+    out, stats = smooth_surface(
+        surface, method=method, iterations=iterations, tolerance=tolerance, delaunay_flips=delaunay_flips,
+        boundary=boundary, feature_angle=None if feature_angle >= 180.0 else feature_angle,
+        max_distance=max_distance if max_distance > 0 else None, selected=_selection(ms, selected),
+        schedule=schedule, polish=polish, progress=getattr(ms, "verbose", False), name=name)
+    result = {
+        "method": method,
+        "iterations": stats["iterations"],
+        "converged": stats["converged"],
+        "flips": stats["total_flips"],
+        "seconds": stats["seconds"],
+    }
+    result.update({f"before_{k}": v for k, v in _summary(surface).items()})
+    result.update({f"after_{k}": v for k, v in _summary(out).items()})
+    ms.replace_current_mesh(out)
+    return result
+
+
+def _smoothing_filter(method: str, name: str, title: str, text: str):
+    @register_filter(
+        name=name,
+        display_name=f"Surface Smoothing: {title}",
+        description=text + _COMMON_TEXT,
+        category="smoothing",
+        params=_params(),
+    )
+    def apply_smoothing(ms, **kwargs):
+        return _smooth(ms, method, **kwargs)
+
+    apply_smoothing.__name__ = name
+    apply_smoothing.__qualname__ = name
+    return apply_smoothing
+
+
+apply_coord_odt_smoothing = _smoothing_filter(
+    "odt", "apply_coord_odt_smoothing", "ODT with Delaunay Flips",
+    "Optimal Delaunay Triangulation smoothing (Chen and Xu; thesis eq. 2.5): each vertex goes to the point "
+    "minimising the interpolation error of |x|^2 over its star. The package's best method.")
+apply_coord_cvt_smoothing = _smoothing_filter(
+    "cvt", "apply_coord_cvt_smoothing", "CVT (Weighted Circumcenters) with Delaunay Flips",
+    "Centroidal Voronoi smoothing: the area-weighted centroid of the star's circumcenters (thesis eq. 2.4); "
+    "for uniform density the same fixed point as ODT.")
+apply_coord_average_circumcenter_smoothing = _smoothing_filter(
+    "average_circumcenter", "apply_coord_average_circumcenter_smoothing", "Average Circumcenter with Delaunay Flips",
+    "Each vertex goes to the plain mean of its star's circumcenters (the thesis's 'average circumcenter').")
+apply_coord_aspect_ratio_smoothing = _smoothing_filter(
+    "aspect_ratio", "apply_coord_aspect_ratio_smoothing", "Aspect Ratio with Delaunay Flips",
+    "Aspect-ratio smoothing (thesis sec. 2.2.6): for each incident triangle the point of its circumcircle "
+    "farthest from the opposite edge, averaged; only vertices whose longest/shortest edge exceeds 1.5.")
+apply_coord_angle_based_smoothing = _smoothing_filter(
+    "angle_based", "apply_coord_angle_based_smoothing", "Angle-Based with Delaunay Flips",
+    "Angle-based smoothing (Zhou and Shimada 2000): each vertex is rotated about every neighbour onto the "
+    "bisector of that neighbour's ring angle, and the rotated points are averaged.")
+apply_coord_smart_laplacian_smoothing = _smoothing_filter(
+    "smart_laplacian", "apply_coord_smart_laplacian_smoothing", "Smart Laplacian with Delaunay Flips",
+    "Smart Laplacian smoothing (thesis sec. 2.2.2): the neighbour centroid, taken only if the smallest angle "
+    "of the star does not drop (also with flips).")
+apply_coord_tangential_laplacian_smoothing = _smoothing_filter(
+    "laplacian", "apply_coord_tangential_laplacian_smoothing", "Tangential Laplacian with Delaunay Flips",
+    "Laplacian smoothing (thesis eq. 2.1) in the tangent plane with projection onto the input surface and "
+    "Delaunay flips; unlike pymeshlab's apply_coord_laplacian_smoothing it does not shrink the surface.")
+
+
+@register_filter(
+    name="meshing_edge_flip_by_delaunay",
+    display_name="Surface Delaunay Edge Flips",
+    description="Lawson's algorithm: flip edges until every edge is Delaunay or cannot be flipped safely. "
+    "Planar meshes: exact in-circle test, the result is the Delaunay triangulation of the vertices (boundary "
+    "edges kept). Curved surfaces: an edge flips when its opposite angles sum to more than 180 degrees, the "
+    "quad is nearly planar (dihedral angle threshold), the edge is not a boundary or feature edge, the new "
+    "edge does not exist yet and neither new triangle is degenerate or folded. Vertices never move. Returns "
+    "the flip count and the quality summary before and after.",
+    category="flip",
+    params=[
+        Param.float("dihedral_angle", 20.0, "Max dihedral angle (deg)",
+                    "Only quads whose two triangles are this close to coplanar are flipped (curved surfaces).",
+                    minimum=0.0, maximum=179.0),
+        Param.float("feature_angle", 60.0, "Feature angle (deg)",
+                    "Edges sharper than this are never flipped. 180 disables.", minimum=0.0, maximum=180.0),
+        Param.abs_perc("max_distance", pymeshlab.PercentageValue(0.0), "Max distance from the input",
+                       "New triangles must stay this close to the input surface (sampled). 0: no limit."),
+        Param.bool("selected", False, "Affect only selected vertices",
+                   "Flip only edges with a selected endpoint."),
+    ],
+)
+def meshing_edge_flip_by_delaunay(ms, *, dihedral_angle, feature_angle, max_distance, selected):
+    from ..flips.surface_flip import flip_to_delaunay
+    from ..smoothing.framework import check_input
+
+    surface = ms.current_surface()
+    name = ms.current_mesh().label() or "current mesh"
+    check_input(surface, name=name)
+    out, n = flip_to_delaunay(
+        surface, dihedral_angle=dihedral_angle, feature_angle=None if feature_angle >= 180.0 else feature_angle,
+        max_distance=max_distance if max_distance > 0 else None, selected=_selection(ms, selected), name=name)
+    result = {"flips": n}
+    result.update({f"before_{k}": v for k, v in _summary(surface).items()})
+    result.update({f"after_{k}": v for k, v in _summary(out).items()})
+    ms.replace_current_mesh(out)
+    return result

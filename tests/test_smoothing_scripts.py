@@ -1,0 +1,62 @@
+"""The shipped MeshLab scripts in filters/: present, valid, and runnable on the bundled torus."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import meshlab_smooth as mls
+from meshlab_smooth import MeshInputError
+from meshlab_smooth.quality.triangle import min_angle
+
+ROOT = Path(__file__).resolve().parents[1]
+TORUS = ROOT / "sample_meshes" / "bumpy_torus.ply"
+SCRIPTS = sorted((ROOT / "filters").glob("*.mlx"))
+SMOOTHERS = ["odt", "cvt", "average_circumcenter", "aspect_ratio", "angle_based", "smart_laplacian",
+             "tangential_laplacian"]
+
+
+def _arrays(ms):
+    m = ms.current_mesh()
+    return np.array(m.vertex_matrix()), np.array(m.face_matrix())
+
+
+def test_shared_bad_meshes(shared_meshes):
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(shared_meshes / "bad" / "cycloidal_nonmanifold.ply"))
+    with pytest.raises(MeshInputError, match="non-manifold"):
+        ms.apply_coord_odt_smoothing(iterations=1)
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(shared_meshes / "bad" / "wallhole_degenerate.obj"))
+    with pytest.raises(MeshInputError, match="zero-area faces"):
+        ms.apply_coord_odt_smoothing(iterations=1)
+    # the documented repair: the cleanup script removes them, then smooths
+    ms.load_filter_script(str(ROOT / "filters" / "surface_cleanup.mlx"))
+    ms.apply_filter_script()
+    assert ms.current_mesh().face_number() > 0
+
+
+def test_shipped_scripts_exist():
+    names = {p.name for p in SCRIPTS}
+    assert "surface_cleanup.mlx" in names and "delaunay_flips.mlx" in names
+    for method in SMOOTHERS:
+        assert f"{method}_smoothing.mlx" in names
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_shipped_script_runs_on_the_bundled_torus(script):
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(TORUS))
+    V0, F0 = _arrays(ms)
+    ms.load_filter_script(str(script))
+    ms.apply_filter_script()
+    V, F = _arrays(ms)
+    assert np.all(np.isfinite(V))
+    q0, q = min_angle(V0, F0).min(), min_angle(V, F).min()
+    assert q >= q0
+    if script.name != "surface_cleanup.mlx":
+        assert V.shape == V0.shape and F.shape == F0.shape
+    if script.name != "delaunay_flips.mlx":
+        assert q > 20.0
