@@ -20,6 +20,12 @@ def ball():
     return small_ball(subdivisions=2, volume=0.004)
 
 
+def _tet_set(wm):
+    """The alive tets as a canonical array (rows sorted, then sorted rows)."""
+    rows = np.sort(wm.T[wm.alive()], axis=1)
+    return rows[np.lexsort(rows.T[::-1])]
+
+
 def _bufs():
     return np.empty(MAX_STAR, np.int64), np.empty(MAX_STAR), np.empty(MAX_STAR, np.int64)
 
@@ -59,13 +65,13 @@ def test_split_edge_and_face(ball):
             if wm.T[t, 0] < 0:
                 break
             before = wm.n_tets
-            snap = {tuple(sorted(x)) for x in wm.T[wm.alive()]}
+            snap = _tet_set(wm)
             r = split_face(*wm.arrays, t, i, wm.qm, 6, star, qbuf, slots)
             if r > 0:
                 nf += 1
                 assert r == 6 and wm.n_tets == before + 4  # 2 -> 6
             else:  # a rejected split is undone exactly
-                assert {tuple(sorted(x)) for x in wm.T[wm.alive()]} == snap
+                assert np.array_equal(_tet_set(wm), snap)
     assert ne > 0
     out = wm.to_tetmesh()
     check_invariants(ball, out)

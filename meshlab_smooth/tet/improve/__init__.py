@@ -7,7 +7,9 @@ Public functions (each returns ``(TetMesh, stats)`` and leaves its input alone):
   optimize; with and without flipping (thesis Algorithm 1);
 * :func:`flip_tet_mesh` -- Delaunay (exact insphere; naive or guarded) or quality flips;
 * :func:`remove_edges` -- seed 0's ES as general edge removal (rings up to 32);
-* :func:`improve_tet_mesh` -- the combined pipeline (with or without node insertion).
+* :func:`improve_tet_mesh` -- the combined pipeline (with or without node insertion:
+  seed 0's NE / NF / NI and Stellar's cavity insertion,
+  :mod:`~meshlab_smooth.tet.improve.cavity_insertion`).
 """
 
 from meshlab_smooth.tet.improve.edge_removal import remove_edges

@@ -23,7 +23,7 @@ import numba
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.tet.improve._kernels import QUALITY_CODES, tet_quality
+from meshlab_smooth.tet.improve._kernels import F1, I1, I2, QUALITY_CODES, signature, tet_quality
 from meshlab_smooth.tet.mesh import TetMesh
 
 # vertex classes (VF)
@@ -202,9 +202,9 @@ def free_capacity(T, cnt):
     return cnt[C_NFREE] + (T.shape[0] - cnt[C_HIGH])
 
 
-@numba.njit(cache=True)
-def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots_out,
-                   bchange=False):
+@numba.njit(signature("int64", I2, I2, I1, F1, I1, I1, I1, I1, "int64", I2, "int64", F1, I1, "boolean"),
+           cache=True)
+def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots_out, bchange):
     """Replace tets ``old[:nold]`` by the tets ``new[:nnew]`` (rows of vertex ids,
     positively oriented, qualities ``newq``); the slots of the new tets are
     written to ``slots_out``. With ``bchange`` (boundary 2-2 flips only) new faces

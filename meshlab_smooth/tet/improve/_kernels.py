@@ -3,7 +3,8 @@ orientation / insphere signs and per-tet quality.
 
 Orientation and insphere come from :mod:`meshlab_smooth.predicates.kernels`
 (Shewchuk-style filtered exact predicates; J. R. Shewchuk, "Adaptive Precision
-Floating-Point Arithmetic and Fast Robust Geometric Predicates", 1997). A tet is
+Floating-Point Arithmetic and Fast Robust Geometric Predicates", 1997), called
+through a C symbol (see ``_predicate``) so that each kernel compiles fast. A tet is
 *valid* only when the exact ``orient3d`` is +1, so no operation built on these
 kernels can create an inverted or zero-volume tet.
 
@@ -30,10 +31,48 @@ import math
 import numba
 import numpy as np
 
+import llvmlite.binding as _llvm
+from llvmlite import ir as _ir
+from numba import types as _types
+from numba.core import cgutils as _cgutils
+from numba.extending import intrinsic as _intrinsic
+
 try:
     from meshlab_smooth.predicates.kernels import insphere_xyz, orient3d_xyz
 except ImportError as _exc:  # pragma: no cover - the predicates package is a sibling module
     raise ImportError("meshlab_smooth.tet.improve needs meshlab_smooth.predicates.kernels") from _exc
+
+# The exact predicates are reached through one C-callable function bound to a
+# global symbol. A direct call would link their exact stage (expansion
+# arithmetic and a Python-rational fallback) into every kernel that uses them,
+# and numba optimises and compiles linked code again in each caller: about 2 s
+# per kernel on a fresh cache. Through the symbol a caller holds just the call.
+_PRED_SIG = _types.int64(_types.int64, *([_types.float64] * 15))
+_PRED_SYMBOL = "meshlab_smooth_tet_improve_predicate"
+PRED_ORIENT = 0
+PRED_INSPHERE = 1
+
+
+@numba.cfunc(_PRED_SIG, cache=True)
+def _predicate_cfunc(kind, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
+    if kind == PRED_ORIENT:
+        return orient3d_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
+    return insphere_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez)
+
+
+_llvm.add_symbol(_PRED_SYMBOL, _predicate_cfunc.address)
+
+
+@_intrinsic
+def _predicate(typingctx, kind, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
+    """Call of :func:`_predicate_cfunc` by its symbol (arguments as its signature)."""
+    def codegen(context, builder, signature, args):
+        fnty = _ir.FunctionType(_ir.IntType(64), [_ir.IntType(64)] + [_ir.DoubleType()] * 15)
+        fn = _cgutils.get_or_insert_function(builder.module, fnty, _PRED_SYMBOL)
+        return builder.call(fn, args)
+
+    return _PRED_SIG, codegen
+
 
 Q_DIHEDRAL = 0
 Q_SOLID = 1
@@ -52,21 +91,37 @@ SLIVER_RR = 10.0
 QUALITY_CODES = {"min_dihedral": Q_DIHEDRAL, "solid_angle": Q_SOLID, "combined": Q_COMBINED,
                  "radius_ratio": Q_RADIUS}
 
+# numba types of the work-mesh arrays, for explicit signatures: a helper called
+# from other kernels with literal arguments would otherwise be compiled again for
+# every combination of literal values (10 times for replace_cavity).
+P2 = "float64[:, ::1]"  # points, frames, DP tables
+I2 = "int64[:, ::1]"    # tets, neighbours, new-tet rows
+I1 = "int64[::1]"       # index arrays
+F1 = "float64[::1]"     # qualities
+B1 = "int8[::1]"        # vertex classes
+
+
+def signature(ret: str, *args: str) -> str:
+    """numba signature string ``ret(args...)``."""
+    return f"{ret}({', '.join(args)})"
+
+
+_PQ = signature("float64", P2, "int64", "int64", "int64", "int64")
+
 
 @numba.njit(cache=True, inline="always")
 def orient(P, a, b, c, d):
     """Exact sign of det[b-a, c-a, d-a] for point ids a, b, c, d of ``P``."""
-    return orient3d_xyz(P[a, 0], P[a, 1], P[a, 2], P[b, 0], P[b, 1], P[b, 2],
-                        P[c, 0], P[c, 1], P[c, 2], P[d, 0], P[d, 1], P[d, 2])
+    return _predicate(PRED_ORIENT, P[a, 0], P[a, 1], P[a, 2], P[b, 0], P[b, 1], P[b, 2],
+                      P[c, 0], P[c, 1], P[c, 2], P[d, 0], P[d, 1], P[d, 2], 0.0, 0.0, 0.0)
 
 
 @numba.njit(cache=True)
 def insphere(P, a, b, c, d, e):
     """+1 if point e is strictly inside the circumsphere of the positive tet
     (a, b, c, d), -1 outside, 0 cospherical (exact)."""
-    return insphere_xyz(P[a, 0], P[a, 1], P[a, 2], P[b, 0], P[b, 1], P[b, 2],
-                        P[c, 0], P[c, 1], P[c, 2], P[d, 0], P[d, 1], P[d, 2],
-                        P[e, 0], P[e, 1], P[e, 2])
+    return _predicate(PRED_INSPHERE, P[a, 0], P[a, 1], P[a, 2], P[b, 0], P[b, 1], P[b, 2],
+                      P[c, 0], P[c, 1], P[c, 2], P[d, 0], P[d, 1], P[d, 2], P[e, 0], P[e, 1], P[e, 2])
 
 
 @numba.njit(cache=True, inline="always")
@@ -105,62 +160,66 @@ def _min_dihedral_cos(P, a, b, c, d):
 
 @numba.njit(cache=True)
 def _min_solid(P, a, b, c, d):
-    """Smallest of the four vertex solid angles (sr), Van Oosterom-Strackee."""
-    best = 1e300
-    ids = (a, b, c, d)
+    """Smallest of the four vertex solid angles (sr), Van Oosterom-Strackee:
+    tan(omega_o / 2) = 6V / den_o with den_o = l_j l_k l_l + (e_j.e_k) l_l +
+    (e_j.e_l) l_k + (e_k.e_l) l_j over the edges e from vertex o. 6V is common to
+    the four vertices and atan2(6V, x) falls with x, so the smallest angle is the
+    one of the largest den: a single atan2. The dot products come from the six
+    squared edge lengths (e_j.e_k = (L_oj + L_ok - L_jk) / 2)."""
     x0, y0, z0 = P[a, 0], P[a, 1], P[a, 2]
     ux, uy, uz = P[b, 0] - x0, P[b, 1] - y0, P[b, 2] - z0
     vx, vy, vz = P[c, 0] - x0, P[c, 1] - y0, P[c, 2] - z0
     wx, wy, wz = P[d, 0] - x0, P[d, 1] - y0, P[d, 2] - z0
     cx, cy, cz = _cross(vx, vy, vz, wx, wy, wz)
     vol6 = abs(ux * cx + uy * cy + uz * cz)
-    for i in range(4):
-        o = ids[i]
-        ox, oy, oz = P[o, 0], P[o, 1], P[o, 2]
-        j0 = ids[(i + 1) % 4]
-        j1 = ids[(i + 2) % 4]
-        j2 = ids[(i + 3) % 4]
-        ax_, ay_, az_ = P[j0, 0] - ox, P[j0, 1] - oy, P[j0, 2] - oz
-        bx_, by_, bz_ = P[j1, 0] - ox, P[j1, 1] - oy, P[j1, 2] - oz
-        cx_, cy_, cz_ = P[j2, 0] - ox, P[j2, 1] - oy, P[j2, 2] - oz
-        la = math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_)
-        lb = math.sqrt(bx_ * bx_ + by_ * by_ + bz_ * bz_)
-        lc = math.sqrt(cx_ * cx_ + cy_ * cy_ + cz_ * cz_)
-        den = (la * lb * lc + (ax_ * bx_ + ay_ * by_ + az_ * bz_) * lc
-               + (ax_ * cx_ + ay_ * cy_ + az_ * cz_) * lb + (bx_ * cx_ + by_ * cy_ + bz_ * cz_) * la)
-        om = 2.0 * math.atan2(vol6, den)
-        if om < best:
-            best = om
-    return best
+    # squared edge lengths
+    L01 = ux * ux + uy * uy + uz * uz
+    L02 = vx * vx + vy * vy + vz * vz
+    L03 = wx * wx + wy * wy + wz * wz
+    L12 = (vx - ux) ** 2 + (vy - uy) ** 2 + (vz - uz) ** 2
+    L13 = (wx - ux) ** 2 + (wy - uy) ** 2 + (wz - uz) ** 2
+    L23 = (wx - vx) ** 2 + (wy - vy) ** 2 + (wz - vz) ** 2
+    l01, l02, l03 = math.sqrt(L01), math.sqrt(L02), math.sqrt(L03)
+    l12, l13, l23 = math.sqrt(L12), math.sqrt(L13), math.sqrt(L23)
+    # vertex 0: edges to 1, 2, 3 (exact dot products from the vectors)
+    d0 = (l01 * l02 * l03 + (ux * vx + uy * vy + uz * vz) * l03
+          + (ux * wx + uy * wy + uz * wz) * l02 + (vx * wx + vy * wy + vz * wz) * l01)
+    d1 = (l01 * l12 * l13 + 0.5 * (L01 + L12 - L02) * l13
+          + 0.5 * (L01 + L13 - L03) * l12 + 0.5 * (L12 + L13 - L23) * l01)
+    d2 = (l02 * l12 * l23 + 0.5 * (L02 + L12 - L01) * l23
+          + 0.5 * (L02 + L23 - L03) * l12 + 0.5 * (L12 + L23 - L13) * l02)
+    d3 = (l03 * l13 * l23 + 0.5 * (L03 + L13 - L01) * l23
+          + 0.5 * (L03 + L23 - L02) * l13 + 0.5 * (L13 + L23 - L12) * l03)
+    return 2.0 * math.atan2(vol6, max(max(d0, d1), max(d2, d3)))
 
 
-@numba.njit(cache=True)
+@numba.njit(_PQ, cache=True)
 def radius_ratio(P, a, b, c, d):
     """R / (3 r) of the tet (inf when flat)."""
-    pa, pb, pc, pd = P[a], P[b], P[c], P[d]
-    lab = math.sqrt(((pa - pb) ** 2).sum())
-    lac = math.sqrt(((pa - pc) ** 2).sum())
-    lad = math.sqrt(((pa - pd) ** 2).sum())
-    lbc = math.sqrt(((pb - pc) ** 2).sum())
-    lbd = math.sqrt(((pb - pd) ** 2).sum())
-    lcd = math.sqrt(((pc - pd) ** 2).sum())
+    x0, y0, z0 = P[a, 0], P[a, 1], P[a, 2]
+    ux, uy, uz = P[b, 0] - x0, P[b, 1] - y0, P[b, 2] - z0
+    vx, vy, vz = P[c, 0] - x0, P[c, 1] - y0, P[c, 2] - z0
+    wx, wy, wz = P[d, 0] - x0, P[d, 1] - y0, P[d, 2] - z0
+    lab = math.sqrt(ux * ux + uy * uy + uz * uz)
+    lac = math.sqrt(vx * vx + vy * vy + vz * vz)
+    lad = math.sqrt(wx * wx + wy * wy + wz * wz)
+    lbc = math.sqrt((vx - ux) ** 2 + (vy - uy) ** 2 + (vz - uz) ** 2)
+    lbd = math.sqrt((wx - ux) ** 2 + (wy - uy) ** 2 + (wz - uz) ** 2)
+    lcd = math.sqrt((wx - vx) ** 2 + (wy - vy) ** 2 + (wz - vz) ** 2)
     p = lab * lcd
     q = lac * lbd
     r = lad * lbc
     prod = (p + q + r) * (p + q - r) * (p - q + r) * (-p + q + r)
     if prod < 0.0:
         prod = 0.0
-    ux, uy, uz = pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]
-    vx, vy, vz = pc[0] - pa[0], pc[1] - pa[1], pc[2] - pa[2]
-    wx, wy, wz = pd[0] - pa[0], pd[1] - pa[1], pd[2] - pa[2]
     cx, cy, cz = _cross(vx, vy, vz, wx, wy, wz)
     vol = abs(ux * cx + uy * cy + uz * cz) / 6.0
-    area = 0.0
-    for (i, j, k) in ((a, b, c), (a, b, d), (a, c, d), (b, c, d)):
-        ex, ey, ez = P[j, 0] - P[i, 0], P[j, 1] - P[i, 1], P[j, 2] - P[i, 2]
-        fx, fy, fz = P[k, 0] - P[i, 0], P[k, 1] - P[i, 1], P[k, 2] - P[i, 2]
-        nx, ny, nz = _cross(ex, ey, ez, fx, fy, fz)
-        area += 0.5 * math.sqrt(nx * nx + ny * ny + nz * nz)
+    # twice the face areas: |u x v|, |u x w|, |v x w| (= |c|) and |(v-u) x (w-u)|
+    ax, ay, az = _cross(ux, uy, uz, vx, vy, vz)
+    bx, by, bz = _cross(ux, uy, uz, wx, wy, wz)
+    ex, ey, ez = _cross(vx - ux, vy - uy, vz - uz, wx - ux, wy - uy, wz - uz)
+    area = 0.5 * (math.sqrt(ax * ax + ay * ay + az * az) + math.sqrt(bx * bx + by * by + bz * bz)
+                  + math.sqrt(cx * cx + cy * cy + cz * cz) + math.sqrt(ex * ex + ey * ey + ez * ez))
     # a (nearly) flat tet: its vertices are nearly cocircular-coplanar, where the
     # Ptolemy product rounds to 0 and R / r becomes 0 / 0; it is the worst sliver
     if vol == 0.0 or prod <= 0.0:
@@ -169,7 +228,7 @@ def radius_ratio(P, a, b, c, d):
     return rr if rr >= 1.0 else np.inf  # below the ideal 1 only by cancellation
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("float64", P2, "int64", "int64", "int64", "int64", "int64"), cache=True)
 def tet_quality(P, a, b, c, d, qm):
     """Quality of tet (a, b, c, d) by measure code ``qm``; -1 unless exactly positive."""
     if orient(P, a, b, c, d) <= 0:
@@ -217,7 +276,7 @@ def circumcenter(P, a, b, c, d, out):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(_PQ, cache=True)
 def tet_volume(P, a, b, c, d):
     """Float signed volume det[b-a, c-a, d-a] / 6."""
     ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]

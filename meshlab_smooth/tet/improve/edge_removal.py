@@ -23,13 +23,13 @@ import numba
 import numpy as np
 
 from meshlab_smooth.tet.improve._core import edge_ring, replace_cavity
-from meshlab_smooth.tet.improve._kernels import is_sliver, tet_quality
+from meshlab_smooth.tet.improve._kernels import F1, I1, I2, P2, is_sliver, signature, tet_quality
 
 #: Largest ring (tets around the edge) the dynamic program considers.
 MAX_RING = 32
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("float64", P2, "int64", "int64", I1, "int64", "int64", P2, I2), cache=True)
 def ring_triangulation(P, a, b, ring_v, n, qm, B, K):
     """Best triangulation of the ring polygon ``ring_v[:n]`` around edge (a, b).
 
@@ -61,7 +61,7 @@ def ring_triangulation(P, a, b, ring_v, n, qm, B, K):
     return B[0, n - 1]
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("int64", I2, "int64", I2), cache=True)
 def triangles_from_table(K, n, tris):
     """Triangles (i, k, j) of the DP solution into ``tris`` (n - 2, 3); returns count."""
     stack = np.empty((n, 2), dtype=np.int64)
@@ -89,7 +89,8 @@ def triangles_from_table(K, n, tris):
     return nt
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("int64", P2, I2, I2, I1, F1, I1, I1, I1, "int64", "int64", I1, I1, "int64", I2, "int64",
+                      "int64", F1, I1, "int64", "float64"), cache=True)
 def apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, n, tris, nt, qm,
                          newq, slots_out, criterion, oldmin):
     """Replace the ring tets by the tets of triangles ``tris[:nt]`` joined to a and b.
@@ -132,7 +133,7 @@ def apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, 
                 new_s += 1
         if new_s > old_s:
             return 0
-    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, ring_t, n, new, 2 * nt, newq, slots_out)
+    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, ring_t, n, new, 2 * nt, newq, slots_out, False)
     if r == 1:
         return 2 * nt
     if r == 2:

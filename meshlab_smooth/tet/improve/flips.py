@@ -33,7 +33,7 @@ import numpy as np
 from meshlab_smooth.tet.improve._core import (
     edge_ring, even_pair, local_index, neighbor_index, replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import insphere, is_sliver, orient, tet_quality
+from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, insphere, is_sliver, orient, signature, tet_quality
 from meshlab_smooth.tet.improve.edge_removal import apply_ring_triangles, ring_triangulation, triangles_from_table
 
 CRIT_QUALITY = 0
@@ -51,7 +51,10 @@ def _count_slivers(P, T, tets, n):
     return c
 
 
-@numba.njit(cache=True)
+_MESH = (P2, I2, I2, I1, F1, I1, I1, I1)  # P, T, N, VT, Q, FREE, MARK, cnt
+
+
+@numba.njit(signature("int64", *_MESH, "int64", "int64", "int64", "int64", I1), cache=True)
 def try_flip23(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, criterion, slots_out):
     """2-3 flip of the face of tet t opposite local vertex i.
 
@@ -99,13 +102,13 @@ def try_flip23(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, criterion, slots_out):
                 ns += 1
         if ns > _count_slivers(P, T, old, 2):
             return 0
-    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, 2, new, 3, newq, slots_out)
+    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, 2, new, 3, newq, slots_out, False)
     if r == 1:
         return 3
     return -1 if r == 2 else 0
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("int64", *_MESH, "int64", "int64", "int64", "int64", "int64", "int64", I1), cache=True)
 def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need_v, slots_out):
     """3-2 or 4-4 flip: remove edge (a, b) whose closed ring has 3 or 4 tets.
 
@@ -155,7 +158,8 @@ def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need
                                 qm, newq, slots_out, criterion, oldmin)
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, "int64", "int64", "int64", "int64", "int64", I1),
+           cache=True)
 def try_flip22(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, slots_out):
     """2-2 flip of boundary edge (a, b): its two boundary faces (a, b, r0) and
     (a, b, r2) must be exactly coplanar, its two tets share an interior vertex r1,

@@ -29,7 +29,7 @@ import numpy as np
 from meshlab_smooth.tet.improve._core import (
     C_NPTS, MAX_STAR, V_FIXED, V_INTERIOR, edge_ring, even_pair, gather_star, neighbor_index, replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import tet_quality
+from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 EDGE_LE = 0      # longest edge of the tet
@@ -39,7 +39,8 @@ _EDGE_I = (0, 0, 0, 1, 1, 2)
 _EDGE_J = (1, 2, 3, 2, 3, 3)
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, I1, "int64", I2, "int64", "int64", "int64",
+                      "int64", I1, F1, I1), cache=True)
 def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew, m, qm, max_iter,
                       star, qbuf, slots):
     """Replace old by new (all containing the new vertex m), place m by
@@ -59,10 +60,14 @@ def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew,
         if q <= 0.0:
             return 0
         newq[s] = q
-    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots)
+    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots, False)
     if r != 1:
         return -1 if r == 2 else 0
-    ns = gather_star(m, T, N, VT, MARK, cnt, star)
+    # the star of m in slot order (slots[k] == old[k] for k < nold), so that an
+    # undo puts every old tet back in its own slot
+    ns = nnew
+    for s in range(nnew):
+        star[s] = slots[s]
     frame = np.zeros((1, 3))
     optimize_vertex(P, T, Q, m, star, ns, qm, 3, frame, max_iter, qbuf)
     worst = np.inf
@@ -72,7 +77,7 @@ def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew,
         return ns
     # undo: the star of m is exactly the old cavity
     slots2 = np.empty(nold, dtype=np.int64)
-    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, star[:ns].copy(), ns, oldt, nold, oldq, slots2)
+    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, star[:ns].copy(), ns, oldt, nold, oldq, slots2, False)
     VT[m] = -1
     if m == cnt[C_NPTS] - 1:
         cnt[C_NPTS] -= 1
@@ -211,7 +216,7 @@ def contract_edge(P, T, N, VT, VF, Q, FREE, MARK, cnt, b, a, qm, star, slots):
             return 0
         newq[s] = q
     old = star[:ns].copy()
-    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, ns, new, nnew, newq, slots)
+    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, ns, new, nnew, newq, slots, False)
     if r == 1:
         VT[b] = -1
         return max(nnew, 1)

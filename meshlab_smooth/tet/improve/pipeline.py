@@ -7,7 +7,10 @@ below a threshold, worst first, and for each tries the cheapest local change tha
 raises the worst quality of the tets it touches: 2-3 / 3-2 / 4-4 flips, edge
 removal with the best ring triangulation (seed 0's ES generalised), then
 optimization-based smoothing of their vertices, then (with ``insert_nodes``)
-seed 0's node operators NE / NF / NI and edge contraction. Every accepted change
+edge contraction, seed 0's node operators NE / NF / NI, and Stellar's vertex
+insertion with a quality-maximising cavity
+(:mod:`~meshlab_smooth.tet.improve.cavity_insertion`), which frees the tets that
+hang on frozen boundary vertices. Every accepted change
 strictly raises the local minimum, so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
 the boundary triangles and the volume are exactly those of the input.
@@ -21,6 +24,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._core import C_NPTS, V_FIXED, WorkMesh
+from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
 from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
 from meshlab_smooth.tet.improve.node_operators import (
@@ -36,6 +40,16 @@ DEFAULT_THRESHOLD = 0.5
 #: Thresholds of optional earlier stages (those below ``threshold`` are used first);
 #: none by default (a 0.5 stage before 0.6 did worse than either alone).
 STAGES: tuple = ()
+#: Cavity insertion settings (see :func:`~meshlab_smooth.tet.improve.cavity_insertion.insert_at`):
+#: search depth (face hops), tries per tet (best scored candidates), passes per try,
+#: neighbour relaxation rounds and the share of the old worst a smoothed star must
+#: reach before its neighbours are relaxed. Tuned on the benchmark torus: these reach
+#: its 30 deg / 0.25 target in about a third of the time of wider settings.
+CAVITY_DEPTH = 6
+CAVITY_TRIES = 2
+CAVITY_PASSES = 2
+CAVITY_RELAX = 2
+CAVITY_RELAX_FROM = 0.9
 
 
 def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
@@ -61,14 +75,14 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                       time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
                       max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
                       contract: bool = True, patience: int = 3, band: float = np.inf,
-                      progress=None) -> dict:
+                      cavity: bool = True, progress=None) -> dict:
     """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics."""
     if edge_choice not in ("LE", "LT"):
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
     t0 = time.perf_counter()
     stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "insertions": 0,
-             "contractions": 0, "initial_min_quality": wm.min_quality()}
+             "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality()}
     stall = 0
     best = stats["initial_min_quality"]
     # stages of rising thresholds: the worst tets first get all the effort, then a
@@ -106,6 +120,11 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                      smooth_iter)
             stats["insertions"] += n
             ops += n
+        if insert_nodes and cavity:
+            n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
+                     smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM)
+            stats["cavity_insertions"] += n
+            ops += n
         stats["rounds"] = rnd + 1
         q = wm.min_quality()
         if progress is not None:
@@ -132,7 +151,8 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
 def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: bool = True,
                      boundary: str = "frozen", max_rounds: int = 30, time_limit: float | None = None,
                      threshold: float = DEFAULT_THRESHOLD, max_ring: int = 20, edge_choice: str = "LE",
-                     contract: bool = True, feature_angle: float = 30.0, verbose: bool = False):
+                     contract: bool = True, cavity: bool = True, feature_angle: float = 30.0,
+                     verbose: bool = False):
     """Improve a tet mesh with the combined pipeline.
 
     Parameters
@@ -161,6 +181,9 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         longest edge of the largest triangle.
     contract : bool, default True
         Try edge contraction (node removal) on bad tets (only with ``insert_nodes``).
+    cavity : bool, default True
+        Also insert vertices with a quality-maximising cavity (Stellar; only with
+        ``insert_nodes``), see :mod:`~meshlab_smooth.tet.improve.cavity_insertion`.
         (``improve_work_mesh`` also takes ``patience``, default 3: rounds without a
         better worst quality before stopping, and ``band``, default inf: work only on
         tets within this much of the current worst.)
@@ -183,5 +206,5 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
             print(f"round {rnd}: worst {quality} quality {q:.4f}, {nbad} bad tets, {sec:.1f} s", flush=True)
     stats = improve_work_mesh(wm, insert_nodes=insert_nodes, max_rounds=max_rounds, time_limit=time_limit,
                               threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
-                              contract=contract and insert_nodes, progress=progress)
+                              contract=contract and insert_nodes, cavity=cavity, progress=progress)
     return wm.to_tetmesh(), stats

@@ -52,7 +52,9 @@ from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._core import (
     MAX_STAR, V_FEATURE, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star,
 )
-from meshlab_smooth.tet.improve._kernels import circumcenter, is_sliver, tet_quality, tet_volume
+from meshlab_smooth.tet.improve._kernels import (
+    F1, I1, I2, P2, circumcenter, is_sliver, signature, tet_quality, tet_volume,
+)
 from meshlab_smooth.tet.improve.flips import CRIT_GUARDED, CRIT_VALID, delaunay_flip_queue
 from meshlab_smooth.tet.mesh import TetMesh
 
@@ -64,7 +66,7 @@ ACCEPT_VALID = 1    # no inverted tet (Algorithm 1 with flips, naive)
 ACCEPT_GUARDED = 2  # valid and no more slivers in the star
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("float64", P2, I2, I1, "int64", "int64", F1), cache=True)
 def _star_min(P, T, star, ns, qm, qbuf):
     worst = np.inf
     for k in range(ns):
@@ -325,7 +327,7 @@ def _grad(P, T, t, v, qm, q0, h, g):
         P[v, d] = old
 
 
-@numba.njit(cache=True)
+@numba.njit(signature("boolean", P2, I2, F1, "int64", I1, "int64", "int64", "int64", P2, "int64", F1), cache=True)
 def optimize_vertex(P, T, Q, v, star, ns, qm, kind, frame, max_iter, qbuf):
     """Raise the worst quality of v's star by nonsmooth steepest ascent.
 
