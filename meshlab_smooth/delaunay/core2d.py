@@ -74,8 +74,8 @@ def conflict(pts, rank, tri, nbr, t, p):
 
 
 @numba.njit(cache=True)
-def _rand(state):
-    # xorshift64*: cheap randomness for the stochastic walk
+def walk_random(state):
+    """xorshift64*: cheap randomness for the stochastic walks of both dimensions."""
     x = state[0]
     x ^= x >> 12
     x ^= x << 25
@@ -96,7 +96,7 @@ def locate(pts, tri, nbr, start, p, state, ntri):
         t = nbr[t, g]
     steps = 0
     while True:
-        r = _rand(state) % 3
+        r = walk_random(state) % 3
         moved = False
         for k in range(3):
             i = (r + k) % 3

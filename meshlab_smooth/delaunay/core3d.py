@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from ..predicates.kernels import insphere_sos_xyz, orient3d_xyz
+from .core2d import walk_random
 
 GHOST = -1
 DEAD = -2
@@ -88,16 +89,6 @@ def conflict(pts, rank, tets, nbr, t, p):
 
 
 @numba.njit(cache=True)
-def _rand(state):
-    x = state[0]
-    x ^= x >> 12
-    x ^= x << 25
-    x ^= x >> 27
-    state[0] = x
-    return (x * np.int64(2685821657736338717)) >> 33
-
-
-@numba.njit(cache=True)
 def locate(pts, tets, nbr, start, p, state, nrows):
     """Real tetrahedron containing p (closed), or a ghost tetrahedron whose hull
     facet p is strictly beyond. Remembering stochastic walk (Devillers, Pion &
@@ -110,7 +101,7 @@ def locate(pts, tets, nbr, start, p, state, nrows):
     prev = -1
     steps = 0
     while True:
-        r = _rand(state) & 3
+        r = walk_random(state) & 3
         moved = False
         for k in range(4):
             i = (r + k) & 3
