@@ -24,8 +24,137 @@ import numpy as np
 from meshlab_smooth.errors import MeshInputError
 
 
+class Topology:
+    """Half-edge adjacency of a triangle mesh, computed in O(m log m) by one sort.
+
+    Attributes
+    ----------
+    F : (m, 3) int64
+        Faces (a copy).
+    N : (m, 3) int64
+        Face across half-edge ``(f, i)``; -1 on the boundary and at non-manifold edges.
+    vf : (n,) int64
+        One face incident to every vertex (-1 if unreferenced).
+    nonmanifold_edges : (k, 2) int64
+        Vertex pairs of the edges used by more than two faces.
+    inconsistent_edges : (k, 2) int64
+        Vertex pairs of the edges whose two faces use them in the same direction.
+    nonmanifold_vertices : (k,) int64
+        Vertices whose faces form more than one fan (computed only when the edges are fine).
+    """
+
+    def __init__(self, faces: np.ndarray, n: int):
+        F = np.ascontiguousarray(faces, dtype=np.int64).copy()
+        m = F.shape[0]
+        a = F.reshape(-1)
+        b = np.roll(F, -1, axis=1).reshape(-1)
+        key = np.minimum(a, b) * np.int64(max(n, 1)) + np.maximum(a, b)
+        order = np.argsort(key, kind="stable").astype(np.int64)
+        N, nm, inc = _match_half_edges(key, order, a, b, m)
+        self.F = F
+        self.N = N
+        self.vf = np.full(n, -1, dtype=np.int64)
+        self.vf[a] = np.repeat(np.arange(m, dtype=np.int64), 3)
+        self.nonmanifold_edges = np.c_[a[nm], b[nm]]
+        self.inconsistent_edges = np.c_[a[inc], b[inc]]
+        if nm.size == 0 and inc.size == 0:
+            deg = np.bincount(a, minlength=n)
+            self.nonmanifold_vertices = np.flatnonzero(~_single_fan(F, N, self.vf, deg))
+        else:
+            self.nonmanifold_vertices = np.zeros(0, dtype=np.int64)
+
+    @property
+    def boundary(self) -> np.ndarray:
+        """(m, 3) bool: half-edge on the boundary."""
+        return self.N < 0
+
+    def boundary_vertices(self) -> np.ndarray:
+        """(n,) bool: vertex on a boundary edge."""
+        out = np.zeros(self.vf.shape[0], dtype=bool)
+        f, i = np.nonzero(self.N < 0)
+        out[self.F[f, i]] = True
+        out[self.F[f, (i + 1) % 3]] = True
+        return out
+
+    def edges(self) -> np.ndarray:
+        """(e, 2) every undirected edge once (half-edges with ``f < N[f, i]`` and boundary ones)."""
+        f, i = np.nonzero((self.N < 0) | (self.N > np.arange(self.F.shape[0])[:, None]))
+        return np.c_[self.F[f, i], self.F[f, (i + 1) % 3]]
+
+    def check(self, name: str = "mesh") -> "Topology":
+        """Raise :class:`MeshInputError` for non-manifold or inconsistently oriented input; return self."""
+        if self.nonmanifold_edges.shape[0]:
+            ids = ", ".join(f"{u}-{w}" for u, w in self.nonmanifold_edges[:5])
+            raise MeshInputError(
+                f"{name}: non-manifold: {self.nonmanifold_edges.shape[0]} edges are shared by more than two "
+                f"faces (first edges as vertex pairs: {ids}); repair them first (MeshLab: "
+                "meshing_repair_non_manifold_edges, or the shipped filters/surface_cleanup.mlx)")
+        if self.inconsistent_edges.shape[0]:
+            ids = ", ".join(f"{u}-{w}" for u, w in self.inconsistent_edges[:5])
+            raise MeshInputError(
+                f"{name}: faces are not consistently oriented: {self.inconsistent_edges.shape[0]} edges are used "
+                f"twice in the same direction (first: {ids}); re-orient the faces first "
+                "(MeshLab: meshing_re_orient_faces_coherently)")
+        if self.nonmanifold_vertices.size:
+            ids = ", ".join(str(int(v)) for v in self.nonmanifold_vertices[:5])
+            raise MeshInputError(
+                f"{name}: non-manifold: {self.nonmanifold_vertices.size} vertices join separate fans of faces "
+                f"(first vertex ids: {ids}); split them first (MeshLab: meshing_repair_non_manifold_vertices, "
+                "or the shipped filters/surface_cleanup.mlx)")
+        return self
+
+
+@numba.njit(cache=True)
+def _match_half_edges(key, order, a, b, m):  # pragma: no cover - compiled
+    """Pair the half-edges with equal (sorted) keys: neighbours, non-manifold and misoriented edges."""
+    N = np.full((m, 3), -1, np.int64)
+    nm_list = []
+    inc_list = []
+    h = 0
+    total = order.shape[0]
+    while h < total:
+        k = key[order[h]]
+        e = h + 1
+        while e < total and key[order[e]] == k:
+            e += 1
+        size = e - h
+        if size == 2:
+            h1 = order[h]
+            h2 = order[h + 1]
+            if a[h1] == b[h2] and b[h1] == a[h2] and a[h1] != b[h1]:
+                N[h1 // 3, h1 % 3] = h2 // 3
+                N[h2 // 3, h2 % 3] = h1 // 3
+            else:
+                inc_list.append(h1)
+        elif size > 2:
+            nm_list.append(order[h])
+        h = e
+    nm = np.empty(len(nm_list), np.int64)
+    for t in range(len(nm_list)):
+        nm[t] = nm_list[t]
+    inc = np.empty(len(inc_list), np.int64)
+    for t in range(len(inc_list)):
+        inc[t] = inc_list[t]
+    return N, nm, inc
+
+
+@numba.njit(cache=True)
+def _single_fan(F, N, vf, deg):  # pragma: no cover - compiled
+    """(n,) bool: the faces around every vertex form one fan (the walk from ``vf`` meets all of them)."""
+    n = vf.shape[0]
+    out = np.ones(n, np.bool_)
+    buf = np.empty(max(1, deg.max() + 1) if n else 1, np.int64)
+    for v in range(n):
+        if vf[v] < 0:
+            continue
+        count, _ = star_nb(v, F, N, vf, buf)
+        if count != deg[v]:
+            out[v] = False
+    return out
+
+
 def build_adjacency(surface, name: str = "mesh") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(F, N, vf)`` writable copies for the flip kernels.
+    """``(F, N, vf)`` writable arrays for the flip kernels (see :class:`Topology`).
 
     Parameters
     ----------
@@ -34,18 +163,8 @@ def build_adjacency(surface, name: str = "mesh") -> tuple[np.ndarray, np.ndarray
     name : str, default "mesh"
         How the mesh is called in error messages.
     """
-    if not surface.is_manifold:
-        surface.validate(require_manifold=True, name=name)
-    if not surface.is_consistently_oriented:
-        raise MeshInputError(
-            f"{name}: faces are not consistently oriented (some edge is used twice in the same "
-            "direction); orient the mesh first (e.g. pymeshlab meshing_re_orient_faces_coherently)"
-        )
-    F = np.array(surface.faces, dtype=np.int64, copy=True)
-    N = np.array(surface.face_neighbors, dtype=np.int64, copy=True)
-    vf = np.full(surface.n_vertices, -1, dtype=np.int64)
-    vf[F.reshape(-1)] = np.repeat(np.arange(F.shape[0], dtype=np.int64), 3)
-    return F, N, vf
+    topo = Topology(surface.faces, surface.n_vertices).check(name)
+    return topo.F, topo.N, topo.vf
 
 
 @numba.njit(cache=True)
@@ -119,7 +238,7 @@ def has_edge_nb(a, b, F, N, vf, buf):  # pragma: no cover - compiled
 
 
 def vertex_stars_csr(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """CSR ``(indptr, faces)`` of the (unordered) faces around every vertex, from face array ``F``.
+    """CSR ``(indptr, faces)`` of the (unordered, ascending) faces around every vertex.
 
     Parameters
     ----------
@@ -128,8 +247,23 @@ def vertex_stars_csr(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     n : int
         Number of vertices.
     """
-    corner_v = F.reshape(-1)
-    order = np.argsort(corner_v, kind="stable")
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(corner_v, minlength=n), out=indptr[1:])
-    return indptr, (order // 3).astype(np.int64)
+    return _stars_csr_nb(np.ascontiguousarray(F, dtype=np.int64), n)
+
+
+@numba.njit(cache=True)
+def _stars_csr_nb(F, n):  # pragma: no cover - compiled
+    # a counting sort: O(m), no comparison sort
+    indptr = np.zeros(n + 1, np.int64)
+    for f in range(F.shape[0]):
+        for k in range(3):
+            indptr[F[f, k] + 1] += 1
+    for v in range(n):
+        indptr[v + 1] += indptr[v]
+    fill = indptr[:-1].copy()
+    faces = np.empty(indptr[n], np.int64)
+    for f in range(F.shape[0]):
+        for k in range(3):
+            v = F[f, k]
+            faces[fill[v]] = f
+            fill[v] += 1
+    return indptr, faces

@@ -46,7 +46,7 @@ import math
 import numba
 import numpy as np
 
-from meshlab_smooth.flips.adjacency import build_adjacency, has_edge_nb
+from meshlab_smooth.flips.adjacency import Topology, has_edge_nb
 from meshlab_smooth.flips.nbgeom import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
 from meshlab_smooth.predicates.kernels import incircle_nb, orient2d_nb
 from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_surface_nb
@@ -135,6 +135,18 @@ def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, 
         if orient2d_nb(P2[d, 0], P2[d, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1]) <= 0:
             return -1
     else:
+        # cheap pretest, no trigonometry: alpha + beta > pi + tol <=> sin(alpha + beta) < -sin(tol)
+        ca = sub(V, a, c)
+        cb = sub(V, b, c)
+        da = sub(V, a, d)
+        db = sub(V, b, d)
+        x1 = norm(cross(ca, cb))
+        x2 = norm(cross(db, da))
+        d1 = dot(ca, cb)
+        d2 = dot(db, da)
+        l12 = norm(ca) * norm(cb) * norm(da) * norm(db)
+        if l12 == 0.0 or x1 * d2 + d1 * x2 >= -math.sin(angle_tol) * l12:
+            return -1
         # gap between the lines ab and cd: |det(b-a, c-a, d-a)| / |(b-a) x (d-c)|
         ab = sub(V, b, a)
         cd = sub(V, d, c)
@@ -316,7 +328,7 @@ def non_delaunay_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos
 
 
 # --------------------------------------------------------------------- python API
-def robust_face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+def robust_face_normals(V: np.ndarray, F: np.ndarray, geom=None) -> np.ndarray:
     """(m, 3) unit sum of the area-weighted vertex normals of every face's corners.
 
     Near-degenerate triangles (needles and caps) have numerically meaningless
@@ -330,15 +342,32 @@ def robust_face_normals(V: np.ndarray, F: np.ndarray) -> np.ndarray:
         Positions.
     F : (m, 3) int array
         Faces.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
     """
-    from meshlab_smooth.mesh.geometry import face_normals, vertex_normals
+    from meshlab_smooth.smoothing.stars import FaceGeometry
 
-    vn = vertex_normals(V, F)
-    r = vn[F[:, 0]] + vn[F[:, 1]] + vn[F[:, 2]]
-    ln = np.linalg.norm(r, axis=1)
-    out = face_normals(V, F)
-    ok = ln > 1e-12
-    out[ok] = r[ok] / ln[ok, None]
+    g = FaceGeometry(V, F) if geom is None else geom
+    return _robust_normals_nb(np.ascontiguousarray(F, dtype=np.int64), g.vertex_normals(), g.normal)
+
+
+@numba.njit(cache=True)
+def _robust_normals_nb(F, vn, fn):  # pragma: no cover - compiled
+    out = np.empty((F.shape[0], 3))
+    for f in range(F.shape[0]):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        x = vn[a, 0] + vn[b, 0] + vn[c, 0]
+        y = vn[a, 1] + vn[b, 1] + vn[c, 1]
+        z = vn[a, 2] + vn[b, 2] + vn[c, 2]
+        ln = math.sqrt(x * x + y * y + z * z)
+        if ln > 1e-12:
+            out[f, 0] = x / ln
+            out[f, 1] = y / ln
+            out[f, 2] = z / ln
+        else:
+            out[f, 0] = fn[f, 0]
+            out[f, 1] = fn[f, 1]
+            out[f, 2] = fn[f, 2]
     return out
 
 
@@ -352,8 +381,8 @@ class FlipState:
     planar : bool or None, default None
         Use the exact planar predicates on the mesh's plane coordinates. None:
         decide by :meth:`SurfaceMesh.planar_frame`.
-    locked_edges : (e,) bool array or None, default None
-        Edges (ids of ``surface.edges``) that must never flip, e.g. features.
+    locked : (m, 3) or (e,) bool array or None, default None
+        Half-edges (or edges, ids of ``surface.edges``) that must never flip, e.g. features.
     dihedral_angle : float, default 20
         Degrees; only nearly coplanar quads are flipped on surfaces: the gap between the two
         diagonals must be at most ``tan(dihedral_angle / 2) / 2`` times the new diagonal's
@@ -368,23 +397,29 @@ class FlipState:
         Distance guard ``(V0, F0, vptr, vidx, feet, limit, max_steps)`` from
         :meth:`meshlab_smooth.smoothing.projection.InputSurface.guard`: new triangles must stay
         within ``limit`` of that input surface (None: no guard).
+    topology : :class:`meshlab_smooth.flips.adjacency.Topology` or None, default None
+        The mesh's adjacency if already computed (it is copied).
     name : str, default "mesh"
         How the mesh is called in error messages.
     """
 
-    def __init__(self, surface, planar=None, locked_edges=None, dihedral_angle=DEFAULT_DIHEDRAL_ANGLE,
+    def __init__(self, surface, planar=None, locked=None, dihedral_angle=DEFAULT_DIHEDRAL_ANGLE,
                  max_normal_angle=DEFAULT_MAX_NORMAL_ANGLE, angle_tol=DEFAULT_ANGLE_TOL,
-                 reference_normals=None, guard=None, name="mesh"):
-        self.F, self.N, self.vf = build_adjacency(surface, name=name)
+                 reference_normals=None, guard=None, topology=None, name="mesh"):
+        if topology is None:
+            topology = Topology(surface.faces, surface.n_vertices).check(name)
+        self.F = topology.F.copy()
+        self.N = topology.N.copy()
+        self.vf = topology.vf.copy()
         m = self.F.shape[0]
         self.locked = np.zeros((m, 3), dtype=bool)
-        if locked_edges is not None:
-            locked_edges = np.asarray(locked_edges, dtype=bool)
-            self.locked[:] = locked_edges[surface.face_edges]
+        if locked is not None:
+            locked = np.asarray(locked, dtype=bool)
+            self.locked[:] = locked if locked.shape == (m, 3) else locked[surface.face_edges]
         if reference_normals is None:
-            reference_normals = robust_face_normals(surface.vertices, surface.faces)
+            reference_normals = robust_face_normals(surface.vertices, self.F)
         self.RN = np.array(reference_normals, dtype=np.float64, copy=True)
-        frame = surface.planar_frame()
+        frame = surface.planar_frame() if planar is not False else None
         if planar is None:
             planar = frame is not None
         self.planar = bool(planar)
@@ -492,17 +527,18 @@ def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle
     """
     locked = None
     if feature_angle is not None:
-        from meshlab_smooth.smoothing.constraints import edge_dihedral_angles
+        from meshlab_smooth.smoothing.constraints import halfedge_dihedral_angles
 
+        topo = Topology(surface.faces, surface.n_vertices).check(name)
         # every sharp edge is locked (locking a noisy one costs nothing here)
-        locked = edge_dihedral_angles(surface) > float(feature_angle)
+        locked = halfedge_dihedral_angles(surface.vertices, topo.F, topo.N) > float(feature_angle)
     guard = None
     if max_distance is not None:
         from meshlab_smooth.smoothing.projection import InputSurface
 
         inp = InputSurface(surface.vertices, surface.faces)
         guard = inp.guard(inp.initial_feet(), float(max_distance))
-    state = FlipState(surface, planar=planar, locked_edges=locked, dihedral_angle=dihedral_angle,
+    state = FlipState(surface, planar=planar, locked=locked, dihedral_angle=dihedral_angle,
                       max_normal_angle=max_normal_angle, guard=guard, name=name)
     allowed = None if selected is None else np.asarray(selected, dtype=bool)
     n_flips = state.flip(surface.vertices, allowed=allowed, max_flips=max_flips)
@@ -540,8 +576,8 @@ def locally_delaunay_planar(surface) -> np.ndarray:
     origin, _, u, v = frame
     D = surface.vertices - origin
     P = np.ascontiguousarray(np.c_[D @ u, D @ v])
-    return _bad_incircle_edges(P, np.ascontiguousarray(surface.faces, dtype=np.int64),
-                               np.ascontiguousarray(surface.face_neighbors, dtype=np.int64))
+    topo = Topology(surface.faces, surface.n_vertices)
+    return _bad_incircle_edges(P, topo.F, topo.N)
 
 
 @numba.njit(cache=True)

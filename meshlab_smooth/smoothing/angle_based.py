@@ -24,16 +24,16 @@ import numba
 import numpy as np
 
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb, laplacian_targets
-from meshlab_smooth.smoothing.stars import accumulate, corners, vertex_normals
+from meshlab_smooth.smoothing.stars import accumulate, corners, cross3, dot3, vertex_normals
 
 
 def _tangent(u: np.ndarray, n: np.ndarray) -> np.ndarray:
-    return u - np.einsum("ij,ij->i", u, n)[:, None] * n
+    return u - dot3(u, n)[:, None] * n
 
 
 def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = None,
                         normals: np.ndarray | None = None, open_star: np.ndarray | None = None,
-                        **_) -> np.ndarray:
+                        geom=None, **_) -> np.ndarray:
     """(n, 3) Zhou-Shimada target of every vertex.
 
     Parameters
@@ -49,6 +49,8 @@ def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = Non
     open_star : (n,) bool array or None, default None
         Vertices with an open star (they get the Laplacian target); None: those
         with a boundary half-edge.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
     """
     if N is None:
         raise ValueError("angle_based_targets needs the face adjacency N")
@@ -68,13 +70,13 @@ def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = Non
     u = _tangent(V[i] - V[a], nn)
     w1 = _tangent(V[b] - V[a], nn)
     w2 = _tangent(V[d] - V[a], nn)
-    t1 = np.arctan2(np.einsum("ij,ij->i", nn, np.cross(u, w1)), np.einsum("ij,ij->i", u, w1))
-    t2 = np.arctan2(np.einsum("ij,ij->i", nn, np.cross(u, w2)), np.einsum("ij,ij->i", u, w2))
+    t1 = np.arctan2(dot3(nn, cross3(u, w1)), dot3(u, w1))
+    t2 = np.arctan2(dot3(nn, cross3(u, w2)), dot3(u, w2))
     beta = 0.5 * (t1 + t2)
-    rot = V[a] + np.cos(beta)[:, None] * u + np.sin(beta)[:, None] * np.cross(nn, u)
+    rot = V[a] + np.cos(beta)[:, None] * u + np.sin(beta)[:, None] * cross3(nn, u)
     s = accumulate(i, rot, n)
     k = np.bincount(i, minlength=n)
-    out = laplacian_targets(V, F)
+    out = laplacian_targets(V, F, geom=geom)
     use = (k > 0) & ~open_star
     out[use] = s[use] / k[use, None]
     return out

@@ -22,15 +22,14 @@ import numba
 import numpy as np
 
 from meshlab_smooth.smoothing.cvt import circumcenter_nb
-from meshlab_smooth.smoothing.stars import (accumulate, circumcenters, corner_counts, corners, face_frames,
-                                            spoke_length_ratio)
+from meshlab_smooth.smoothing.stars import FaceGeometry, cross3, norm3, scatter_add, spoke_length_ratio
 
 #: vertices move only when longest / shortest incident edge exceeds this (thesis sec. 2.2.6)
 EDGE_RATIO = 1.5
 
 
 def aspect_ratio_targets(V: np.ndarray, F: np.ndarray, normals: np.ndarray | None = None,
-                         ratio: float = EDGE_RATIO, **_) -> np.ndarray:
+                         ratio: float = EDGE_RATIO, geom: FaceGeometry | None = None, **_) -> np.ndarray:
     """(n, 3) aspect-ratio target of every vertex (its own position where it should not move).
 
     Parameters
@@ -43,27 +42,29 @@ def aspect_ratio_targets(V: np.ndarray, F: np.ndarray, normals: np.ndarray | Non
         Vertex normals, used as the plane of zero-area faces.
     ratio : float, default 1.5
         Move only vertices whose longest / shortest incident edge exceeds this.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
     """
-    n = V.shape[0]
-    cross, ta, fn = face_frames(V, F)
-    C = circumcenters(V, F, cross)
-    i, a, b = corners(F)
-    fc = np.repeat(np.arange(F.shape[0]), 3)
-    nc = fn[fc]
-    if normals is not None:
-        deg = ta[fc] == 0
-        nc[deg] = normals[i[deg]]
-    md = np.cross(nc, V[b] - V[a])
-    ln = np.linalg.norm(md, axis=1)
-    ok = ln > 0
-    md[ok] /= ln[ok, None]
-    R = np.linalg.norm(V[a] - C[fc], axis=1)
-    apex = C[fc] + R[:, None] * md
-    s = accumulate(i, apex, n)
-    k = corner_counts(F, n)
+    g = FaceGeometry(V, F) if geom is None else geom
+    C = g.circumcenters
+    s = np.zeros((g.n, 3))
+    deg = ~g.ok
+    for k in range(3):
+        i, a, b, ai, bi, ba = g.corner(k)
+        nrm = g.normal
+        if normals is not None and deg.any():
+            nrm = nrm.copy()
+            nrm[deg] = normals[i[deg]]
+        md = cross3(nrm, ba)  # in-plane normal of the opposite edge, towards i
+        ln = norm3(md)
+        ok = ln > 0
+        md[ok] /= ln[ok, None]
+        R = norm3(g.P[(k + 1) % 3] - C)
+        scatter_add(s, i, C + R[:, None] * md)
+    cnt = g.face_counts()
     out = V.copy()
-    move = (k > 0) & (spoke_length_ratio(V, F) > ratio)
-    out[move] = s[move] / k[move, None]
+    move = (cnt > 0) & (spoke_length_ratio(V, F) > ratio)
+    out[move] = s[move] / cnt[move, None]
     return out
 
 

@@ -44,26 +44,111 @@ AGREE_ANGLE = 20.0
 BOUNDARY_MODES = ("fixed", "slide")
 
 
-def edge_dihedral_angles(surface) -> np.ndarray:
-    """(e,) angle in degrees between the normals of the two faces of every edge
-    of ``surface.edges`` (0 for boundary and non-manifold edges, and for edges
-    next to a zero-area face)."""
-    n = surface.face_normals
-    cnt = surface.edge_face_count
-    indptr, ef = surface.edge_faces
-    out = np.zeros(len(cnt))
-    two = np.flatnonzero(cnt == 2)
-    f0, f1 = ef[indptr[two]], ef[indptr[two] + 1]
-    d = np.einsum("ij,ij->i", n[f0], n[f1])
-    ok = (np.linalg.norm(n[f0], axis=1) > 0) & (np.linalg.norm(n[f1], axis=1) > 0)
-    out[two[ok]] = np.degrees(np.arccos(np.clip(d[ok], -1.0, 1.0)))
+def halfedge_dihedral_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray, geom=None) -> np.ndarray:
+    """(m, 3) angle in degrees between the normals of face ``f`` and of the face across its
+    half-edge ``(f, i)`` (0 on the boundary and next to a zero-area face).
+
+    Parameters
+    ----------
+    V, F : positions (n, 3) and faces (m, 3).
+    N : (m, 3) int array
+        Face across every half-edge (-1 on the boundary), e.g. :attr:`Topology.N`.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
+    """
+    from meshlab_smooth.smoothing.stars import FaceGeometry, dot3
+
+    if geom is None:
+        geom = FaceGeometry(V, F)
+    nrm, ok = geom.normal, geom.ok
+    out = np.zeros(F.shape)
+    g = np.maximum(N, 0)
+    for i in range(3):
+        d = dot3(nrm, nrm[g[:, i]])
+        good = (N[:, i] >= 0) & ok & ok[g[:, i]]
+        out[good, i] = np.degrees(np.arccos(np.clip(d[good], -1.0, 1.0)))
     return out
 
 
+def edge_dihedral_angles(surface) -> np.ndarray:
+    """(e,) :func:`halfedge_dihedral_angles` of every edge of ``surface.edges``
+    (0 for boundary and non-manifold edges).
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        The mesh.
+    """
+    N = np.asarray(surface.face_neighbors)
+    he = halfedge_dihedral_angles(surface.vertices, surface.faces, N)
+    out = np.zeros(len(surface.edges))
+    np.maximum.at(out, surface.face_edges.reshape(-1), he.reshape(-1))
+    return out
+
+
+def feature_halfedges(V: np.ndarray, F: np.ndarray, N: np.ndarray, feature_angle: float | None,
+                      min_feature_edges: int = 3, geom=None) -> np.ndarray:
+    """(m, 3) bool: half-edges on interior edges sharper than ``feature_angle`` degrees between
+    two faces with trusted normals (see module docstring), that belong to a curve of at least
+    ``min_feature_edges`` such edges. Both half-edges of a feature edge are set.
+
+    Parameters
+    ----------
+    V, F : positions (n, 3) and faces (m, 3).
+    N : (m, 3) int array
+        Face across every half-edge (-1 on the boundary).
+    feature_angle : float or None
+        Degrees; None or >= 180 means no features.
+    min_feature_edges : int, default 3
+        Connected groups of sharp edges smaller than this are dropped as noise.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
+    """
+    m = F.shape[0]
+    if feature_angle is None or feature_angle >= 180.0:
+        return np.zeros((m, 3), dtype=bool)
+    from meshlab_smooth.smoothing.stars import FaceGeometry, dot3
+
+    if geom is None:
+        geom = FaceGeometry(V, F)
+    nrm, ok = geom.normal, geom.ok
+    g = np.maximum(N, 0)
+    inner = N >= 0
+    # compare cosines, not angles: no arccos over every half-edge
+    cos_sharp = np.cos(np.radians(float(feature_angle)))
+    cosd = np.stack([dot3(nrm, nrm[g[:, i]]) for i in range(3)], axis=1)
+    valid = inner & ok[:, None] & ok[g]
+    sharp = valid & (cosd < cos_sharp)
+    if not sharp.any():
+        return sharp
+    # trust only faces that are not needles and agree with some neighbour (module docstring)
+    cand = np.unique(np.concatenate([np.flatnonzero(sharp.any(axis=1)), g[sharp]]))
+    from meshlab_smooth.smoothing.framework import _sin_min_angle
+
+    trusted = np.zeros(m, dtype=bool)
+    agree = (valid[cand] & (cosd[cand] > np.cos(np.radians(AGREE_ANGLE)))).any(axis=1)
+    trusted[cand] = agree & (_sin_min_angle(V, F[cand]) >= np.sin(np.radians(NOISE_ANGLE)))
+    sharp &= trusted[:, None] & trusted[g]
+    f, i = np.nonzero(sharp & (N > np.arange(m)[:, None]))
+    if f.size == 0 or min_feature_edges <= 1:
+        return sharp
+    a, b = F[f, i], F[f, (i + 1) % 3]
+    n = V.shape[0]
+    graph = coo_matrix((np.ones(f.size), (a, b)), shape=(n, n))
+    _, lab = connected_components(graph, directed=False)
+    comp_size = np.bincount(lab[a], minlength=lab.max() + 1)
+    small = comp_size[lab[a]] < min_feature_edges
+    # drop both half-edges of the edges of small groups
+    fs, is_, a_s, b_s = f[small], i[small], a[small], b[small]
+    sharp[fs, is_] = False
+    g2 = N[fs, is_]
+    twin = np.argmax((F[g2] == b_s[:, None]) & (np.roll(F[g2], -1, axis=1) == a_s[:, None]), axis=1)
+    sharp[g2, twin] = False
+    return sharp
+
+
 def feature_edges(surface, feature_angle: float | None, min_feature_edges: int = 3) -> np.ndarray:
-    """(e,) bool: interior edges sharper than ``feature_angle`` degrees between two faces with
-    trusted normals (see module docstring), that belong to a curve of at least
-    ``min_feature_edges`` such edges.
+    """(e,) bool over ``surface.edges``: the edges of :func:`feature_halfedges`.
 
     Parameters
     ----------
@@ -74,29 +159,11 @@ def feature_edges(surface, feature_angle: float | None, min_feature_edges: int =
     min_feature_edges : int, default 3
         Connected groups of sharp edges smaller than this are dropped as noise.
     """
-    ne = len(surface.edges)
-    if feature_angle is None or feature_angle >= 180.0:
-        return np.zeros(ne, dtype=bool)
-    dih = edge_dihedral_angles(surface)
-    two = surface.edge_face_count == 2
-    sharp = (dih > float(feature_angle)) & two
-    if sharp.any():
-        from meshlab_smooth.quality.triangle import min_angle
-
-        fe = surface.face_edges
-        trusted = (min_angle(surface.vertices, surface.faces) >= NOISE_ANGLE)
-        trusted &= ((dih < AGREE_ANGLE) & two)[fe].any(axis=1)
-        sharp[np.unique(fe[~trusted])] = False
-    ids = np.flatnonzero(sharp)
-    if ids.size == 0 or min_feature_edges <= 1:
-        return sharp
-    E = surface.edges[ids]
-    n = surface.n_vertices
-    g = coo_matrix((np.ones(ids.size), (E[:, 0], E[:, 1])), shape=(n, n))
-    _, lab = connected_components(g, directed=False)
-    comp_size = np.bincount(lab[E[:, 0]], minlength=lab.max() + 1)
-    sharp[ids[comp_size[lab[E[:, 0]]] < min_feature_edges]] = False
-    return sharp
+    he = feature_halfedges(surface.vertices, surface.faces, np.asarray(surface.face_neighbors), feature_angle,
+                           min_feature_edges)
+    out = np.zeros(len(surface.edges), dtype=bool)
+    out[surface.face_edges[he]] = True
+    return out
 
 
 @dataclass
@@ -111,8 +178,8 @@ class VertexConstraints:
         Vertex pairs of the curve edges (boundary and feature edges of the input).
     curve_prev, curve_next : (n,) int64
         For sliding vertices, their two neighbours along their curve (-1 otherwise).
-    feature : (e,) bool
-        Feature edges, indexed like ``surface.edges`` of the input (locked for flips).
+    feature : (m, 3) bool
+        Feature half-edges of the input faces (locked for flips).
     on_boundary : (n,) bool
         Input boundary vertices.
     """
@@ -136,10 +203,14 @@ class VertexConstraints:
     def n_fixed(self) -> int:
         return int((self.kind == FIXED).sum())
 
+    @property
+    def n_feature_edges(self) -> int:
+        return int(self.feature.sum() // 2)
+
 
 def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | None = 60.0,
                        corner_angle: float = 35.0, min_feature_edges: int = 3,
-                       selected=None) -> VertexConstraints:
+                       selected=None, topology=None, geom=None) -> VertexConstraints:
     """Classify the vertices of ``surface`` (see module docstring).
 
     Parameters
@@ -153,25 +224,41 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
     corner_angle : float, default 35
         Degrees; a curve vertex where the curve direction turns by more than this is a fixed corner.
     min_feature_edges : int, default 3
-        See :func:`feature_edges`.
+        See :func:`feature_halfedges`.
     selected : (n,) bool array or None, default None
         If given, unselected vertices are fixed.
+    topology : :class:`meshlab_smooth.flips.adjacency.Topology` or None, default None
+        The mesh's half-edge adjacency, if already computed.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of the surface.
     """
     if boundary not in BOUNDARY_MODES:
         raise FilterError(f"boundary mode must be one of {', '.join(BOUNDARY_MODES)}, got {boundary!r}")
-    n = surface.n_vertices
-    E = surface.edges
-    feat = feature_edges(surface, feature_angle, min_feature_edges)
-    bnd = surface.boundary_edges
-    on_boundary = np.array(surface.boundary_vertices, copy=True)
+    if topology is None:
+        from meshlab_smooth.flips.adjacency import Topology
+
+        topology = Topology(surface.faces, surface.n_vertices)
+    V, F, N = surface.vertices, topology.F, topology.N
+    n, m = V.shape[0], F.shape[0]
+    feat = feature_halfedges(V, F, N, feature_angle, min_feature_edges, geom)
+    bnd = N < 0
+    on_boundary = topology.boundary_vertices()
     kind = np.zeros(n, dtype=np.int8)
-    kind[~surface.referenced_vertices] = FIXED
-    curve = feat | (bnd if boundary == "slide" else np.zeros_like(bnd))
-    CE = E[curve]
-    is_b = bnd[curve]
+    kind[topology.vf < 0] = FIXED
+    # every curve edge once: features from the half-edge with f < g, boundary half-edges as they are
+    take_f = feat & (N > np.arange(m)[:, None])
+    f1, i1 = np.nonzero(take_f)
+    if boundary == "slide":
+        f2, i2 = np.nonzero(bnd)
+    else:
+        f2 = i2 = np.zeros(0, dtype=np.int64)
+    cf = np.concatenate([f1, f2])
+    ci = np.concatenate([i1, i2])
+    CE = np.c_[F[cf, ci], F[cf, (ci + 1) % 3]].astype(np.int64)
+    is_b = np.r_[np.zeros(f1.size, bool), np.ones(f2.size, bool)]
     deg = np.bincount(CE.reshape(-1), minlength=n)
     deg_b = np.bincount(CE[is_b].reshape(-1), minlength=n)
-    # collect the (up to) two curve neighbours of every vertex
+    # the (up to) two curve neighbours of every vertex
     a = np.concatenate([CE[:, 0], CE[:, 1]])
     b = np.concatenate([CE[:, 1], CE[:, 0]])
     order = np.lexsort((b, a))
@@ -184,10 +271,8 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
     nxt[two] = b[first[two] + 1]
     slide = np.zeros(n, dtype=bool)
     slide[two] = True
-    mixed = (deg_b > 0) & (deg_b < deg)
-    slide &= ~mixed
+    slide &= ~((deg_b > 0) & (deg_b < deg))  # a boundary and a feature meet: a corner
     # sharp turns are corners
-    V = surface.vertices
     t1 = V[two] - V[prev[two]]
     t2 = V[nxt[two]] - V[two]
     cosang = np.einsum("ij,ij->i", t1, t2) / np.maximum(
@@ -205,5 +290,5 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         kind[~sel] = FIXED
     prev[kind != SLIDE] = -1
     nxt[kind != SLIDE] = -1
-    return VertexConstraints(kind=kind, curve_edges=np.ascontiguousarray(CE, dtype=np.int64),
-                             curve_prev=prev, curve_next=nxt, feature=feat, on_boundary=on_boundary)
+    return VertexConstraints(kind=kind, curve_edges=np.ascontiguousarray(CE), curve_prev=prev,
+                             curve_next=nxt, feature=feat, on_boundary=on_boundary)

@@ -24,10 +24,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from meshlab_smooth.smoothing.stars import accumulate, circumcenters, corner_counts, face_frames
+from meshlab_smooth.smoothing.stars import FaceGeometry, scatter_add
 
 
-def cvt_targets(V: np.ndarray, F: np.ndarray, **_) -> np.ndarray:
+def cvt_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
     """(n, 3) area-weighted centroid of the star's circumcenters (eq. 2.4).
 
     Parameters
@@ -36,20 +36,24 @@ def cvt_targets(V: np.ndarray, F: np.ndarray, **_) -> np.ndarray:
         Current positions.
     F : (m, 3) int array
         Current faces.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
     """
-    n = V.shape[0]
-    cross, ta, _ = face_frames(V, F)
-    C = circumcenters(V, F, cross)
-    idx = F.reshape(-1)
-    s = accumulate(idx, np.repeat(C * ta[:, None], 3, axis=0), n)
-    w = accumulate(idx, np.repeat(ta, 3), n)
+    g = FaceGeometry(V, F) if geom is None else geom
+    wc = g.circumcenters * g.twice_area[:, None]
+    s = np.zeros((g.n, 3))
+    w = np.zeros(g.n)
+    for k in range(3):
+        scatter_add(s, F[:, k], wc)
+        scatter_add(w, F[:, k], g.twice_area)
     out = V.copy()
     ok = w > 0
     out[ok] = s[ok] / w[ok, None]
     return out
 
 
-def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, **_) -> np.ndarray:
+def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None,
+                                 **_) -> np.ndarray:
     """(n, 3) plain mean of the circumcenters of the star triangles.
 
     Parameters
@@ -58,14 +62,17 @@ def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, **_) -> np.ndarra
         Current positions.
     F : (m, 3) int array
         Current faces.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
     """
-    n = V.shape[0]
-    C = circumcenters(V, F)
-    s = accumulate(F.reshape(-1), np.repeat(C, 3, axis=0), n)
-    k = corner_counts(F, n)
+    g = FaceGeometry(V, F) if geom is None else geom
+    s = np.zeros((g.n, 3))
+    for k in range(3):
+        scatter_add(s, F[:, k], g.circumcenters)
+    cnt = g.face_counts()
     out = V.copy()
-    ok = k > 0
-    out[ok] = s[ok] / k[ok, None]
+    ok = cnt > 0
+    out[ok] = s[ok] / cnt[ok, None]
     return out
 
 

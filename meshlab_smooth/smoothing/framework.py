@@ -48,16 +48,18 @@ from __future__ import annotations
 import math
 import time
 
+import numba
 import numpy as np
 
 from meshlab_smooth.errors import FilterError, MeshInputError
-from meshlab_smooth.flips.adjacency import vertex_stars_csr
-from meshlab_smooth.flips.surface_flip import DEFAULT_DIHEDRAL_ANGLE, DEFAULT_MAX_NORMAL_ANGLE, FlipState
+from meshlab_smooth.flips.adjacency import Topology
+from meshlab_smooth.flips.surface_flip import (DEFAULT_DIHEDRAL_ANGLE, DEFAULT_MAX_NORMAL_ANGLE, FlipState,
+                                               robust_face_normals)
 from meshlab_smooth.mesh.surface import SurfaceMesh
 from meshlab_smooth.smoothing.constraints import FIXED, FREE, SLIDE, BOUNDARY_MODES, vertex_constraints
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
 from meshlab_smooth.smoothing.projection import InputSurface
-from meshlab_smooth.smoothing.stars import face_frames, vertex_normals
+from meshlab_smooth.smoothing.stars import FaceGeometry, cross3, dot3, norm3
 
 SCHEDULES = ("vectorized", "sequential")
 
@@ -65,8 +67,9 @@ SCHEDULES = ("vectorized", "sequential")
 _DEGENERATE = 1e-12
 
 
-def check_input(surface: SurfaceMesh, name: str = "mesh") -> None:
-    """Raise :class:`MeshInputError` unless ``surface`` can be smoothed (see module docstring).
+def check_input(surface: SurfaceMesh, name: str = "mesh"):
+    """Raise :class:`MeshInputError` unless ``surface`` can be smoothed (see module docstring);
+    return its :class:`~meshlab_smooth.flips.adjacency.Topology`.
 
     Parameters
     ----------
@@ -75,28 +78,34 @@ def check_input(surface: SurfaceMesh, name: str = "mesh") -> None:
     name : str, default "mesh"
         How the mesh is called in the message.
     """
-    surface.validate(require_manifold=True, name=name)
-    if not surface.is_consistently_oriented:
-        raise MeshInputError(
-            f"{name}: faces are not consistently oriented; re-orient them first "
-            "(MeshLab: meshing_re_orient_faces_coherently)")
-    from meshlab_smooth.mesh.geometry import degenerate_face_mask
+    return _checked(surface, surface.vertices, name)[0]
 
-    deg = np.flatnonzero(degenerate_face_mask(surface.vertices, surface.faces))
+
+def _checked(surface: SurfaceMesh, V: np.ndarray, name: str):
+    """:func:`check_input` on ``surface`` with positions ``V`` (the same up to a rotation);
+    returns ``(topology, FaceGeometry of V)``."""
+    surface.validate(require_manifold=False, name=name)
+    topology = Topology(surface.faces, surface.n_vertices).check(name)
+    from meshlab_smooth.mesh.geometry import DEGENERATE_REL_TOL
+
+    # the zero-area test of meshlab_smooth.mesh.geometry.degenerate_face_mask, on shared arrays
+    g = FaceGeometry(V, topology.F)
+    lmax2 = np.maximum(np.maximum(g.sq[0], g.sq[1]), g.sq[2])
+    deg = np.flatnonzero(g.twice_area <= DEGENERATE_REL_TOL * lmax2)
     if deg.size:
         ids = ", ".join(str(int(i)) for i in deg[:5]) + (", ..." if deg.size > 5 else "")
         raise MeshInputError(
             f"{name}: {deg.size} zero-area faces (first face ids: {ids}); remove them first "
             "(MeshLab: meshing_remove_null_faces, or the shipped filters/surface_cleanup.mlx)")
+    return topology, g
 
 
 def _sin_min_angle(P: np.ndarray, F: np.ndarray) -> np.ndarray:
     """sin of the smallest angle of every face (monotone in the angle, which is <= 60 degrees)."""
     p0, p1, p2 = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
-    l0 = np.linalg.norm(p1 - p0, axis=1)
-    l1 = np.linalg.norm(p2 - p1, axis=1)
-    l2 = np.linalg.norm(p0 - p2, axis=1)
-    ta = np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+    e0, e1, e2 = p1 - p0, p2 - p1, p0 - p2
+    l0, l1, l2 = norm3(e0), norm3(e1), norm3(e2)
+    ta = norm3(cross3(e0, -e2))
     lmin = np.minimum(np.minimum(l0, l1), l2)
     prod = l0 * l1 * l2
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -111,6 +120,7 @@ class _Run:
                  max_normal_angle, project, name):
         self.method = method
         n = surface.n_vertices
+        surface.validate(require_manifold=False, name=name)
         self.frame = surface.planar_frame()
         self.planar = self.frame is not None
         if self.planar:
@@ -120,11 +130,12 @@ class _Run:
             W[:, 0] = D @ u
             W[:, 1] = D @ v
             work = SurfaceMesh(W, surface.faces)
-            work.__dict__.update(surface._cache_items())
         else:
             work = surface
-        self.cons = vertex_constraints(surface, boundary=boundary, feature_angle=feature_angle,
-                                       selected=selected)
+        # topology and input geometry are computed once and shared by every setup step
+        topology, geom = _checked(surface, work.vertices, name)
+        self.cons = vertex_constraints(work, boundary=boundary, feature_angle=feature_angle,
+                                       selected=selected, topology=topology, geom=geom)
         self.V = np.array(work.vertices, dtype=np.float64, copy=True)
         self.max_distance = None if (max_distance is None or self.planar) else float(max_distance)
         self.project = bool(project) and not self.planar
@@ -132,32 +143,42 @@ class _Run:
                                   curve_through=self.cons.kind == SLIDE)
         self.feet = self.input.initial_feet()
         self.segs = self.input.initial_segments()
-        self.state = FlipState(work, planar=self.planar, locked_edges=self.cons.feature,
+        self.state = FlipState(work, planar=self.planar, locked=self.cons.feature,
                                dihedral_angle=dihedral_angle, max_normal_angle=max_normal_angle,
-                               guard=self.input.guard(self.feet, self.max_distance), name=name)
+                               reference_normals=robust_face_normals(work.vertices, topology.F, geom),
+                               guard=self.input.guard(self.feet, self.max_distance), topology=topology,
+                               name=name)
         self.cos_ref = math.cos(math.radians(max_normal_angle))
-        self.mean_edge = work.mean_edge_length
+        # mean edge length: interior edges are the half-edges with f < N[f, i], plus the boundary ones
+        N = topology.N
+        once = (N < 0) | (N > np.arange(N.shape[0])[:, None])
+        L = np.sqrt(np.stack(geom.sq, axis=1))
+        self.mean_edge = float(L[once].mean()) if once.any() else 0.0
+        #: the input's face geometry, reused by the first sweep's targets (positions unchanged)
+        self._geom = geom
         self.allowed = None if selected is None else np.asarray(selected, dtype=bool)
         self.kind = self.cons.kind
         #: upper bound of every face's sampled distance to the input (the input faces: 0)
         self.dev_ub = np.zeros(surface.n_faces)
-        self.open_star = np.array(surface.boundary_vertices, copy=True)
+        self.open_star = self.cons.on_boundary
 
     # -- one vectorized iteration -------------------------------------------------
     def targets(self) -> np.ndarray:
         F, N = self.state.F, self.state.N
-        cross = face_frames(self.V, F)[0]
-        normals = vertex_normals(self.V, F, cross)
-        T = TARGETS[self.method](self.V, F, N=N, normals=normals, open_star=self.open_star)
+        geom = self._geom if self._geom is not None else FaceGeometry(self.V, F)
+        self._geom = None
+        normals = geom.vertex_normals()
+        T = TARGETS[self.method](self.V, F, N=N, normals=normals, open_star=self.open_star, geom=geom)
+        del geom
         D = T - self.V
         free = self.kind == FREE
-        D[free] -= np.einsum("ij,ij->i", D[free], normals[free])[:, None] * normals[free]
+        D[free] -= dot3(D[free], normals[free])[:, None] * normals[free]
         slide = np.flatnonzero(self.kind == SLIDE)
         if slide.size:
             t = self.V[self.cons.curve_next[slide]] - self.V[self.cons.curve_prev[slide]]
-            ln = np.linalg.norm(t, axis=1)
+            ln = norm3(t)
             t /= np.where(ln > 0, ln, 1.0)[:, None]
-            D[slide] = np.einsum("ij,ij->i", D[slide], t)[:, None] * t
+            D[slide] = dot3(D[slide], t)[:, None] * t
         D[self.kind == FIXED] = 0.0
         D[~np.all(np.isfinite(D), axis=1)] = 0.0
         return D
@@ -179,8 +200,7 @@ class _Run:
             feet[free] = f
         return X, feet, segs
 
-    def accept(self, idx: np.ndarray, X: np.ndarray, feet: np.ndarray, smart: np.ndarray,
-               vptr: np.ndarray, vidx: np.ndarray, q_old_face: np.ndarray) -> np.ndarray:
+    def accept(self, idx: np.ndarray, X: np.ndarray, feet: np.ndarray, smart: np.ndarray) -> np.ndarray:
         """Boolean mask over ``idx``: the tentative moves kept after the per-vertex checks.
 
         All tentative moves are applied together; every vertex of a face that
@@ -199,38 +219,25 @@ class _Run:
         rule[idx[smart]] = True
         use_rule = bool(rule.any())
         if use_rule:
-            # star minimum of the quality before the moves, per vertex
-            old_star = np.minimum.reduceat(q_old_face[vidx], vptr[:-1]) if vidx.size else np.ones(n)
-            old_star[np.diff(vptr) == 0] = 1.0
-            q = q_old_face.copy()
+            # the no-worse rule needs only the faces around its vertices
+            rfaces = _faces_of(idx[smart], F, n)
+            Fr = F[rfaces]
+            old_star = _star_min(_sin_min_angle(V, Fr), Fr, n)
         feetP = self.feet.copy()
         feetP[idx] = feet
         changed = idx
         if self.max_distance is not None:
             dcomp = np.full(F.shape[0], np.nan)
         for _round in range(100):
-            faces = _faces_of(changed, vptr, vidx)
+            faces = _faces_of(changed, F, n)
             if faces.size == 0:
                 break
             Ff = F[faces]
-            e0 = P[Ff[:, 1]] - P[Ff[:, 0]]
-            e1 = P[Ff[:, 2]] - P[Ff[:, 1]]
-            e2 = P[Ff[:, 0]] - P[Ff[:, 2]]
-            c_new = np.cross(e0, -e2)
-            c_old = np.cross(V[Ff[:, 1]] - V[Ff[:, 0]], V[Ff[:, 2]] - V[Ff[:, 0]])
-            ta = np.linalg.norm(c_new, axis=1)
-            lmax2 = np.maximum(np.maximum(np.einsum("ij,ij->i", e0, e0), np.einsum("ij,ij->i", e1, e1)),
-                               np.einsum("ij,ij->i", e2, e2))
-            bad = ta <= _DEGENERATE * lmax2
-            bad |= np.einsum("ij,ij->i", c_new, c_old) <= 0.0
-            with np.errstate(invalid="ignore", divide="ignore"):
-                cosr = np.einsum("ij,ij->i", c_new, self.state.RN[faces]) / ta
-            bad |= ~(cosr >= self.cos_ref)
+            bad = _faces_bad_nb(P, V, F, faces, self.state.RN, self.cos_ref)
             if self.max_distance is not None:
                 # distance is 1-Lipschitz in the vertex positions: a face within
                 # limit - (largest move of its vertices) of the input stays within the limit
-                dmove = np.sqrt(np.max(np.stack([np.einsum("ij,ij->i", P[Ff[:, k]] - V[Ff[:, k]],
-                                                           P[Ff[:, k]] - V[Ff[:, k]]) for k in range(3)]), axis=0))
+                dmove = np.max(np.stack([norm3(P[Ff[:, k]] - V[Ff[:, k]]) for k in range(3)]), axis=0)
                 test = ~bad & active[Ff].any(axis=1) & (self.dev_ub[faces] + dmove > self.max_distance)
                 dcomp[faces] = np.nan
                 if test.any():
@@ -242,8 +249,7 @@ class _Run:
             bv = Ff[bad].reshape(-1)
             reject[bv[active[bv]]] = True
             if use_rule:
-                q[faces] = _sin_min_angle(P, Ff)
-                new_star = np.minimum.reduceat(q[vidx], vptr[:-1])
+                new_star = _star_min(_sin_min_angle(P, Fr), Fr, n)
                 reject |= active & rule & (new_star < old_star - 1e-12)
             if not reject.any():
                 break
@@ -255,10 +261,9 @@ class _Run:
             # new upper bounds of the faces' distances: computed, or old bound + largest move
             moved = np.flatnonzero(active)
             if moved.size:
-                faces = _faces_of(moved, vptr, vidx)
+                faces = _faces_of(moved, F, n)
                 Ff = F[faces]
-                dmove = np.sqrt(np.max(np.stack([np.einsum("ij,ij->i", P[Ff[:, k]] - V[Ff[:, k]],
-                                                           P[Ff[:, k]] - V[Ff[:, k]]) for k in range(3)]), axis=0))
+                dmove = np.max(np.stack([norm3(P[Ff[:, k]] - V[Ff[:, k]]) for k in range(3)]), axis=0)
                 known = np.isfinite(dcomp[faces])
                 self.dev_ub[faces] = np.where(known, dcomp[faces], self.dev_ub[faces] + dmove)
         return active[idx]
@@ -286,14 +291,50 @@ class _Run:
         return out
 
 
-def _faces_of(verts: np.ndarray, vptr: np.ndarray, vidx: np.ndarray) -> np.ndarray:
-    """Unique faces around the vertices ``verts`` (CSR ``vptr, vidx``)."""
+@numba.njit(cache=True)
+def _faces_bad_nb(P, V, F, faces, RN, cos_ref):  # pragma: no cover - compiled
+    """(k,) bool: face ``faces[t]`` with positions ``P`` is degenerate, inverted with respect to its
+    positions ``V`` (normal turned by 90 degrees or more), or more than ``acos(cos_ref)`` off its
+    reference normal ``RN``."""
+    out = np.zeros(faces.shape[0], np.bool_)
+    for t in range(faces.shape[0]):
+        f = faces[t]
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
+        wx, wy, wz = P[c, 0] - P[a, 0], P[c, 1] - P[a, 1], P[c, 2] - P[a, 2]
+        ex, ey, ez = P[c, 0] - P[b, 0], P[c, 1] - P[b, 1], P[c, 2] - P[b, 2]
+        cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+        l2 = max(ux * ux + uy * uy + uz * uz, wx * wx + wy * wy + wz * wz, ex * ex + ey * ey + ez * ez)
+        if ta <= _DEGENERATE * l2:
+            out[t] = True
+            continue
+        ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+        wx, wy, wz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
+        ox, oy, oz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        if cx * ox + cy * oy + cz * oz <= 0.0:
+            out[t] = True
+            continue
+        if cx * RN[f, 0] + cy * RN[f, 1] + cz * RN[f, 2] < cos_ref * ta:
+            out[t] = True
+    return out
+
+
+def _faces_of(verts: np.ndarray, F: np.ndarray, n: int) -> np.ndarray:
+    """Ids of the faces with a corner in ``verts``."""
     if verts.size == 0:
         return np.zeros(0, dtype=np.int64)
-    counts = vptr[verts + 1] - vptr[verts]
-    starts = np.repeat(vptr[verts] - np.cumsum(np.r_[0, counts[:-1]]), counts)
-    flat = vidx[starts + np.arange(counts.sum())]
-    return np.unique(flat)
+    mark = np.zeros(n, dtype=bool)
+    mark[verts] = True
+    return np.flatnonzero(mark[F[:, 0]] | mark[F[:, 1]] | mark[F[:, 2]])
+
+
+def _star_min(q: np.ndarray, F: np.ndarray, n: int) -> np.ndarray:
+    """(n,) smallest ``q`` over the faces around every vertex (1 where there is none)."""
+    out = np.ones(n)
+    for k in range(3):
+        np.minimum.at(out, F[:, k], q)
+    return out
 
 
 def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 50, tolerance: float = 1e-3,
@@ -368,7 +409,6 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         raise FilterError(f"tolerance must be >= 0, got {tolerance}")
     if max_distance is not None and not (max_distance > 0):
         raise FilterError(f"max_distance must be positive or None, got {max_distance}")
-    check_input(surface, name=name)
     t0 = time.perf_counter()
     run = _Run(surface, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
                max_normal_angle, project, name)
@@ -377,7 +417,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         "planar": run.planar, "iterations": 0, "converged": False,
         "moved": [], "rejected": [], "flips": [], "max_move": [],
         "free": run.cons.n_free, "sliding": run.cons.n_slide, "fixed": run.cons.n_fixed,
-        "feature_edges": int(run.cons.feature.sum()),
+        "feature_edges": run.cons.n_feature_edges,
     }
     if schedule == "sequential":
         from meshlab_smooth.smoothing.sequential import run_sequential
@@ -410,9 +450,6 @@ def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks
         D = run.targets()
         n = run.V.shape[0]
         cand = np.flatnonzero(np.einsum("ij,ij->i", D, D) > 0.0)
-        F = run.state.F
-        vptr, vidx = vertex_stars_csr(F, n)
-        q_old = _sin_min_angle(run.V, F)
         V_before = run.V.copy()
         rem = cand
         step = 1.0
@@ -423,7 +460,7 @@ def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks
             X, feet, segs = run.place(rem, run.V[rem] + step * D[rem])
             smart = np.full(rem.size, smart_method or not delaunay_flips)
             smart |= run.kind[rem] == SLIDE
-            ok = run.accept(rem, X, feet, smart, vptr, vidx, q_old)
+            ok = run.accept(rem, X, feet, smart)
             acc = rem[ok]
             run.V[acc] = X[ok]
             run.feet[acc] = feet[ok]
@@ -432,7 +469,7 @@ def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks
             rem = rem[~ok]
             step *= 0.5
         nflips = run.flip() if delaunay_flips else 0
-        move = np.linalg.norm(run.V - V_before, axis=1).max() if n else 0.0
+        move = norm3(run.V - V_before).max() if n else 0.0
         rel = move / run.mean_edge if run.mean_edge > 0 else 0.0
         stats["iterations"] += 1
         stats["moved"].append(int(moved))

@@ -17,10 +17,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from meshlab_smooth.smoothing.stars import accumulate, corner_counts, corners
+from meshlab_smooth.smoothing.stars import FaceGeometry, scatter_add
 
 
-def laplacian_targets(V: np.ndarray, F: np.ndarray, **_) -> np.ndarray:
+def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
     """(n, 3) neighbour centroid of every vertex (its own position if it has no face).
 
     Parameters
@@ -29,19 +29,22 @@ def laplacian_targets(V: np.ndarray, F: np.ndarray, **_) -> np.ndarray:
         Current positions.
     F : (m, 3) int array
         Current faces.
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F`` (shared with other computations).
 
     Every corner ``(i; a, b)`` adds ``a + b``; an interior vertex has as many
     faces as neighbours and meets each neighbour in two faces, so the sum over
     its corners divided by twice its face count is exactly the neighbour mean.
     For a boundary vertex this weighs its two boundary neighbours half.
     """
-    n = V.shape[0]
-    i, a, b = corners(F)
-    s = accumulate(i, V[a] + V[b], n)
-    k = corner_counts(F, n)
+    g = FaceGeometry(V, F) if geom is None else geom
+    s = np.zeros((g.n, 3))
+    for k in range(3):
+        scatter_add(s, F[:, k], g.P[(k + 1) % 3] + g.P[(k + 2) % 3])
+    cnt = g.face_counts()
     out = V.copy()
-    ok = k > 0
-    out[ok] = s[ok] / (2.0 * k[ok, None])
+    ok = cnt > 0
+    out[ok] = s[ok] / (2.0 * cnt[ok, None])
     return out
 
 

@@ -39,11 +39,11 @@ import numba
 import numpy as np
 
 from meshlab_smooth.smoothing.cvt import cvt_target_nb, cvt_targets
-from meshlab_smooth.smoothing.stars import accumulate, corners, face_frames
+from meshlab_smooth.smoothing.stars import FaceGeometry, cross3, scatter_add
 
 
 def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,
-                normals: np.ndarray | None = None, **_) -> np.ndarray:
+                normals: np.ndarray | None = None, geom: FaceGeometry | None = None, **_) -> np.ndarray:
     """(n, 3) ODT target of every vertex (eq. 2.5; CVT form for open stars).
 
     Parameters
@@ -56,23 +56,29 @@ def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = Non
         Vertices whose star is not closed (boundary vertices); None: none.
     normals : (n, 3) array or None, default None
         Vertex normals, used as the plane of zero-area faces (whose own normal is undefined).
+    geom : FaceGeometry or None, default None
+        Precomputed face geometry of ``V, F``.
     """
-    n = V.shape[0]
-    cross, ta, fn = face_frames(V, F)
-    i, a, b = corners(F)
-    nc = np.repeat(fn, 3, axis=0)
-    if normals is not None:
-        deg = np.repeat(ta == 0, 3)
-        nc[deg] = normals[i[deg]]
-    g = 0.5 * np.cross(nc, V[b] - V[a])
-    w = np.einsum("ij,ij->i", V[a] - V[i], V[a] - V[i]) + np.einsum("ij,ij->i", V[b] - V[i], V[b] - V[i])
-    S = accumulate(i, g * w[:, None], n)
-    area = accumulate(i, np.repeat(0.5 * ta, 3), n)
+    g = FaceGeometry(V, F) if geom is None else geom
+    n = g.n
+    S = np.zeros((n, 3))
+    area = np.zeros(n)
+    deg = ~g.ok
+    for k in range(3):
+        i, a, b, ai, bi, ba = g.corner(k)
+        nrm = g.normal
+        if normals is not None and deg.any():
+            nrm = nrm.copy()
+            nrm[deg] = normals[i[deg]]
+        # grad |T| = 1/2 n x (b - a), weighted by |a - i|^2 + |b - i|^2
+        w = g.sq[k] + g.sq[(k + 2) % 3]
+        scatter_add(S, i, cross3(nrm, ba) * (0.5 * w)[:, None])
+        scatter_add(area, i, 0.5 * g.twice_area)
     out = V.copy()
     ok = area > 0
     out[ok] = V[ok] - S[ok] / (2.0 * area[ok, None])
     if open_star is not None and open_star.any():
-        c = cvt_targets(V, F)
+        c = cvt_targets(V, F, geom=g)
         out[open_star] = c[open_star]
     return out
 

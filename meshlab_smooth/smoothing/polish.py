@@ -155,8 +155,8 @@ def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_re
     return moved, nflips
 
 
-def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 8, delaunay_flips: bool = True,
-                 directions: int = 12, max_iter: int = 60) -> dict:
+def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, delaunay_flips: bool = True,
+                 directions: int = 12, max_iter: int = 40) -> dict:
     """Polish the vertices of every face whose smallest angle is under ``angle`` degrees.
 
     Parameters
@@ -165,13 +165,13 @@ def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 8, dela
         The smoothing state (positions, connectivity, constraints, input surface); updated in place.
     angle : float, default 40
         Degrees; faces under it are polished.
-    sweeps : int, default 8
+    sweeps : int, default 4
         Largest number of passes; a pass stops the loop when it moves nothing.
     delaunay_flips : bool, default True
         Flip around each moved vertex.
     directions : int, default 12
         Compass directions in the tangent plane.
-    max_iter : int, default 60
+    max_iter : int, default 40
         Largest number of compass steps per vertex.
 
     Returns ``{"sweeps", "moved", "flips"}``.

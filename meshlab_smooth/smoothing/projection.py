@@ -108,6 +108,15 @@ def walk_to_surface_nb(px, py, pz, foot, V0, F0, vptr, vidx, max_steps):  # prag
                 g = vidx[t]
                 if g == f:
                     continue
+                # a face around an earlier corner of f was tested already
+                seen = False
+                for k2 in range(k):
+                    w = F0[f, k2]
+                    if F0[g, 0] == w or F0[g, 1] == w or F0[g, 2] == w:
+                        seen = True
+                        break
+                if seen:
+                    continue
                 x, y, z, d = closest_point_triangle(px, py, pz, V0, F0[g, 0], F0[g, 1], F0[g, 2])
                 if d < best:
                     best = d

@@ -3,14 +3,40 @@
 A *corner* is a pair (face f, slot k): vertex ``i = F[f, k]`` with the edge
 ``a = F[f, k+1]``, ``b = F[f, k+2]`` opposite to it. Every target of
 :mod:`meshlab_smooth.smoothing` is a sum over the corners of a vertex's star,
-computed for all corners at once and summed per vertex with ``np.bincount``.
-All quantities live in 3D, in the plane of each triangle, so a planar mesh is
-the exact special case.
+computed for all faces at once, one slot ``k`` at a time, and summed per vertex
+with ``np.bincount``. All quantities live in 3D, in the plane of each triangle,
+so a planar mesh is the exact special case.
+
+The primitives below (:func:`cross3`, :func:`dot3`, :func:`norm3`) work on
+column views of (k, 3) arrays: for millions of rows they are several times
+faster than ``np.cross`` / ``np.linalg.norm`` and allocate less.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
+
+
+def cross3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of two (k, 3) arrays."""
+    out = np.empty_like(u)
+    u0, u1, u2 = u[:, 0], u[:, 1], u[:, 2]
+    w0, w1, w2 = w[:, 0], w[:, 1], w[:, 2]
+    np.subtract(u1 * w2, u2 * w1, out=out[:, 0])
+    np.subtract(u2 * w0, u0 * w2, out=out[:, 1])
+    np.subtract(u0 * w1, u1 * w0, out=out[:, 2])
+    return out
+
+
+def dot3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of two (k, 3) arrays."""
+    return u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1] + u[:, 2] * w[:, 2]
+
+
+def norm3(u: np.ndarray) -> np.ndarray:
+    """Row-wise Euclidean norm of a (k, 3) array."""
+    return np.sqrt(dot3(u, u))
 
 
 def corners(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -31,43 +57,146 @@ def accumulate(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+def scatter_add(out: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
+    """``out[index] += values`` for (n,) or (n, d) ``out`` (repeated indices add up)."""
+    n = out.shape[0]
+    if out.ndim == 1:
+        out += np.bincount(index, weights=values, minlength=n)
+        return
+    for d in range(out.shape[1]):
+        out[:, d] += np.bincount(index, weights=values[:, d], minlength=n)
+
+
+@numba.njit(cache=True)
+def _face_geometry_nb(V, F):  # pragma: no cover - compiled
+    """Per face, in one pass: cross product (p1-p0) x (p2-p0), twice the area, unit normal
+    (0 if degenerate) and the squared edge lengths |p_{k+1} - p_k|^2."""
+    m = F.shape[0]
+    cross = np.empty((m, 3))
+    ta = np.empty(m)
+    nrm = np.zeros((m, 3))
+    sq = np.empty((m, 3))
+    for f in range(m):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
+        wx, wy, wz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
+        ex, ey, ez = V[c, 0] - V[b, 0], V[c, 1] - V[b, 1], V[c, 2] - V[b, 2]
+        cx = uy * wz - uz * wy
+        cy = uz * wx - ux * wz
+        cz = ux * wy - uy * wx
+        cross[f, 0] = cx
+        cross[f, 1] = cy
+        cross[f, 2] = cz
+        t = np.sqrt(cx * cx + cy * cy + cz * cz)
+        ta[f] = t
+        if t > 0.0:
+            nrm[f, 0] = cx / t
+            nrm[f, 1] = cy / t
+            nrm[f, 2] = cz / t
+        sq[f, 0] = ux * ux + uy * uy + uz * uz
+        sq[f, 1] = ex * ex + ey * ey + ez * ez
+        sq[f, 2] = wx * wx + wy * wy + wz * wz
+    return cross, ta, nrm, sq
+
+
+@numba.njit(cache=True)
+def _vertex_normals_nb(F, cross, n):  # pragma: no cover - compiled
+    """(n, 3) area-weighted unit vertex normals from the faces' cross products."""
+    acc = np.zeros((n, 3))
+    for f in range(F.shape[0]):
+        for k in range(3):
+            v = F[f, k]
+            acc[v, 0] += cross[f, 0]
+            acc[v, 1] += cross[f, 1]
+            acc[v, 2] += cross[f, 2]
+    for v in range(n):
+        ln = np.sqrt(acc[v, 0] ** 2 + acc[v, 1] ** 2 + acc[v, 2] ** 2)
+        if ln > 0.0:
+            acc[v, 0] /= ln
+            acc[v, 1] /= ln
+            acc[v, 2] /= ln
+    return acc
+
+
+class FaceGeometry:
+    """Per-face quantities of positions ``V`` and faces ``F``, computed once and shared.
+
+    Attributes: ``cross`` ((p1-p0) x (p2-p0)), ``twice_area``, ``normal`` (unit, 0 for
+    zero-area faces), ``ok`` (non-zero area), ``sq`` (squared edge lengths, ``sq[k]`` of the
+    edge from corner k to corner k+1), ``n`` (vertex count); on first use ``P`` (the three
+    corner position arrays) and ``E`` (edge vectors, ``E[k]`` from corner k to corner k+1).
+    The per-face pass is one numba loop; the targets built on it are numpy expressions.
+    """
+
+    def __init__(self, V: np.ndarray, F: np.ndarray):
+        self.V, self.F, self.n = V, F, V.shape[0]
+        cross, ta, nrm, sq = _face_geometry_nb(np.ascontiguousarray(V, dtype=np.float64),
+                                               np.ascontiguousarray(F, dtype=np.int64))
+        self.cross, self.twice_area, self.normal = cross, ta, nrm
+        self.sq = [sq[:, 0], sq[:, 1], sq[:, 2]]
+        self.ok = ta > 0
+        self._P = None
+        self._E = None
+        self._cc = None
+
+    @property
+    def P(self) -> list:
+        if self._P is None:
+            self._P = [self.V[self.F[:, k]] for k in range(3)]
+        return self._P
+
+    @property
+    def E(self) -> list:
+        if self._E is None:
+            P = self.P
+            self._E = [P[(k + 1) % 3] - P[k] for k in range(3)]
+        return self._E
+
+    def corner(self, k: int):
+        """Slot ``k``: vertex ids ``(i, a, b)``, edge vectors ``a - i``, ``b - i`` and ``b - a``."""
+        F = self.F
+        i, a, b = F[:, k], F[:, (k + 1) % 3], F[:, (k + 2) % 3]
+        ai = self.E[k]
+        bi = -self.E[(k + 2) % 3]
+        ba = self.E[(k + 1) % 3]
+        return i, a, b, ai, bi, ba
+
+    @property
+    def circumcenters(self) -> np.ndarray:
+        """(m, 3) circumcenters in the faces' planes; the centroid for zero-area faces."""
+        if self._cc is None:
+            u, w, c = self.E[0], -self.E[2], self.cross
+            c2 = self.twice_area ** 2
+            num = self.sq[2][:, None] * cross3(c, u) + self.sq[0][:, None] * cross3(w, c)
+            cc = (self.P[0] + self.P[1] + self.P[2]) / 3.0
+            ok = self.ok
+            cc[ok] = self.P[0][ok] + num[ok] / (2.0 * c2[ok, None])
+            self._cc = cc
+        return self._cc
+
+    def vertex_normals(self) -> np.ndarray:
+        """(n, 3) area-weighted unit vertex normals (0 where undefined)."""
+        return _vertex_normals_nb(np.ascontiguousarray(self.F, dtype=np.int64), self.cross, self.n)
+
+    def face_counts(self) -> np.ndarray:
+        """(n,) number of faces around every vertex."""
+        return np.bincount(self.F.reshape(-1), minlength=self.n)
+
+
 def face_frames(V: np.ndarray, F: np.ndarray):
     """``(cross, twice_area, unit_normal)`` of every face; the normal is 0 for zero-area faces."""
-    p0, p1, p2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    c = np.cross(p1 - p0, p2 - p0)
-    ta = np.linalg.norm(c, axis=1)
-    nrm = np.zeros_like(c)
-    ok = ta > 0
-    nrm[ok] = c[ok] / ta[ok, None]
-    return c, ta, nrm
+    g = FaceGeometry(V, F)
+    return g.cross, g.twice_area, g.normal
 
 
 def circumcenters(V: np.ndarray, F: np.ndarray, cross: np.ndarray | None = None) -> np.ndarray:
     """(m, 3) circumcenters of the faces (in their planes); the centroid for zero-area faces."""
-    p0 = V[F[:, 0]]
-    u = V[F[:, 1]] - p0
-    w = V[F[:, 2]] - p0
-    c = np.cross(u, w) if cross is None else cross
-    c2 = np.einsum("ij,ij->i", c, c)
-    uu = np.einsum("ij,ij->i", u, u)
-    ww = np.einsum("ij,ij->i", w, w)
-    num = ww[:, None] * np.cross(c, u) + uu[:, None] * np.cross(w, c)
-    out = (p0 + u + w) / 3.0 + np.zeros_like(p0)
-    ok = c2 > 0
-    out[ok] = p0[ok] + num[ok] / (2.0 * c2[ok, None])
-    return out
+    return FaceGeometry(V, F).circumcenters
 
 
 def vertex_normals(V: np.ndarray, F: np.ndarray, cross: np.ndarray | None = None) -> np.ndarray:
     """(n, 3) area-weighted unit vertex normals (0 where undefined)."""
-    if cross is None:
-        cross = face_frames(V, F)[0]
-    acc = accumulate(F.reshape(-1), np.repeat(cross, 3, axis=0), V.shape[0])
-    ln = np.linalg.norm(acc, axis=1)
-    ok = ln > 0
-    acc[ok] /= ln[ok, None]
-    acc[~ok] = 0.0
-    return acc
+    return FaceGeometry(V, F).vertex_normals()
 
 
 def corner_counts(F: np.ndarray, n: int) -> np.ndarray:
@@ -78,15 +207,13 @@ def corner_counts(F: np.ndarray, n: int) -> np.ndarray:
 def spoke_length_ratio(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(n,) longest / shortest edge incident to every vertex (inf if an edge has length 0, 1 if none)."""
     n = V.shape[0]
-    i, a, _ = corners(F)
-    L = np.linalg.norm(V[a] - V[i], axis=1)
-    # every edge i-a appears as corner (i -> a) in one face and as (a -> i) in the other
-    idx = np.concatenate([i, a])
-    LL = np.concatenate([L, L])
     lmax = np.zeros(n)
     lmin = np.full(n, np.inf)
-    np.maximum.at(lmax, idx, LL)
-    np.minimum.at(lmin, idx, LL)
+    for k in range(3):
+        L = norm3(V[F[:, (k + 1) % 3]] - V[F[:, k]])
+        for end in (F[:, k], F[:, (k + 1) % 3]):
+            np.maximum.at(lmax, end, L)
+            np.minimum.at(lmin, end, L)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = lmax / lmin
     r[~np.isfinite(lmin)] = 1.0
