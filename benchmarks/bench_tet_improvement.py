@@ -10,23 +10,32 @@ sec. 4.3):
 * spot, bob, blub from ../shared/meshes/surface (TetGen ``pYa<V>O0``, V the regular tet
   of the mean surface edge; skipped when absent), and ../shared/meshes/tet/elbow.mesh.
 
-Rows per input: the input; ours with the vertex set fixed (smoothing + flips + edge
-removal, ``insert_nodes=False``); ours with seed 0's node operators; on the icosphere
+Rows per input: the input; ``mmg3d_O3 -optim -nosurf`` with and without ``-noinsert``
+(the binary of the ``mmgpy`` package), run first; ours with the vertex set fixed
+(smoothing + flips + edge removal, ``insert_nodes=False``); ours with node insertion
+(seed 0's operators and Stellar-style cavity insertion), given 8x MMG's seconds on
+that input (``BUDGET_X_MMG``, checked between rounds); on the icosphere
 and torus also the thesis's smoothing with naive vs guarded immediate Delaunay
-flipping (its Table 4.4 effect); ``mmg3d_O3 -optim -nosurf`` with and without
-``-noinsert`` (the binary of the ``mmgpy`` package); gmsh ``optimize('Netgen')``.
+flipping (its Table 4.4 effect); gmsh ``optimize('Netgen')`` on the mesh read from a
+.msh file, in a child process, its output validated (exact orientation, conforming
+faces, volume) and reported as a failure when invalid.
 Columns: tets, min/max dihedral, p1 of the min dihedral, tets under 10 and 20 deg,
-max radius ratio, slivers (radius ratio > 10), min normalized solid angle, share of
+max radius ratio, slivers (radius ratio > 10), caps (tets with 4 boundary vertices and
+>= 2 boundary faces: boundary-induced, reachable only by vertex insertion) and the
+slivers among them, min normalized solid angle, share of
 tets below seed 0's conjectured bound 0.175 pi / 3 sr, seconds, whether the boundary
-triangles are unchanged.
+triangles are unchanged. Per input also the frozen boundary's bound
+(:func:`meshlab_smooth.tet.improve.bounds.boundary_bounds`: no mesh keeping these
+boundary triangles has a better worst tet) and our share of it.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large]
+    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--only NAME ...]
 
 ``--quick``: icosphere and torus only, no thesis rows. ``--large``: also a >= 1M-tet
-icosphere: one improvement round of ours against MMG's run, with memory. Not a
-timed test: results go to stdout (a table) and benchmarks/results/tet_improvement.json.
+icosphere: one improvement round of ours against MMG's run, each in its own process
+with its peak memory. Not a timed test: results go to stdout (a table) and
+benchmarks/results/tet_improvement.json, rewritten after every row.
 """
 
 from __future__ import annotations
@@ -35,7 +44,6 @@ import argparse
 import json
 import os
 import platform
-import resource
 import shutil
 import subprocess
 import sys
@@ -114,8 +122,21 @@ def boundary_key(tet: TetMesh) -> set:
     return {tuple(sorted(map(tuple, f))) for f in p}
 
 
+def caps(tet: TetMesh) -> tuple[int, int]:
+    """Tets with 4 boundary vertices and >= 2 boundary faces (boundary-induced;
+    only vertex insertion reaches them), and how many of them are slivers."""
+    bnd = tet.boundary_vertex_mask
+    nbf = np.bincount(tet.boundary_face_tets, minlength=tet.n_tets)
+    cap = bnd[tet.tets].all(axis=1) & (nbf >= 2)
+    from meshlab_smooth.tet.quality import tet_quality
+
+    rr = tet_quality(tet, metrics=["radius_ratio"])["radius_ratio"]
+    return int(cap.sum()), int((cap & (rr > 10.0)).sum())
+
+
 def measure(tet: TetMesh, seconds: float, ref_boundary: set | None) -> dict:
     q = quality_summary(tet)
+    ncap, ncap_sliv = caps(tet)
     row = {
         "tets": q["n_tets"],
         "min_dihedral": q["min_dihedral_min"],
@@ -128,6 +149,8 @@ def measure(tet: TetMesh, seconds: float, ref_boundary: set | None) -> dict:
         "min_solid_norm": q["min_solid_angle_normalized_min"],
         "share_below_bound": q["share_below_solid_angle_bound"],
         "inverted": q["inverted"] + q["degenerate"],
+        "caps": ncap,
+        "cap_slivers": ncap_sliv,
         "seconds": seconds,
     }
     if ref_boundary is not None:
@@ -170,43 +193,56 @@ def run_mmg(tet: TetMesh, noinsert: bool):
         return (TetMesh(m.points, tets, orient="fix", name="mmg"), sec), None
 
 
+def _gmsh_worker(src: str, dst: str) -> None:
+    """Child process of :func:`run_gmsh`: Netgen-optimize the .msh ``src``, write
+    points, tets and seconds to the .npz ``dst`` (gmsh may crash on some inputs)."""
+    import gmsh
+
+    gmsh.initialize(["-noenv"], readConfigFiles=False)
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.open(src)
+    t0 = time.perf_counter()
+    # force: without it gmsh skips the optimizer on discrete (imported) entities
+    gmsh.model.mesh.optimize("Netgen", force=True)
+    sec = time.perf_counter() - t0
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    pts = np.zeros((int(tags.max()) + 1, 3))
+    pts[tags.astype(np.int64)] = coords.reshape(-1, 3)
+    _, node_tags = gmsh.model.mesh.getElementsByType(4)
+    gmsh.finalize()
+    np.savez(dst, points=pts, tets=node_tags.astype(np.int64).reshape(-1, 4), seconds=sec)
+
+
 def run_gmsh(tet: TetMesh):
+    """gmsh's Netgen optimizer on the mesh read from a .msh file (one discrete
+    surface, one discrete volume), in a child process. The result is validated
+    (exact orientation, conforming faces, same volume) before it is reported."""
     try:
-        import gmsh
+        import gmsh  # noqa: F401
+        import meshio
     except ImportError:
         return None, "gmsh not installed (pip install gmsh)"
-    gmsh.initialize(["-noenv"], readConfigFiles=False)
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.model.add("m")
-        gmsh.model.addDiscreteEntity(2, 1)
-        gmsh.model.addDiscreteEntity(3, 1, [1])
-        n = tet.n_points
-        bnd = np.unique(tet.boundary_faces)
-        inner = np.setdiff1d(np.arange(n), bnd)
-        gmsh.model.mesh.addNodes(2, 1, (bnd + 1).tolist(), tet.points[bnd].ravel().tolist())
-        gmsh.model.mesh.addNodes(3, 1, (inner + 1).tolist(), tet.points[inner].ravel().tolist())
+    with tempfile.TemporaryDirectory() as tmp:
+        src, dst = Path(tmp) / "in.msh", Path(tmp) / "out.npz"
         bf = tet.boundary_faces
-        gmsh.model.mesh.addElementsByType(1, 2, [], (bf + 1).ravel().tolist())
-        gmsh.model.mesh.addElementsByType(1, 4, [], (tet.tets + 1).ravel().tolist())
-        t0 = time.perf_counter()
-        # force: without it gmsh skips the optimizer on discrete (imported) entities
-        gmsh.model.mesh.optimize("Netgen", force=True)
-        sec = time.perf_counter() - t0
-        tags, coords, _ = gmsh.model.mesh.getNodes()
-        pts = np.zeros((int(tags.max()) + 1, 3))
-        pts[tags.astype(np.int64)] = coords.reshape(-1, 3)
-        _, node_tags = gmsh.model.mesh.getElementsByType(4)
-        tets = node_tags.astype(np.int64).reshape(-1, 4)
-        try:
-            out = TetMesh(pts, tets, orient="fix", name="gmsh")
-        except Exception as exc:  # the result is not a valid tet mesh
-            return None, f"gmsh Netgen output on this discrete model is not a valid mesh: {str(exc)[:120]}"
-        return (out, sec), None
-    except Exception as exc:  # gmsh raises plain Exceptions
-        return None, f"gmsh failed: {exc}"
-    finally:
-        gmsh.finalize()
+        meshio.write(src, meshio.Mesh(tet.points, [("triangle", bf), ("tetra", tet.tets)], cell_data={
+            "gmsh:physical": [np.full(len(bf), 1), np.full(tet.n_tets, 2)],
+            "gmsh:geometrical": [np.full(len(bf), 1), np.full(tet.n_tets, 1)]}), file_format="gmsh22", binary=False)
+        proc = subprocess.run([sys.executable, __file__, "--gmsh-worker", str(src), str(dst)],
+                              capture_output=True, text=True)
+        if proc.returncode != 0 or not dst.exists():
+            return None, f"gmsh Netgen crashed (exit code {proc.returncode}): {proc.stderr.strip()[-160:]}"
+        with np.load(dst) as z:
+            pts, tets, sec = z["points"], z["tets"], float(z["seconds"])
+    try:
+        out = TetMesh(pts, tets, orient="reject", name="gmsh")
+    except Exception as exc:  # the result is not a valid tet mesh
+        degenerate = int(sum(len(set(r)) < 4 for r in tets.tolist()))
+        return None, (f"gmsh Netgen output is not a valid mesh ({len(tets)} tets, {degenerate} with a repeated "
+                      f"vertex; {sec:.2f} s): {str(exc)[:160]}")
+    if abs(out.signed_volumes().sum() - tet.signed_volumes().sum()) > 1e-9 * abs(tet.signed_volumes().sum()):
+        return None, "gmsh Netgen output does not fill the input's volume"
+    return (out, sec), None
 
 
 # ------------------------------------------------------------------ ours
@@ -221,11 +257,11 @@ def warm_up():
     smooth_tet_mesh(small, "cvt", 1, flip=True, flip_mode="naive")
 
 
-def run_ours(tet: TetMesh, insert: bool, rounds: int = 30):
+def run_ours(tet: TetMesh, insert: bool, rounds: int = 30, time_limit: float | None = None):
     from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
 
     t0 = time.perf_counter()
-    out, stats = improve_tet_mesh(tet, insert_nodes=insert, max_rounds=rounds)
+    out, stats = improve_tet_mesh(tet, insert_nodes=insert, max_rounds=rounds, time_limit=time_limit)
     return out, time.perf_counter() - t0, stats
 
 
@@ -240,10 +276,11 @@ def run_thesis(tet: TetMesh, method: str, mode: str):
 # ------------------------------------------------------------------ report
 COLS = [("tets", "{:>7d}"), ("min_dihedral", "{:7.2f}"), ("max_dihedral", "{:7.2f}"),
         ("p1_min_dihedral", "{:7.2f}"), ("under_10", "{:6d}"), ("under_20", "{:6d}"),
-        ("max_radius_ratio", "{:8.2f}"), ("slivers", "{:6d}"), ("min_solid_norm", "{:6.3f}"),
+        ("max_radius_ratio", "{:8.2f}"), ("slivers", "{:6d}"), ("caps", "{:5d}"), ("cap_slivers", "{:5d}"),
+        ("min_solid_norm", "{:6.3f}"),
         ("share_below_bound", "{:7.4f}"), ("seconds", "{:7.2f}")]
-HEAD = ("input", "method", "tets", "minDih", "maxDih", "p1Dih", "<10", "<20", "maxRR", "sliv",
-        "minSA", "<bound", "sec", "bnd")
+HEAD = ("input", "method", "tets", "minDih", "maxDih", "p1Dih", "<10", "<20", "maxRR", "sliv", "caps",
+        "capSl", "minSA", "<bound", "sec", "bnd")
 
 
 def print_row(name, method, row):
@@ -252,9 +289,17 @@ def print_row(name, method, row):
     print(" ".join(cells), flush=True)
 
 
-def bench_input(name, tet, thesis_rows, results):
+#: Our node-operator run gets this many times MMG's seconds on the same input
+#: (checked between rounds, so a run may end up to one round later).
+BUDGET_X_MMG = 8.0
+
+
+def bench_input(name, tet, thesis_rows, results, save):
+    from meshlab_smooth.tet.improve.bounds import boundary_bounds
+
     ref = boundary_key(tet)
     rows = {}
+    results[name] = rows
 
     def add(method, mesh, sec, extra=None):
         row = measure(mesh, sec, ref)
@@ -262,17 +307,16 @@ def bench_input(name, tet, thesis_rows, results):
             row.update(extra)
         rows[method] = row
         print_row(name, method, row)
+        save()
 
+    bb = boundary_bounds(tet)
+    rows["frozen_boundary_bounds"] = bb
+    print(f"{name:<10} frozen boundary: {bb['caps']} caps ({bb['cap_slivers']} slivers) = tets with 4 boundary "
+          f"vertices and >= 2 boundary faces; best tet on the worst boundary triangles: combined "
+          f"{bb['bound_combined']:.3f}, min solid {bb['bound_min_solid_norm']:.3f}; boundary triangle angles "
+          f"{bb['boundary_min_angle']:.1f}-{bb['boundary_max_angle']:.1f} deg", flush=True)
     add("input", tet, 0.0)
-    out, sec, st = run_ours(tet, insert=False)
-    add("ours_fixed_vertices", out, sec, {"stats": st})
-    out, sec, st = run_ours(tet, insert=True)
-    add("ours_node_operators", out, sec, {"stats": st})
-    if thesis_rows:
-        for method in ("smart_laplacian", "cvt"):
-            for mode in ("naive", "guarded"):
-                o, s = run_thesis(tet, method, mode)
-                add(f"thesis_{method}_{mode}", o, s)
+    mmg_sec = None
     for noinsert in (True, False):
         res, err = run_mmg(tet, noinsert)
         key = "mmg_noinsert" if noinsert else "mmg"
@@ -281,13 +325,24 @@ def bench_input(name, tet, thesis_rows, results):
             print(f"{name:<10} {key:<22} {err}")
         else:
             add(key, *res)
+            mmg_sec = res[1]
+    budget = BUDGET_X_MMG * mmg_sec if mmg_sec else None
+    out, sec, st = run_ours(tet, insert=False)
+    add("ours_fixed_vertices", out, sec, {"stats": st})
+    out, sec, st = run_ours(tet, insert=True, time_limit=budget)
+    add("ours_node_operators", out, sec, {"stats": st, "time_limit": budget})
+    if thesis_rows:
+        for method in ("smart_laplacian", "cvt"):
+            for mode in ("naive", "guarded"):
+                o, s = run_thesis(tet, method, mode)
+                add(f"thesis_{method}_{mode}", o, s)
     res, err = run_gmsh(tet)
     if res is None:
         rows["gmsh_netgen"] = {"error": err}
         print(f"{name:<10} {'gmsh_netgen':<22} {err}")
     else:
         add("gmsh_netgen", *res)
-    results[name] = rows
+    save()
 
 
 def targets(results):
@@ -296,6 +351,8 @@ def targets(results):
         if name not in results:
             continue
         r = results[name]
+        if "ours_fixed_vertices" not in r or "ours_node_operators" not in r:
+            continue  # a partial run
         fixed, ins = r["ours_fixed_vertices"], r["ours_node_operators"]
         mmg_ni = r.get("mmg_noinsert", {})
         mmg = r.get("mmg", {})
@@ -313,44 +370,113 @@ def targets(results):
     return out
 
 
-def bench_large(results):
-    """One improvement round of ours on a >= 1M-tet icosphere vs MMG, with memory."""
+def bound_shares(results):
+    """Per input: our worst combined quality as a share of the frozen boundary's bound."""
+    from meshlab_smooth.tet.improve._kernels import REG_DIHEDRAL, SOLID_WEIGHT
+
+    out = {}
+    for name, r in results.items():
+        ins, bb = r.get("ours_node_operators"), r.get("frozen_boundary_bounds")
+        if not ins or not bb or "min_dihedral" not in ins:
+            continue
+        comb = min(np.radians(ins["min_dihedral"]) / REG_DIHEDRAL, SOLID_WEIGHT * ins["min_solid_norm"])
+        out[name] = {"ours_combined": comb, "bound_combined": bb["bound_combined"],
+                     "share_of_bound": comb / bb["bound_combined"]}
+    return out
+
+
+def _measured(cmd: list[str]) -> dict:
+    """Run ``cmd`` through a fresh Python process that waits for it and reports
+    its seconds and peak resident memory (getrusage RUSAGE_CHILDREN of that
+    process holds just this one child)."""
+    code = ("import json, resource, subprocess, sys, time; t = time.perf_counter(); "
+            "p = subprocess.run(sys.argv[1:], capture_output=True, text=True); "
+            "print(json.dumps({'seconds': time.perf_counter() - t, 'returncode': p.returncode, "
+            "'maxrss_mb': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, "
+            "'stdout': p.stdout[-2000:], 'stderr': p.stderr[-500:]}))")
+    proc = subprocess.run([sys.executable, "-c", code, *cmd], capture_output=True, text=True)
+    return json.loads(proc.stdout)
+
+
+def _large_worker(src: str, dst: str) -> None:
+    """Child process of :func:`bench_large`: one improvement round on the mesh in
+    the .npz ``src``; writes the output mesh to the .npz ``dst`` and prints stats."""
     from meshlab_smooth.tet.improve._core import WorkMesh
     from meshlab_smooth.tet.improve.pipeline import improve_work_mesh
 
-    t0 = time.perf_counter()
-    tet = icosphere(subdivisions=5, volume=7.5e-6)
-    gen = time.perf_counter() - t0
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    warm_up()  # numba kernels loaded outside the timing
+    with np.load(src) as z:
+        tet = TetMesh(z["points"], z["tets"], orient="reject")
     t0 = time.perf_counter()
     wm = WorkMesh(tet, spare=0.5)
     st = improve_work_mesh(wm, insert_nodes=True, max_rounds=1)
     out = wm.to_tetmesh()
     sec = time.perf_counter() - t0
-    work_bytes = sum(a.nbytes for a in wm.arrays)
-    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    row = {"input_tets": tet.n_tets, "tetgen_seconds": gen, "ours_one_round": measure(out, sec, None),
-           "ours_work_arrays_mb": work_bytes / 2**20, "ours_peak_rss_mb": rss1 / 1024,
-           "ours_rss_growth_mb": (rss1 - rss0) / 1024, "stats": st,
-           "input": measure(tet, 0.0, None)}
-    res, err = run_mmg(tet, False)
-    if res is not None:
-        row["mmg"] = measure(res[0], res[1], None)
-        row["mmg_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    else:
-        row["mmg"] = {"error": err}
+    np.savez(dst, points=out.points, tets=out.tets)
+    print(json.dumps({"seconds": sec, "work_arrays_mb": sum(a.nbytes for a in wm.arrays) / 2**20, "stats": st},
+                     default=float))
+
+
+def bench_large(results, save):
+    """One improvement round of ours on a >= 1M-tet icosphere vs MMG's run on it;
+    each tool runs in its own process so that its peak memory is its own."""
+    import meshio
+
+    t0 = time.perf_counter()
+    tet = icosphere(subdivisions=5, volume=2.5e-4 / 30)
+    gen = time.perf_counter() - t0
+    row = {"input_tets": tet.n_tets, "tetgen_seconds": gen, "input": measure(tet, 0.0, None)}
     results["large_icosphere"] = row
-    print(f"large icosphere: {tet.n_tets} tets; ours one round {sec:.1f} s "
-          f"(min dihedral {row['ours_one_round']['min_dihedral']:.2f}), work arrays {row['ours_work_arrays_mb']:.0f} MB, "
-          f"peak RSS {row['ours_peak_rss_mb']:.0f} MB; mmg "
-          + (f"{row['mmg']['seconds']:.1f} s (min dihedral {row['mmg']['min_dihedral']:.2f}), "
-             f"peak RSS {row.get('mmg_peak_rss_mb', 0):.0f} MB" if "seconds" in row["mmg"] else str(err)))
+    print(f"large icosphere: {tet.n_tets} tets (TetGen {gen:.1f} s)", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        src, dst = Path(tmp) / "in.npz", Path(tmp) / "out.npz"
+        np.savez(src, points=tet.points, tets=tet.tets)
+        r = _measured([sys.executable, __file__, "--large-worker", str(src), str(dst)])
+        if r["returncode"] == 0 and dst.exists():
+            info = json.loads(r["stdout"].strip().splitlines()[-1])
+            with np.load(dst) as z:
+                out = TetMesh(z["points"], z["tets"], orient="reject")
+            row["ours_one_round"] = measure(out, info["seconds"], None)
+            row["ours_one_round"].update({"stats": info["stats"], "work_arrays_mb": info["work_arrays_mb"],
+                                          "process_peak_rss_mb": r["maxrss_mb"],
+                                          "process_seconds_incl_startup": r["seconds"]})
+        else:
+            row["ours_one_round"] = {"error": r["stderr"]}
+        save()
+        exe = mmg_binary()
+        if exe is None:
+            row["mmg"] = {"error": "mmg3d_O3 not found"}
+        else:
+            msrc, mdst = Path(tmp) / "in.mesh", Path(tmp) / "out.mesh"
+            meshio.write(msrc, meshio.Mesh(tet.points, [("tetra", tet.tets)]), file_format="medit")
+            r = _measured([exe, "-in", str(msrc), "-out", str(mdst), "-optim", "-nosurf", "-v", "-1"])
+            if r["returncode"] == 0 and mdst.exists():
+                m = meshio.read(mdst)
+                tets = np.vstack([c.data for c in m.cells if c.type == "tetra"])
+                row["mmg"] = measure(TetMesh(m.points, tets, orient="fix"), r["seconds"], None)
+                row["mmg"]["process_peak_rss_mb"] = r["maxrss_mb"]
+            else:
+                row["mmg"] = {"error": r["stderr"]}
+        save()
+    o, m = row["ours_one_round"], row["mmg"]
+    print("large icosphere: ours one round " + (
+        f"{o['seconds']:.1f} s, min dihedral {o['min_dihedral']:.2f}, min solid {o['min_solid_norm']:.3f}, "
+        f"peak RSS {o['process_peak_rss_mb']:.0f} MB" if "seconds" in o else str(o.get("error"))[:200]) +
+        "; mmg " + (f"{m['seconds']:.1f} s, min dihedral {m['min_dihedral']:.2f}, min solid {m['min_solid_norm']:.3f}, "
+                    f"peak RSS {m['process_peak_rss_mb']:.0f} MB" if "seconds" in m else str(m.get("error"))[:200]),
+        flush=True)
 
 
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--gmsh-worker"]:
+        return _gmsh_worker(argv[1], argv[2])
+    if argv[:1] == ["--large-worker"]:
+        return _large_worker(argv[1], argv[2])
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="icosphere and torus only, no thesis rows")
     ap.add_argument("--large", action="store_true", help="also the >= 1M-tet icosphere sweep vs MMG")
+    ap.add_argument("--only", nargs="*", help="run only these inputs (icosphere torus spot bob blub elbow)")
     ap.add_argument("--output", default=str(RESULTS), help="JSON file (default benchmarks/results/tet_improvement.json)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
@@ -360,23 +486,37 @@ def main(argv=None):
     inputs = [("icosphere", icosphere), ("torus", torus)]
     if not args.quick:
         inputs += [(n, lambda n=n: shared_surface(n)) for n in ("spot", "bob", "blub")] + [("elbow", elbow)]
+    if args.only:
+        inputs = [(n, f) for n, f in inputs if n in args.only]
     results: dict = {}
+    doc = {"command": "benchmarks/bench_tet_improvement.py " + " ".join(argv),
+           "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
+           "reference_measured_before": REFERENCE, "budget_x_mmg": BUDGET_X_MMG, "results": results,
+           "complete": False}
+    out_path = Path(args.output)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+
+    def save():  # after every row, so that a partial run still leaves its data
+        doc["targets"] = targets(results)
+        doc["share_of_frozen_boundary_bound"] = bound_shares(results)
+        out_path.write_text(json.dumps(doc, indent=1, default=float))
+
     for name, make in inputs:
         tet = make()
         if tet is None:
             print(f"{name:<10} skipped (absent from {SHARED} or not usable)")
             continue
-        bench_input(name, tet, thesis_rows=not args.quick and name in ("icosphere", "torus"), results=results)
-    tg = targets(results)
-    for name, t in tg.items():
+        bench_input(name, tet, thesis_rows=not args.quick and name in ("icosphere", "torus"), results=results,
+                    save=save)
+    for name, t in targets(results).items():
         print(f"{name}: " + ", ".join(f"{k}={v if not isinstance(v, float) else round(v, 3)}" for k, v in t.items()))
+    for name, t in bound_shares(results).items():
+        print(f"{name}: ours combined {t['ours_combined']:.3f} = {100 * t['share_of_bound']:.1f}% of the frozen "
+              f"boundary's bound {t['bound_combined']:.3f}")
     if args.large:
-        bench_large(results)
-    doc = {"command": "benchmarks/bench_tet_improvement.py " + " ".join(argv or sys.argv[1:]),
-           "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
-           "reference_measured_before": REFERENCE, "results": results, "targets": tg}
-    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.output).write_text(json.dumps(doc, indent=1, default=float))
+        bench_large(results, save)
+    doc["complete"] = True
+    save()
     print(f"wrote {args.output}")
 
 

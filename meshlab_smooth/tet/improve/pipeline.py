@@ -10,7 +10,9 @@ optimization-based smoothing of their vertices, then (with ``insert_nodes``)
 edge contraction, seed 0's node operators NE / NF / NI, and Stellar's vertex
 insertion with a quality-maximising cavity
 (:mod:`~meshlab_smooth.tet.improve.cavity_insertion`), which frees the tets that
-hang on frozen boundary vertices. Every accepted change
+hang on frozen boundary vertices. Rounds end after ``patience`` rounds
+without progress, or as soon as the worst tet owns a frozen boundary triangle on
+which no better tet exists. Every accepted change
 strictly raises the local minimum, so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
 the boundary triangles and the volume are exactly those of the input.
@@ -59,6 +61,28 @@ def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
     return ids[np.argsort(q[ids], kind="stable")]
 
 
+def _at_boundary_bound(wm: WorkMesh, cache: dict) -> bool:
+    """True if the worst tet owns a boundary face on which no tet is better
+    (:func:`~meshlab_smooth.tet.improve.bounds.best_apex_quality`): with the
+    boundary frozen that face keeps a tet, so the worst quality cannot rise."""
+    from meshlab_smooth.tet.improve.bounds import _MEASURES, best_apex_quality
+
+    if wm.boundary != "frozen" or wm.quality not in _MEASURES:
+        return False
+    high = wm.high
+    q = np.where(wm.T[:high, 0] >= 0, wm.Q[:high], np.inf)
+    t = int(np.argmin(q))
+    for i in range(4):
+        if wm.N[t, i] >= 0:
+            continue
+        face = tuple(sorted(int(wm.T[t, j]) for j in range(4) if j != i))
+        if face not in cache:
+            cache[face] = best_apex_quality(wm.P[list(face)], wm.quality)[0]
+        if q[t] >= cache[face] * (1.0 - 1e-3):  # the optimizer's tolerance
+            return True
+    return False
+
+
 def _run(wm: WorkMesh, sweep, *args):
     """Run a sweep kernel, growing the arrays and retrying while it reports full."""
     total = 0
@@ -82,7 +106,9 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
     t0 = time.perf_counter()
     stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "insertions": 0,
-             "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality()}
+             "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
+             "stopped_at_boundary_bound": False}
+    bound_cache: dict = {}
     stall = 0
     best = stats["initial_min_quality"]
     # stages of rising thresholds: the worst tets first get all the effort, then a
@@ -134,6 +160,9 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             stall = 0
         else:
             stall += 1
+        if _at_boundary_bound(wm, bound_cache):
+            stats["stopped_at_boundary_bound"] = True
+            break
         if stall >= patience:
             if stage + 1 == len(stages):
                 break
@@ -196,7 +225,9 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     -------
     (TetMesh, dict)
         The improved mesh and statistics (operation counts, rounds, seconds,
-        initial and final worst quality).
+        initial and final worst quality, and ``stopped_at_boundary_bound``: the
+        rounds ended because the worst tet sits on a boundary triangle that allows
+        no better tet, see :mod:`~meshlab_smooth.tet.improve.bounds`).
     """
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle,
                   spare=0.5 if insert_nodes else 0.2)
