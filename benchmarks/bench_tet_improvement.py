@@ -159,6 +159,8 @@ def measure(tet: TetMesh, seconds: float, ref_boundary: set | None) -> dict:
 
 
 # ------------------------------------------------------------------ tools
+#: Seconds after which a peer tool's run is stopped and reported as unfinished.
+TOOL_TIMEOUT = 600
 def mmg_binary() -> str | None:
     try:
         import mmgpy
@@ -184,7 +186,10 @@ def run_mmg(tet: TetMesh, noinsert: bool):
         if noinsert:
             cmd.append("-noinsert")
         t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TOOL_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            return None, f"mmg did not finish in {TOOL_TIMEOUT} s"
         sec = time.perf_counter() - t0
         if proc.returncode != 0 or not dst.exists():
             return None, f"mmg failed: {proc.stderr[-300:]}"
@@ -228,8 +233,11 @@ def run_gmsh(tet: TetMesh):
         meshio.write(src, meshio.Mesh(tet.points, [("triangle", bf), ("tetra", tet.tets)], cell_data={
             "gmsh:physical": [np.full(len(bf), 1), np.full(tet.n_tets, 2)],
             "gmsh:geometrical": [np.full(len(bf), 1), np.full(tet.n_tets, 1)]}), file_format="gmsh22", binary=False)
-        proc = subprocess.run([sys.executable, __file__, "--gmsh-worker", str(src), str(dst)],
-                              capture_output=True, text=True)
+        try:
+            proc = subprocess.run([sys.executable, __file__, "--gmsh-worker", str(src), str(dst)],
+                                  capture_output=True, text=True, timeout=TOOL_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            return None, f"gmsh Netgen did not finish in {TOOL_TIMEOUT} s"
         if proc.returncode != 0 or not dst.exists():
             return None, f"gmsh Netgen crashed (exit code {proc.returncode}): {proc.stderr.strip()[-160:]}"
         with np.load(dst) as z:
@@ -423,7 +431,7 @@ def bench_large(results, save):
     import meshio
 
     t0 = time.perf_counter()
-    tet = icosphere(subdivisions=5, volume=2.5e-4 / 30)
+    tet = icosphere(subdivisions=5, volume=2.5e-4 / 36)  # 1/30 gave 0.89M tets
     gen = time.perf_counter() - t0
     row = {"input_tets": tet.n_tets, "tetgen_seconds": gen, "input": measure(tet, 0.0, None)}
     results["large_icosphere"] = row
