@@ -254,27 +254,6 @@ def is_sliver(P, a, b, c, d):
     return radius_ratio(P, a, b, c, d) > SLIVER_RR
 
 
-@numba.njit(signature("int64", P2, I2, "int64"), cache=True)
-def slivers_in_rows(P, rows, n):
-    """How many of the tets ``rows[:n]`` (vertex ids) are slivers."""
-    c = 0
-    for s in range(n):
-        if is_sliver(P, rows[s, 0], rows[s, 1], rows[s, 2], rows[s, 3]):
-            c += 1
-    return c
-
-
-@numba.njit(signature("int64", P2, I2, I1, "int64"), cache=True)
-def slivers_in_slots(P, T, slots, n):
-    """How many of the tets ``T[slots[:n]]`` are slivers."""
-    c = 0
-    for s in range(n):
-        t = slots[s]
-        if is_sliver(P, T[t, 0], T[t, 1], T[t, 2], T[t, 3]):
-            c += 1
-    return c
-
-
 @numba.njit(cache=True)
 def circumcenter(P, a, b, c, d, out):
     """Circumcenter of tet (a, b, c, d) into ``out`` (3,); False if flat."""

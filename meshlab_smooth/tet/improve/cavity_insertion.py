@@ -32,9 +32,7 @@ import numpy as np
 from meshlab_smooth.tet.improve._core import (
     C_NPTS, MAX_CAVITY, MAX_STAR, V_INTERIOR, gather_star, new_stamp, replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import (
-    B1, F1, I1, I2, P2, signature, slivers_in_rows, slivers_in_slots, tet_quality,
-)
+from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 #: Largest search tree of the cavity program (tets).
@@ -256,8 +254,7 @@ def insert_at(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, x, y, z, qm, depth, max_it
     If smoothing moved m but the result is not good enough, the change is undone
     and the cavity is chosen again for the new position of m (up to ``passes``
     tries): the best cavity depends on where m is. A try whose unsmoothed star
-    scores below ``min_start`` x the worst old tet is not made, and a result with
-    more slivers (radius ratio > 10) than the cavity had is not kept. An undone try
+    scores below ``min_start`` x the worst old tet is not made. An undone try
     puts every old tet back, t in its own slot. With ``relax`` > 0, a star of m
     still too poor after smoothing m is given up to ``relax`` rounds of smoothing
     its free neighbours, then m again (see :func:`_relax_neighbours`), if its
@@ -293,7 +290,6 @@ def insert_at(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, x, y, z, qm, depth, max_it
             oldq[k] = Q[cav[k]]
             for i in range(4):
                 oldt[k, i] = T[cav[k], i]
-        old_slivers = slivers_in_rows(P, oldt, nc)
         cnt[C_NPTS] += 1
         VF[m] = V_INTERIOR
         VT[m] = -1
@@ -331,7 +327,7 @@ def insert_at(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, x, y, z, qm, depth, max_it
             worst = np.inf
             for k in range(nnew):
                 worst = min(worst, Q[star[k]])
-        if worst > oldmin and slivers_in_slots(P, T, star, nnew) <= old_slivers:
+        if worst > oldmin:
             return nnew
         # undo: neighbours back (last moved first), then the old tets in order, so
         # t (cav[0]) gets its own slot again

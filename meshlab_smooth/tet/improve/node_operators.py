@@ -13,8 +13,7 @@
 The new vertex starts at the edge midpoint / face or tet centroid and is then
 placed by optimization-based smoothing (:func:`~meshlab_smooth.tet.improve.smoothing.optimize_vertex`);
 the operation is kept only if the worst quality of the new tets beats the worst
-of the old ones and they hold no more slivers (radius ratio > 10) than the old
-ones, otherwise it is undone. The converse removes nodes: **edge
+of the old ones, otherwise it is undone. The converse removes nodes: **edge
 contraction** merges an interior vertex into a neighbour (the 4-1 flip is the
 contraction of a vertex of degree 4), kept only if the worst quality rises.
 Boundary faces are never split or merged, so boundary triangles stay unchanged.
@@ -30,9 +29,7 @@ import numpy as np
 from meshlab_smooth.tet.improve._core import (
     C_NPTS, MAX_STAR, V_FIXED, V_INTERIOR, edge_ring, even_pair, gather_star, neighbor_index, replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import (
-    B1, F1, I1, I2, P2, signature, slivers_in_rows, slivers_in_slots, tet_quality,
-)
+from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 EDGE_LE = 0      # longest edge of the tet
@@ -63,7 +60,6 @@ def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew,
         if q <= 0.0:
             return 0
         newq[s] = q
-    old_slivers = slivers_in_rows(P, oldt, nold)
     r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots, False)
     if r != 1:
         return -1 if r == 2 else 0
@@ -77,7 +73,7 @@ def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew,
     worst = np.inf
     for k in range(ns):
         worst = min(worst, Q[star[k]])
-    if worst > oldmin and slivers_in_slots(P, T, star, ns) <= old_slivers:
+    if worst > oldmin:
         return ns
     # undo: the star of m is exactly the old cavity
     slots2 = np.empty(nold, dtype=np.int64)
@@ -220,8 +216,6 @@ def contract_edge(P, T, N, VT, VF, Q, FREE, MARK, cnt, b, a, qm, star, slots):
             return 0
         newq[s] = q
     old = star[:ns].copy()
-    if slivers_in_rows(P, new, nnew) > slivers_in_slots(P, T, old, ns):
-        return 0  # never more slivers
     r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, ns, new, nnew, newq, slots, False)
     if r == 1:
         VT[b] = -1
