@@ -11,9 +11,9 @@ Runs per input
     every method of :data:`meshlab_smooth.smoothing.METHODS`, with and without Delaunay
     flips, default parameters (``<method>+flips`` / ``<method>``); the *best* configuration
     (``best``: ``BEST_METHOD`` with flips, the polish pass, and ``max_distance`` set to
-    ``BEST_DISTANCE`` of the diagonal on the torus, and to 0.9 x the Hausdorff distance of
-    pymeshlab's remeshing on every other curved mesh, so that it is compared at no larger
-    distance); pymeshlab ``meshing_isotropic_explicit_remeshing`` with splitflag=False,
+    ``BEST_DISTANCE`` of the diagonal on the torus, and to ``GUARD_FACTOR`` (0.7) x the
+    Hausdorff distance of pymeshlab's remeshing on every other curved mesh, so that it is
+    compared at no larger distance; ``best_sequential`` is the same with the sequential schedule); pymeshlab ``meshing_isotropic_explicit_remeshing`` with splitflag=False,
     collapseflag=False (swap + smooth + reproject only, default 10 iterations);
     pymeshlab ``apply_coord_laplacian_smoothing`` (default 3 steps); trimesh
     ``filter_laplacian`` (default 10 iterations, with the volume constraint on closed meshes).
@@ -64,6 +64,9 @@ SHARED = ROOT.parent / "shared" / "meshes" / "surface"
 BEST_METHOD = "odt"
 #: the best configuration's max_distance on the torus, as a fraction of the diagonal
 BEST_DISTANCE = 0.95e-3
+#: on the other curved meshes, max_distance = this x pymeshlab's Hausdorff distance: the guard is
+#: checked at sample points, and the dense one-sided Hausdorff distance exceeds it by up to ~30%
+GUARD_FACTOR = 0.7
 
 
 def _rss_mb() -> float:
@@ -250,7 +253,7 @@ def bench_mesh(name, methods, quick, log):
     elif name == "torus":
         limit = BEST_DISTANCE * diag
     else:
-        limit = 0.9 * iso_h * diag if iso_h and iso_h > 0 else None
+        limit = GUARD_FACTOR * iso_h * diag if iso_h and iso_h > 0 else None
     out, info = run_ours(surface, BEST_METHOD, True, max_distance=limit, **kw)
     add("best", out, info, best_method=BEST_METHOD, max_distance=None if limit is None else limit / diag)
     if not quick:

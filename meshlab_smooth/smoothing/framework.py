@@ -219,10 +219,16 @@ class _Run:
         rule[idx[smart]] = True
         use_rule = bool(rule.any())
         if use_rule:
-            # the no-worse rule needs only the faces around its vertices
+            # the no-worse rule needs only the faces around its vertices; later rounds
+            # update only the faces that changed and the stars that contain them
             rfaces = _faces_of(idx[smart], F, n)
             Fr = F[rfaces]
             old_star = _star_min(_sin_min_angle(V, Fr), Fr, n)
+            q_new = np.ones(F.shape[0])
+            q_new[rfaces] = _sin_min_angle(P, Fr)
+            new_star = _star_min(q_new[rfaces], Fr, n)
+            is_rule_face = np.zeros(F.shape[0], dtype=bool)
+            is_rule_face[rfaces] = True
         feetP = self.feet.copy()
         feetP[idx] = feet
         changed = idx
@@ -249,7 +255,17 @@ class _Run:
             bv = Ff[bad].reshape(-1)
             reject[bv[active[bv]]] = True
             if use_rule:
-                new_star = _star_min(_sin_min_angle(P, Fr), Fr, n)
+                if _round > 0:
+                    upd = faces[is_rule_face[faces]]
+                    if upd.size:
+                        q_new[upd] = _sin_min_angle(P, F[upd])
+                        hit = np.zeros(n, dtype=bool)
+                        hit[F[upd].reshape(-1)] = True
+                        hit &= rule
+                        around = _faces_of(np.flatnonzero(hit), F, n)
+                        around = around[is_rule_face[around]]
+                        fresh = _star_min(q_new[around], F[around], n)
+                        new_star[hit] = fresh[hit]
                 reject |= active & rule & (new_star < old_star - 1e-12)
             if not reject.any():
                 break

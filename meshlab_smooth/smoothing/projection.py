@@ -215,10 +215,15 @@ def _sample_weights(s):  # pragma: no cover - compiled
 def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover
     """Largest distance to the input of the sample points of triangle ``(P[a], P[b], P[c])``.
 
-    Samples: the 7 points of :data:`SAMPLE_WEIGHTS`, and the feet (on the
-    triangle) of the corners of the input faces ``foot``, ``feet_b``, ``feet_c``
-    under its corners (-1: none) whose orthogonal projection falls inside it: the input's own creases and corners are where a flat triangle
-    over it is farthest from it, and fixed barycentric samples miss them.
+    Samples: the 7 points of :data:`SAMPLE_WEIGHTS`; then, over the input faces
+    around the corners of the input faces ``foot``, ``feet_b``, ``feet_c`` under
+    the triangle's corners (-1: none): the feet on the triangle of their
+    vertices (or the nearest point of an edge for a vertex just outside it,
+    within :data:`EDGE_BAND` in barycentric coordinates), and the points where
+    the triangle's edges cross their edges seen along the triangle's normal.
+    The input's own creases and corners are where a flat triangle over it is
+    farthest from it, and fixed barycentric samples miss them. The dense
+    distance can still exceed the sampled one, by up to ~30% on coarse inputs.
     Walks start at input face ``foot`` (0 is returned if ``foot`` < 0).
 
     With ``limit`` > 0 this is a check, made cheap by upper bounds: a sample
@@ -262,6 +267,10 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     den = uu * ww - uw * uw
     if den <= 0.0:
         return math.sqrt(worst)
+    # the triangle's unit normal: an input crease is crossed where it passes over it along it
+    tnx, tny, tnz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+    tl = math.sqrt(tnx * tnx + tny * tny + tnz * tnz)
+    tnx, tny, tnz = tnx / tl, tny / tl, tnz / tl
     # the input faces around the corners of the input faces under the triangle's corners
     rings = np.empty(128, np.int64)
     nr = 0
@@ -323,45 +332,22 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                     worst = max(worst, d2)
                     if bounded and d2 > lim2:
                         return math.sqrt(worst)
-            # 2. where an edge of the triangle passes the input edge q-q2 (an input crease);
-            #    only edges near the triangle, each once (from the face where q < q2)
+            # 2. where an edge of the triangle passes under or over the input edge q-q2 (an
+            #    input crease), seen along the triangle's normal; each input edge once (q < q2)
             if q > q2:
                 continue
             for e in range(3):
                 e0 = a if e == 0 else (b if e == 1 else c)
                 e1 = b if e == 0 else (c if e == 1 else a)
-                ok, px, py, pz, sx, sy, sz = _segments_closest(P[e0, 0], P[e0, 1], P[e0, 2], P[e1, 0], P[e1, 1],
-                                                               P[e1, 2], V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0],
-                                                               V0[q2, 1], V0[q2, 2])
+                ok, px, py, pz, sx, sy, sz = _crossing_in_plane(
+                    tnx, tny, tnz, P[e0, 0], P[e0, 1], P[e0, 2], P[e1, 0], P[e1, 1], P[e1, 2],
+                    V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0], V0[q2, 1], V0[q2, 2])
                 if not ok:
                     continue
                 d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr, vidx,
                                          lim2, bounded, max_steps)
                 worst = max(worst, d2)
                 if bounded and d2 > lim2:
-                    return math.sqrt(worst)
-    return math.sqrt(worst)
-    for k in range(3):
-        g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
-        if g0 < 0:
-            continue
-        g = g0
-        for i in range(3):
-            q = F0[g, i]
-            # where an edge of the triangle passes an input edge (an input crease)
-            q2 = F0[g, (i + 1) % 3]
-            for e in range(3):
-                e0 = a if e == 0 else (b if e == 1 else c)
-                e1 = b if e == 0 else (c if e == 1 else a)
-                ok, px, py, pz, sx, sy, sz = _segments_closest(P[e0, 0], P[e0, 1], P[e0, 2], P[e1, 0], P[e1, 1],
-                                                               P[e1, 2], V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0],
-                                                               V0[q2, 1], V0[q2, 2])
-                if not ok:
-                    continue
-                d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr, vidx,
-                                         lim2, limit > 0.0, max_steps)
-                worst = max(worst, d2)
-                if limit > 0.0 and d2 > lim2:
                     return math.sqrt(worst)
     return math.sqrt(worst)
 
@@ -392,28 +378,31 @@ def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vid
 
 
 @numba.njit(cache=True)
-def _segments_closest(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):  # pragma: no cover - compiled
-    """Closest points of segments ``ab`` and ``cd`` when both lie strictly inside them.
+def _crossing_in_plane(nx, ny, nz, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):  # pragma: no cover
+    """Where segment ``ab`` crosses segment ``cd`` seen along the unit normal ``n`` (``cd``
+    projected onto the plane through ``a`` normal to ``n``).
 
-    Returns ``(ok, p on ab, s on cd)``; ``ok`` is False for parallel segments or when
-    a closest point would be at an end of a segment.
+    Returns ``(ok, p on ab, s on cd)`` with ``s`` the point of the *unprojected* ``cd`` over
+    ``p``; ``ok`` is False when they do not cross strictly inside both, or are parallel.
     """
+    hc = (cx - ax) * nx + (cy - ay) * ny + (cz - az) * nz
+    hd = (dx - ax) * nx + (dy - ay) * ny + (dz - az) * nz
+    pcx, pcy, pcz = cx - hc * nx, cy - hc * ny, cz - hc * nz
+    pdx, pdy, pdz = dx - hd * nx, dy - hd * ny, dz - hd * nz
     ux, uy, uz = bx - ax, by - ay, bz - az
-    vx, vy, vz = dx - cx, dy - cy, dz - cz
-    wx, wy, wz = ax - cx, ay - cy, az - cz
-    uu = ux * ux + uy * uy + uz * uz
-    uv = ux * vx + uy * vy + uz * vz
-    vv = vx * vx + vy * vy + vz * vz
-    uw = ux * wx + uy * wy + uz * wz
-    vw = vx * wx + vy * wy + vz * wz
-    den = uu * vv - uv * uv
-    if den <= 1e-12 * uu * vv:
+    vx, vy, vz = pdx - pcx, pdy - pcy, pdz - pcz
+    wx, wy, wz = pcx - ax, pcy - ay, pcz - az
+    den = (uy * vz - uz * vy) * nx + (uz * vx - ux * vz) * ny + (ux * vy - uy * vx) * nz
+    lu = ux * ux + uy * uy + uz * uz
+    lv = vx * vx + vy * vy + vz * vz
+    if lu == 0.0 or lv == 0.0 or den * den <= 1e-18 * lu * lv:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    s = (uv * vw - vv * uw) / den
-    t = (uu * vw - uv * uw) / den
+    s = ((wy * vz - wz * vy) * nx + (wz * vx - wx * vz) * ny + (wx * vy - wy * vx) * nz) / den
+    t = ((wy * uz - wz * uy) * nx + (wz * ux - wx * uz) * ny + (wx * uy - wy * ux) * nz) / den
     if s <= 0.0 or s >= 1.0 or t <= 0.0 or t >= 1.0:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    return True, ax + s * ux, ay + s * uy, az + s * uz, cx + t * vx, cy + t * vy, cz + t * vz
+    return (True, ax + s * ux, ay + s * uy, az + s * uz,
+            cx + t * (dx - cx), cy + t * (dy - cy), cz + t * (dz - cz))
 
 
 @numba.njit(cache=True)
