@@ -70,17 +70,22 @@ def scatter_add(out: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
 @numba.njit(cache=True)
 def _face_geometry_nb(V, F):  # pragma: no cover - compiled
     """Per face, in one pass: cross product (p1-p0) x (p2-p0), twice the area, unit normal
-    (0 if degenerate) and the squared edge lengths |p_{k+1} - p_k|^2."""
+    (0 if degenerate), the squared edge lengths |p_{k+1} - p_k|^2 and the edge vectors
+    ``E[k] = p_{k+1} - p_k``."""
     m = F.shape[0]
     cross = np.empty((m, 3))
     ta = np.empty(m)
     nrm = np.zeros((m, 3))
     sq = np.empty((m, 3))
+    E = np.empty((3, m, 3))
     for f in range(m):
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
         ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
         wx, wy, wz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
         ex, ey, ez = V[c, 0] - V[b, 0], V[c, 1] - V[b, 1], V[c, 2] - V[b, 2]
+        E[0, f, 0], E[0, f, 1], E[0, f, 2] = ux, uy, uz
+        E[1, f, 0], E[1, f, 1], E[1, f, 2] = ex, ey, ez
+        E[2, f, 0], E[2, f, 1], E[2, f, 2] = -wx, -wy, -wz
         cx = uy * wz - uz * wy
         cy = uz * wx - ux * wz
         cz = ux * wy - uy * wx
@@ -96,7 +101,7 @@ def _face_geometry_nb(V, F):  # pragma: no cover - compiled
         sq[f, 0] = ux * ux + uy * uy + uz * uz
         sq[f, 1] = ex * ex + ey * ey + ez * ez
         sq[f, 2] = wx * wx + wy * wy + wz * wz
-    return cross, ta, nrm, sq
+    return cross, ta, nrm, sq, E
 
 
 @numba.njit(cache=True)
@@ -123,20 +128,20 @@ class FaceGeometry:
 
     Attributes: ``cross`` ((p1-p0) x (p2-p0)), ``twice_area``, ``normal`` (unit, 0 for
     zero-area faces), ``ok`` (non-zero area), ``sq`` (squared edge lengths, ``sq[k]`` of the
-    edge from corner k to corner k+1), ``n`` (vertex count); on first use ``P`` (the three
-    corner position arrays) and ``E`` (edge vectors, ``E[k]`` from corner k to corner k+1).
+    edge from corner k to corner k+1), ``E`` (the edge vectors, ``E[k]`` from corner k to
+    corner k+1), ``n`` (vertex count); on first use ``P`` (the three corner position arrays).
     The per-face pass is one numba loop; the targets built on it are numpy expressions.
     """
 
     def __init__(self, V: np.ndarray, F: np.ndarray):
         self.V, self.F, self.n = V, F, V.shape[0]
-        cross, ta, nrm, sq = _face_geometry_nb(np.ascontiguousarray(V, dtype=np.float64),
-                                               np.ascontiguousarray(F, dtype=np.int64))
+        cross, ta, nrm, sq, E = _face_geometry_nb(np.ascontiguousarray(V, dtype=np.float64),
+                                                  np.ascontiguousarray(F, dtype=np.int64))
         self.cross, self.twice_area, self.normal = cross, ta, nrm
         self.sq = [sq[:, 0], sq[:, 1], sq[:, 2]]
+        self.E = [E[0], E[1], E[2]]
         self.ok = ta > 0
         self._P = None
-        self._E = None
         self._cc = None
 
     @property
@@ -144,13 +149,6 @@ class FaceGeometry:
         if self._P is None:
             self._P = [self.V[self.F[:, k]] for k in range(3)]
         return self._P
-
-    @property
-    def E(self) -> list:
-        if self._E is None:
-            P = self.P
-            self._E = [P[(k + 1) % 3] - P[k] for k in range(3)]
-        return self._E
 
     def corner(self, k: int):
         """Slot ``k``: vertex ids ``(i, a, b)``, edge vectors ``a - i``, ``b - i`` and ``b - a``."""
