@@ -51,9 +51,14 @@ def test_edge_swap_table1(n):
         if int(e[0]) in ring and int(e[1]) in ring:
             k = len(out.edge_tets(int(np.flatnonzero((out.edges == e).all(axis=1))[0])))
             assert k <= 4
-    # solid angles at a vertex never exceed n - 2 after the swap
-    counts = np.bincount(tets.ravel())
-    assert counts.max() <= max(n - 2, 4 + n)  # ring vertices: 2 per incident triangle
+    # Table 1's "max solid angles from one vertex: n -> n - 2" is about a and b (the
+    # only vertices with n before; asserted above). A ring vertex gets two tets per
+    # ring triangle it is in: which triangulation the DP picks is a quality matter.
+    counts = np.bincount(tets.ravel(), minlength=out.n_points)
+    ring_ids = np.array(sorted(ring))
+    in_tris = np.array([((tets == r).any(axis=1) & (tets == ia).any(axis=1)).sum() for r in ring_ids])
+    assert (counts[ring_ids] == 2 * in_tris).all()
+    assert in_tris.sum() == 3 * (n - 2)
 
 
 def test_edge_removal_only_when_better():

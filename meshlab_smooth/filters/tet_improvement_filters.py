@@ -18,7 +18,8 @@ from .registry import register_filter
 _QUALITY = Param.enum(
     "quality", ["combined", "min_dihedral", "solid_angle"], "combined", "Quality measure",
     "Measure whose worst value the operations raise: min dihedral angle, min vertex solid angle "
-    "(seed 0), or both at once (combined: 30 deg of dihedral weighs like 0.25 of normalized solid angle).")
+    "(seed 0), or both at once (combined: 30 deg of dihedral weighs like 0.25 of normalized solid angle; "
+    "tets with a radius ratio above 10, the thesis's slivers, also score low).")
 _BOUNDARY = Param.enum(
     "boundary", ["frozen", "slide"], "frozen", "Boundary",
     "frozen: boundary vertices and triangles unchanged; slide: boundary vertices slide on planar "

@@ -15,10 +15,16 @@ an integer code so the kernels stay monomorphic:
 * ``Q_SOLID`` (1): smallest vertex solid angle / (3 arccos(1/3) - pi), the
   criterion of "On Measuring the Quality of 3-D Triangulation" (seed 0), by the
   Van Oosterom-Strackee formula;
-* ``Q_COMBINED`` (2): min(dihedral measure, ``SOLID_WEIGHT`` x solid measure), the
-  weight chosen so that 30 deg of dihedral and 0.25 of normalized solid angle score
-  the same: both angles are raised together (a needle has good dihedrals and a
-  tiny solid angle; a small dihedral only bounds the solid angle by 2 theta);
+* ``Q_COMBINED`` (2): min(dihedral measure, ``SOLID_WEIGHT`` x solid measure,
+  ``SLIVER_Q`` x (``SLIVER_RR`` / radius ratio)^2). The solid weight is chosen so
+  that 30 deg of dihedral and 0.25 of normalized solid angle score the same: both
+  angles are raised together (a needle has good dihedrals and a tiny solid angle;
+  a small dihedral only bounds the solid angle by 2 theta). The radius-ratio term
+  scores a tet at the thesis's sliver limit (radius ratio 10) like a 7 deg
+  dihedral and falls with its square, so it is inactive for shapely tets (above
+  0.5 below a ratio of 4.5) but makes the tets the thesis counts as slivers the
+  worst ones: maximizing the two angles alone left wedge-shaped tets with ratios
+  up to 70 (blub: 197 of them after node insertion);
 * ``Q_RADIUS`` (3): 1 / radius ratio, 3 r / R.
 
 An invalid (not positively oriented) tet scores -1.
@@ -87,6 +93,8 @@ REG_SOLID = 3.0 * math.acos(1.0 / 3.0) - math.pi
 SOLID_WEIGHT = (math.radians(30.0) / REG_DIHEDRAL) / 0.25
 #: Radius ratio R / (3 r) above which a tet is a sliver (thesis sec. 4.3).
 SLIVER_RR = 10.0
+#: Q_COMBINED value of a tet whose radius ratio is ``SLIVER_RR`` (a 7 deg dihedral).
+SLIVER_Q = 0.1
 
 QUALITY_CODES = {"min_dihedral": Q_DIHEDRAL, "solid_angle": Q_SOLID, "combined": Q_COMBINED,
                  "radius_ratio": Q_RADIUS}
@@ -243,7 +251,8 @@ def tet_quality(P, a, b, c, d, qm):
     else:
         qd = math.acos(_min_dihedral_cos(P, a, b, c, d)) / REG_DIHEDRAL
         qs = SOLID_WEIGHT * _min_solid(P, a, b, c, d) / REG_SOLID
-        q = min(qd, qs)
+        qr = SLIVER_RR / radius_ratio(P, a, b, c, d)
+        q = min(min(qd, qs), SLIVER_Q * qr * qr)
     # a positive tet whose float quality underflows still ranks above invalid ones
     return max(q, 1e-300)
 

@@ -10,9 +10,11 @@ optimization-based smoothing of their vertices, then (with ``insert_nodes``)
 edge contraction, seed 0's node operators NE / NF / NI, and Stellar's vertex
 insertion with a quality-maximising cavity
 (:mod:`~meshlab_smooth.tet.improve.cavity_insertion`), which frees the tets that
-hang on frozen boundary vertices. Rounds end after ``patience`` rounds
-without progress, or as soon as the worst tet owns a frozen boundary triangle on
-which no better tet exists. Every accepted change
+hang on frozen boundary vertices. Rounds run in stages of rising threshold
+(:data:`STAGES`, then ``threshold``: the slivers first, then the wide queue); a
+stage ends after ``patience`` rounds without progress: a better worst tet or,
+once the worst tet owns a frozen boundary triangle on which no better tet exists
+(its quality cannot rise), 1% fewer tets below the threshold. Every accepted change
 strictly raises the local minimum, so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
 the boundary triangles and the volume are exactly those of the input.
@@ -39,9 +41,11 @@ from meshlab_smooth.tet.mesh import TetMesh
 #: of dihedral / 0.29 of normalized solid angle). On the benchmark inputs a queue
 #: this narrow reaches a better worst quality, sooner, than a wider one (0.6).
 DEFAULT_THRESHOLD = 0.5
-#: Thresholds of optional earlier stages (those below ``threshold`` are used first);
-#: none by default (a 0.5 stage before 0.6 did worse than either alone).
-STAGES: tuple = ()
+#: Thresholds of earlier stages (those below ``threshold`` are used first). A first
+#: stage on the slivers alone (0.15: about a 10 deg dihedral or a radius ratio of 8)
+#: removes them before the wide queue spends its time on fair tets: on blub it ends
+#: with 0 slivers in 17 s where the single 0.5 stage left 125 after 100 s.
+STAGES: tuple = (0.15,)
 #: Cavity insertion settings (see :func:`~meshlab_smooth.tet.improve.cavity_insertion.insert_at`):
 #: search depth (face hops), tries per tet (best scored candidates), passes per try,
 #: neighbour relaxation rounds and the share of the old worst a smoothed star must
@@ -115,13 +119,19 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
     # wider queue polishes what the first stage could not reach
     stages = [t for t in STAGES if t < threshold] + [threshold]
     stage = 0
-    for rnd in range(max_rounds):
+    def over_time() -> bool:
+        return time_limit is not None and time.perf_counter() - t0 > time_limit
+
+    rnd = 0
+    stage_rounds = 0
+    n_bad_best = None
+    while True:
         threshold = min(stages[stage], wm.min_quality() + band)
         bad = _bad(wm, threshold)
         if len(bad) == 0:
             if stage + 1 == len(stages):
                 break
-            stage += 1
+            stage, stage_rounds, stall, n_bad_best = stage + 1, 0, 0, None
             continue
         ops = 0
         n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide")
@@ -133,42 +143,50 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         bad = _bad(wm, threshold)
         verts = np.unique(wm.T[bad].ravel())
         verts = verts[wm.VF[verts] != V_FIXED]
-        moved, _, _ = smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
-                                   smooth_iter)
+        moved = 0
+        if not over_time():
+            moved = smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
+                                 smooth_iter)[0]
         stats["smoothed"] += moved
-        if contract:
+        # a round on a large queue can take long: the time limit is also checked
+        # between its sweeps (each leaves a valid mesh)
+        if contract and not over_time():
             n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold)
             stats["contractions"] += n
             ops += n
-        if insert_nodes:
+        if insert_nodes and not over_time():
             wm.ensure(4096, 1024)
             n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
                      smooth_iter)
             stats["insertions"] += n
             ops += n
-        if insert_nodes and cavity:
+        if insert_nodes and cavity and not over_time():
             n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
                      smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM)
             stats["cavity_insertions"] += n
             ops += n
-        stats["rounds"] = rnd + 1
+        rnd += 1
+        stage_rounds += 1
+        stats["rounds"] = rnd
         q = wm.min_quality()
+        n_bad = len(_bad(wm, threshold))
         if progress is not None:
-            progress(rnd + 1, q, len(bad), time.perf_counter() - t0)
-        if q > best + 1e-9:
-            best = q
+            progress(rnd, q, n_bad, time.perf_counter() - t0)
+        # progress: a better worst tet, or (once the worst is pinned by a frozen
+        # boundary triangle) clearly fewer tets below the stage's threshold
+        at_bound = _at_boundary_bound(wm, bound_cache)
+        stats["stopped_at_boundary_bound"] = at_bound
+        if q > best + 1e-9 or (at_bound and n_bad_best is not None and n_bad < 0.99 * n_bad_best):
+            best = max(best, q)
             stall = 0
         else:
             stall += 1
-        if _at_boundary_bound(wm, bound_cache):
-            stats["stopped_at_boundary_bound"] = True
-            break
-        if stall >= patience:
+        n_bad_best = n_bad if n_bad_best is None else min(n_bad_best, n_bad)
+        if stall >= patience or stage_rounds >= max_rounds:
             if stage + 1 == len(stages):
                 break
-            stage += 1
-            stall = 0
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            stage, stage_rounds, stall, n_bad_best = stage + 1, 0, 0, None
+        if over_time():
             break
     stats["final_min_quality"] = wm.min_quality()
     stats["seconds"] = time.perf_counter() - t0
@@ -198,7 +216,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Boundary triangles unchanged, or boundary vertices sliding on planar fans
         and straight feature curves (2-2 flips on coplanar boundary faces).
     max_rounds : int, default 30
-        Rounds over the queue of bad tets.
+        Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
         Seconds after which no new round starts; default none.
     threshold : float, default 0.5
