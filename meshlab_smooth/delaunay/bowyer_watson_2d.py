@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .core2d import DEAD, conflict, fill_cavity, init_triangle, locate
+from .core2d import conflict, fill_cavity, locate, start_mesh, walk_state
 
 
 @numba.njit(cache=True)
@@ -66,12 +66,8 @@ def triangulate_bw_2d(pts, rank, first, order, seed):
     perturbation priorities. Returns (tri, nbr, nrows) including ghosts.
     """
     n = pts.shape[0]
-    cap = 2 * n + 16
-    tri = np.full((cap, 3), DEAD, dtype=np.int32)
-    nbr = np.full((cap, 3), -1, dtype=np.int32)
-    free = np.empty(cap, dtype=np.int32)
-    cnt = np.zeros(2, dtype=np.int64)
-    start = init_triangle(pts, tri, nbr, free, cnt, first[0], first[1], first[2])
+    tri, nbr, free, cnt, start = start_mesh(pts, first)
+    cap = tri.shape[0]
     mark = np.zeros(cap, dtype=np.int64)
     stack = np.empty(cap, dtype=np.int64)
     cav = np.empty(cap, dtype=np.int64)
@@ -79,7 +75,7 @@ def triangulate_bw_2d(pts, rank, first, order, seed):
     bw = np.empty(cap, dtype=np.int64)
     bo = np.empty(cap, dtype=np.int64)
     by_first = np.empty(n + 1, dtype=np.int64)
-    state = np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
+    state = walk_state(seed)
     for k in range(order.shape[0]):
         p = order[k]
         t = locate(pts, tri, nbr, start, p, state, cnt[0])

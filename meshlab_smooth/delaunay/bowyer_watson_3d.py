@@ -17,7 +17,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .core3d import DEAD, FACE, conflict, fill_cavity, grow_mesh, init_tetrahedron, locate
+from .core2d import walk_state
+from .core3d import FACE, conflict, fill_cavity, grow_mesh, locate, start_mesh
 
 
 @numba.njit(cache=True)
@@ -95,18 +96,12 @@ def triangulate_bw_3d(pts, rank, first, order, seed):
     priorities. Returns (tets, nbr, nrows) including ghost tetrahedra.
     """
     n = pts.shape[0]
-    cap = 7 * n + 64
-    tets = np.full((cap, 4), DEAD, dtype=np.int32)
-    nbr = np.full((cap, 4), -1, dtype=np.int32)
-    mark = np.zeros(cap, dtype=np.int64)
-    free = np.empty(cap, dtype=np.int32)
-    cnt = np.zeros(2, dtype=np.int64)
-    start = init_tetrahedron(pts, tets, nbr, free, cnt, first[0], first[1], first[2], first[3])
+    tets, nbr, mark, free, cnt, start = start_mesh(pts, first)
     size = 1024
     stack, cav, bf, bo, hkey, hval, hused = new_scratch(size)
     seeds = np.empty(1, dtype=np.int64)
     no_rows = np.empty(0, dtype=np.int64)
-    state = np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
+    state = walk_state(seed)
     stamp = 0
     for k in range(order.shape[0]):
         p = order[k]

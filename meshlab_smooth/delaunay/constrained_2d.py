@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import GeometryError
 from .core2d import DEAD, GHOST, ghost_slot, incircle_tri, orient_pts
-from .flips2d import flip22_2d
+from .flips2d import flip22_2d, slot_towards
 
 _OK = 0
 _CROSS = 1  # the segment crosses a constrained edge
@@ -185,9 +185,7 @@ def _insert_segment(pts, tri, nbr, vt, cons, a, b, cu, cv, queue, newedges, coun
         size -= 1
         t, i = _find_edge(tri, nbr, vt, u, v)
         s = nbr[t, i]
-        j = 0
-        while nbr[s, j] != t:
-            j += 1
+        j = slot_towards(nbr, s, t)
         p = tri[t, i]
         q = tri[s, j]
         ea = tri[t, (i + 1) % 3]
@@ -251,9 +249,7 @@ def _restore_delaunay(pts, rank, tri, nbr, vt, cons, nrows, counters):
         s = nbr[t, i]
         if ghost_slot(tri, s) >= 0:
             continue
-        j = 0
-        while nbr[s, j] != t:
-            j += 1
+        j = slot_towards(nbr, s, t)
         q = tri[s, j]
         if incircle_tri(pts, rank, tri, t, q) <= 0:
             continue

@@ -85,6 +85,12 @@ def walk_random(state):
 
 
 @numba.njit(cache=True)
+def walk_state(seed):
+    """Nonzero xorshift state for :func:`walk_random` from an integer seed."""
+    return np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
+
+
+@numba.njit(cache=True)
 def locate(pts, tri, nbr, start, p, state, ntri):
     """Triangle containing p (closed), or the ghost triangle whose hull edge p is
     strictly beyond. Stochastic visibility walk from ``start``; falls back to a
@@ -134,7 +140,7 @@ def locate(pts, tri, nbr, start, p, state, ntri):
 
 
 @numba.njit(cache=True)
-def new_row(tri, free, cnt):
+def new_row(free, cnt):
     """Index of an unused row (free stack first)."""
     if cnt[1] > 0:
         cnt[1] -= 1
@@ -159,13 +165,13 @@ def init_triangle(pts, tri, nbr, free, cnt, a, b, c):
     three ghosts. Returns the real triangle's row."""
     if orient_pts(pts, a, b, c) < 0:
         b, c = c, b
-    t = new_row(tri, free, cnt)
+    t = new_row(free, cnt)
     tri[t, 0] = a
     tri[t, 1] = b
     tri[t, 2] = c
     g = np.empty(3, dtype=np.int64)
     for i in range(3):
-        s = new_row(tri, free, cnt)
+        s = new_row(free, cnt)
         g[i] = s
         # ghost across the edge opposite slot i: (GHOST, w, u) for edge (u, w)
         u = tri[t, (i + 1) % 3]
@@ -185,6 +191,20 @@ def init_triangle(pts, tri, nbr, free, cnt, a, b, c):
 
 
 @numba.njit(cache=True)
+def start_mesh(pts, first):
+    """Mesh arrays for the n points (2n + 16 rows, enough for every triangle and
+    ghost) holding the triangle ``first[:3]`` and its ghosts.
+    Returns (tri, nbr, free, cnt, start row)."""
+    cap = 2 * pts.shape[0] + 16
+    tri = np.full((cap, 3), DEAD, dtype=np.int32)
+    nbr = np.full((cap, 3), -1, dtype=np.int32)
+    free = np.empty(cap, dtype=np.int32)
+    cnt = np.zeros(2, dtype=np.int64)
+    start = init_triangle(pts, tri, nbr, free, cnt, first[0], first[1], first[2])
+    return tri, nbr, free, cnt, start
+
+
+@numba.njit(cache=True)
 def fill_cavity(tri, nbr, free, cnt, p, cav, ncav, bu, bw, bo, nb, by_first, nvert):
     """Replace the cavity triangles ``cav[:ncav]`` by the fan from p over the
     boundary edges ``(bu[k], bw[k])`` (counterclockwise as seen from inside, with
@@ -194,7 +214,7 @@ def fill_cavity(tri, nbr, free, cnt, p, cav, ncav, bu, bw, bo, nb, by_first, nve
         kill_row(tri, free, cnt, cav[k])
     last = -1
     for k in range(nb):
-        t = new_row(tri, free, cnt)
+        t = new_row(free, cnt)
         u = bu[k]
         w = bw[k]
         tri[t, 0] = p

@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from ..predicates.kernels import insphere_sos_xyz, orient3d_xyz
-from .core2d import walk_random
+from .core2d import new_row, walk_random
 
 GHOST = -1
 DEAD = -2
@@ -140,16 +140,6 @@ def locate(pts, tets, nbr, start, p, state, nrows):
 
 
 @numba.njit(cache=True)
-def new_row(free, cnt):
-    if cnt[1] > 0:
-        cnt[1] -= 1
-        return free[cnt[1]]
-    r = cnt[0]
-    cnt[0] += 1
-    return r
-
-
-@numba.njit(cache=True)
 def kill_row(tets, free, cnt, t):
     for i in range(4):
         tets[t, i] = DEAD
@@ -213,6 +203,21 @@ def init_tetrahedron(pts, tets, nbr, free, cnt, a, b, c, d):
                     nbr[tx, i] = ty
                     nbr[ty, s] = tx
     return t
+
+
+@numba.njit(cache=True)
+def start_mesh(pts, first):
+    """Mesh arrays for the n points (7n + 64 rows; callers grow them with
+    :func:`grow_mesh`) holding the tetrahedron ``first[:4]`` and its ghosts.
+    Returns (tets, nbr, mark, free, cnt, start row)."""
+    cap = 7 * pts.shape[0] + 64
+    tets = np.full((cap, 4), DEAD, dtype=np.int32)
+    nbr = np.full((cap, 4), -1, dtype=np.int32)
+    mark = np.zeros(cap, dtype=np.int64)
+    free = np.empty(cap, dtype=np.int32)
+    cnt = np.zeros(2, dtype=np.int64)
+    start = init_tetrahedron(pts, tets, nbr, free, cnt, first[0], first[1], first[2], first[3])
+    return tets, nbr, mark, free, cnt, start
 
 
 @numba.njit(cache=True)

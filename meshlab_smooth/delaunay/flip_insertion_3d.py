@@ -35,6 +35,7 @@ import numba
 import numpy as np
 
 from .bowyer_watson_3d import cavity_3d, new_scratch
+from .core2d import walk_state
 from .core3d import (
     DEAD,
     FACE,
@@ -43,13 +44,13 @@ from .core3d import (
     fill_cavity,
     ghost_slot,
     grow_mesh,
-    init_tetrahedron,
     insphere_tet,
     locate,
     new_row,
     orient_pts,
+    start_mesh,
 )
-from .flips3d import edge_ring, flip23, flip32, flip44, slot_not_in, slot_of
+from .flips3d import crossing_signs, edge_ring, flip23, flip32, flip44, slot_not_in, slot_of
 
 # actions of _process_face
 _NOTHING = 0
@@ -116,6 +117,19 @@ def _push_ring_result(tets, queue, nq, rows, nrows):
             queue[nq] = r
             nq += 1
     return nq
+
+
+@numba.njit(cache=True)
+def _flip23_push(tets, nbr, free, cnt, t, ip, u, queue, nq, counters):
+    """2-3 flip of t and its neighbour u across the face opposite slot ip; the
+    three result rows are queued. Returns the new queue length."""
+    spare = new_row(free, cnt)
+    flip23(tets, nbr, t, ip, spare)
+    counters[0] += 1
+    queue[nq] = t
+    queue[nq + 1] = u
+    queue[nq + 2] = spare
+    return nq + 3
 
 
 @numba.njit(cache=True)
@@ -193,26 +207,13 @@ def _process_face(pts, rank, tets, nbr, free, cnt, t, p, queue, nq, ring, counte
             return _NOTHING, nq  # hull facet, p inside: never flipped
         if insphere_tet(pts, rank, tets, t, y) <= 0:
             return _NOTHING, nq
-        neg = 0
-        zero = 0
-        kneg = -1
-        kzero = -1
-        for k in range(3):
-            o = _orient_replaced(pts, tets, t, FACE[ip, k], y)
-            if o < 0:
-                neg += 1
-                kneg = k
-            elif o == 0:
-                zero += 1
-                kzero = k
+        neg, zero, kneg, kzero = crossing_signs(
+            _orient_replaced(pts, tets, t, FACE[ip, 0], y),
+            _orient_replaced(pts, tets, t, FACE[ip, 1], y),
+            _orient_replaced(pts, tets, t, FACE[ip, 2], y),
+        )
         if neg == 0 and zero == 0:
-            spare = new_row(free, cnt)
-            flip23(tets, nbr, t, ip, spare)
-            counters[0] += 1
-            queue[nq] = t
-            queue[nq + 1] = u
-            queue[nq + 2] = spare
-            return _FLIPPED, nq + 3
+            return _FLIPPED, _flip23_push(tets, nbr, free, cnt, t, ip, u, queue, nq, counters)
         if neg == 1 and zero == 0:
             r = _try_32(pts, tets, nbr, free, cnt, t, FACE[ip, (kneg + 1) % 3], FACE[ip, (kneg + 2) % 3],
                         ring, queue, nq, counters)
@@ -252,13 +253,7 @@ def _process_face(pts, rank, tets, nbr, free, cnt, t, p, queue, nq, ring, counte
         for k in range(3):
             if _orient_replaced(pts, tets, t, FACE[ip, k], y) <= 0:
                 return _STUCK, nq
-        spare = new_row(free, cnt)
-        flip23(tets, nbr, t, ip, spare)
-        counters[0] += 1
-        queue[nq] = t
-        queue[nq + 1] = u
-        queue[nq + 2] = spare
-        return _FLIPPED, nq + 3
+        return _FLIPPED, _flip23_push(tets, nbr, free, cnt, t, ip, u, queue, nq, counters)
     if o == 0 and insphere_tet(pts, rank, tets, nbr[u, gu], p) > 0:
         # coplanar hull facets (a, b, p), (a, b, y) not Delaunay in their plane:
         # 4-4 flip of the edge (a, b) through the ghost vertex (2-2 hull flip)
@@ -306,13 +301,7 @@ def triangulate_flips_3d(pts, rank, first, order, seed):
     """Same contract as :func:`.bowyer_watson_3d.triangulate_bw_3d`; also
     returns counters [2-3 flips, 3-2 flips, 4-4 flips, cavity repairs]."""
     n = pts.shape[0]
-    cap = 7 * n + 64
-    tets = np.full((cap, 4), DEAD, dtype=np.int32)
-    nbr = np.full((cap, 4), -1, dtype=np.int32)
-    mark = np.zeros(cap, dtype=np.int64)
-    free = np.empty(cap, dtype=np.int32)
-    cnt = np.zeros(2, dtype=np.int64)
-    start = init_tetrahedron(pts, tets, nbr, free, cnt, first[0], first[1], first[2], first[3])
+    tets, nbr, mark, free, cnt, start = start_mesh(pts, first)
     size = 1024
     stack, cav, bf, bo, hkey, hval, hused = new_scratch(size)
     ring = np.empty(4096, dtype=np.int64)
@@ -321,7 +310,7 @@ def triangulate_flips_3d(pts, rank, first, order, seed):
     newrows = np.empty(2 * size + 8, dtype=np.int64)
     zslots = np.empty(4, dtype=np.int64)
     counters = np.zeros(4, dtype=np.int64)
-    state = np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
+    state = walk_state(seed)
     stamp = 0
     for k in range(order.shape[0]):
         p = order[k]

@@ -26,6 +26,15 @@ from ..predicates.kernels import incircle_nb, orient2d_nb
 
 
 @numba.njit(cache=True)
+def slot_towards(nbr, u, t):
+    """Slot of triangle u whose neighbour is t (u and t must be adjacent)."""
+    j = 0
+    while nbr[u, j] != t:
+        j += 1
+    return j
+
+
+@numba.njit(cache=True)
 def flip22_2d(tri, nbr, t, i):
     """Flip the edge opposite vertex slot ``i`` of triangle ``t``.
 
@@ -42,9 +51,7 @@ def flip22_2d(tri, nbr, t, i):
     p = tri[t, i]
     a = tri[t, i1]
     b = tri[t, i2]
-    j = 0
-    while nbr[u, j] != t:
-        j += 1
+    j = slot_towards(nbr, u, t)
     j1 = (j + 1) % 3
     j2 = (j + 2) % 3
     q = tri[u, j]
@@ -86,9 +93,7 @@ def is_locally_delaunay_2d(points, tri, nbr, t, i):
     u = nbr[t, i]
     if u < 0:
         return True
-    j = 0
-    while nbr[u, j] != t:
-        j += 1
+    j = slot_towards(nbr, u, t)
     a = tri[t, 0]
     b = tri[t, 1]
     c = tri[t, 2]
@@ -110,9 +115,7 @@ def is_flippable_2d(points, tri, nbr, t, i):
     u = nbr[t, i]
     if u < 0:
         return False
-    j = 0
-    while nbr[u, j] != t:
-        j += 1
+    j = slot_towards(nbr, u, t)
     p = tri[t, i]
     a = tri[t, (i + 1) % 3]
     b = tri[t, (i + 2) % 3]

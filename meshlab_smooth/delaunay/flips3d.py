@@ -39,8 +39,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..predicates.kernels import insphere_xyz, orient3d_xyz
-from .core3d import DEAD, FACE
+from ..predicates.kernels import insphere_xyz
+from .core3d import DEAD, FACE, orient_pts, slot_not_in
 
 FLIP_NONE = 0  # locally Delaunay, or a boundary face
 FLIP_23 = 1
@@ -55,16 +55,6 @@ def slot_of(tets, t, v):
     """Slot of vertex v in tetrahedron t, or -1."""
     for s in range(4):
         if tets[t, s] == v:
-            return s
-    return -1
-
-
-@numba.njit(cache=True)
-def slot_not_in(tets, x, a, b, c):
-    """Slot of the vertex of tetrahedron x that is none of a, b, c."""
-    for s in range(4):
-        v = tets[x, s]
-        if v != a and v != b and v != c:
             return s
     return -1
 
@@ -304,21 +294,36 @@ def flip22(tets, nbr, t, i, j, k, spare):
 
 
 @numba.njit(cache=True)
-def _orient_rows(points, v0, v1, v2, v3):
-    return orient3d_xyz(
-        points[v0, 0], points[v0, 1], points[v0, 2], points[v1, 0], points[v1, 1], points[v1, 2],
-        points[v2, 0], points[v2, 1], points[v2, 2], points[v3, 0], points[v3, 1], points[v3, 2],
-    )
-
-
-@numba.njit(cache=True)
 def replaced_orientation(points, tets, t, slot, v):
     """orient3d of tetrahedron t with the vertex in ``slot`` replaced by v."""
     w = np.empty(4, dtype=np.int64)
     for s in range(4):
         w[s] = tets[t, s]
     w[slot] = v
-    return _orient_rows(points, w[0], w[1], w[2], w[3])
+    return orient_pts(points, w[0], w[1], w[2], w[3])
+
+
+@numba.njit(cache=True)
+def crossing_signs(o0, o1, o2):
+    """Where the line from the apex a of t to the apex b across face F meets F,
+    from the orientations ``o_k`` of t with the k-th vertex of F replaced by b:
+    returns (number negative, number zero, last negative k, last zero k); no
+    negative and no zero means inside F, one negative beyond an edge, one zero
+    on an edge."""
+    neg = 0
+    zero = 0
+    kneg = -1
+    kzero = -1
+    os = (o0, o1, o2)
+    for k in range(3):
+        o = os[k]
+        if o < 0:
+            neg += 1
+            kneg = k
+        elif o == 0:
+            zero += 1
+            kzero = k
+    return neg, zero, kneg, kzero
 
 
 @numba.njit(cache=True)
@@ -372,18 +377,11 @@ def classify_face(points, tets, nbr, t, i):
     fs2 = FACE[i, 2]
     b = tets[u, slot_not_in(tets, u, tets[t, fs0], tets[t, fs1], tets[t, fs2])]
     fs = (fs0, fs1, fs2)
-    neg = 0
-    zero = 0
-    kneg = -1
-    kzero = -1
-    for k in range(3):
-        o = replaced_orientation(points, tets, t, fs[k], b)
-        if o < 0:
-            neg += 1
-            kneg = k
-        elif o == 0:
-            zero += 1
-            kzero = k
+    neg, zero, kneg, kzero = crossing_signs(
+        replaced_orientation(points, tets, t, fs0, b),
+        replaced_orientation(points, tets, t, fs1, b),
+        replaced_orientation(points, tets, t, fs2, b),
+    )
     if neg == 0 and zero == 0:
         return FLIP_23, -1, -1
     ring = np.empty(8, dtype=np.int64)

@@ -18,8 +18,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .core2d import DEAD, GHOST, conflict, fill_cavity, ghost_slot, init_triangle, locate, orient_pts
-from .flips2d import flip22_2d
+from .core2d import GHOST, conflict, fill_cavity, ghost_slot, locate, orient_pts, start_mesh, walk_state
+from .flips2d import flip22_2d, slot_towards
 
 
 @numba.njit(cache=True)
@@ -67,9 +67,7 @@ def _want_flip(pts, rank, tri, nbr, t, i):
     p = tri[t, i]
     a = tri[t, (i + 1) % 3]
     b = tri[t, (i + 2) % 3]
-    j = 0
-    while nbr[u, j] != t:
-        j += 1
+    j = slot_towards(nbr, u, t)
     q = tri[u, j]
     if gt < 0 and gu >= 0:
         return False  # hull edge seen from inside: never flipped
@@ -88,19 +86,14 @@ def triangulate_lawson_2d(pts, rank, first, order, seed):
     """Same contract as :func:`.bowyer_watson_2d.triangulate_bw_2d`; also
     returns the number of flips performed."""
     n = pts.shape[0]
-    cap = 2 * n + 16
-    tri = np.full((cap, 3), DEAD, dtype=np.int32)
-    nbr = np.full((cap, 3), -1, dtype=np.int32)
-    free = np.empty(cap, dtype=np.int32)
-    cnt = np.zeros(2, dtype=np.int64)
-    start = init_triangle(pts, tri, nbr, free, cnt, first[0], first[1], first[2])
+    tri, nbr, free, cnt, start = start_mesh(pts, first)
     cav = np.empty(4, dtype=np.int64)
     bu = np.empty(8, dtype=np.int64)
     bw = np.empty(8, dtype=np.int64)
     bo = np.empty(8, dtype=np.int64)
     by_first = np.empty(n + 1, dtype=np.int64)
-    queue = np.empty(cap, dtype=np.int64)
-    state = np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
+    queue = np.empty(tri.shape[0], dtype=np.int64)
+    state = walk_state(seed)
     nflips = 0
     for k in range(order.shape[0]):
         p = order[k]

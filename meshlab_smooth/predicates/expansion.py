@@ -28,6 +28,16 @@ SPLITTER = 134217729.0
 
 
 @numba.njit(cache=True)
+def sign(x):
+    """Sign (-1, 0, +1) of the float x."""
+    if x > 0.0:
+        return 1
+    if x < 0.0:
+        return -1
+    return 0
+
+
+@numba.njit(cache=True)
 def two_sum(a, b):
     """Return (x, y) with x = fl(a + b) and x + y == a + b exactly (Knuth)."""
     x = a + b
@@ -75,6 +85,25 @@ def two_product(a, b):
 
 
 @numba.njit(cache=True)
+def _push_nonzero(h, hi, x):
+    """Zero elimination: append x to h[:hi] unless it is 0; returns the new length."""
+    if x != 0.0:
+        h[hi] = x
+        return hi + 1
+    return hi
+
+
+@numba.njit(cache=True)
+def _push_last(h, hi, q):
+    """Append the final (largest) component q, kept even if 0 when h[:hi] is
+    empty so the result has at least one component; returns the length."""
+    if q != 0.0 or hi == 0:
+        h[hi] = q
+        return hi + 1
+    return hi
+
+
+@numba.njit(cache=True)
 def fast_expansion_sum(elen, e, flen, f, h):
     """h = e + f; returns len(h). Zero components are eliminated.
 
@@ -99,37 +128,22 @@ def fast_expansion_sum(elen, e, flen, f, h):
         else:
             q, hh = two_sum(q, f[fi])
             fi += 1
-        if hh != 0.0:
-            h[hi] = hh
-            hi += 1
-    if q != 0.0 or hi == 0:
-        h[hi] = q
-        hi += 1
-    return hi
+        hi = _push_nonzero(h, hi, hh)
+    return _push_last(h, hi, q)
 
 
 @numba.njit(cache=True)
 def scale_expansion(elen, e, b, h):
     """h = b * e for a float b; returns len(h) (at most 2*elen), zeros eliminated."""
     q, hh = two_product(e[0], b)
-    hi = 0
-    if hh != 0.0:
-        h[hi] = hh
-        hi += 1
+    hi = _push_nonzero(h, 0, hh)
     for i in range(1, elen):
         p1, p0 = two_product(e[i], b)
         s, hh = two_sum(q, p0)
-        if hh != 0.0:
-            h[hi] = hh
-            hi += 1
+        hi = _push_nonzero(h, hi, hh)
         q, hh = fast_two_sum(p1, s)
-        if hh != 0.0:
-            h[hi] = hh
-            hi += 1
-    if q != 0.0 or hi == 0:
-        h[hi] = q
-        hi += 1
-    return hi
+        hi = _push_nonzero(h, hi, hh)
+    return _push_last(h, hi, q)
 
 
 @numba.njit(cache=True)
@@ -164,9 +178,9 @@ def compress(elen, e, h):
 
 
 @numba.njit(cache=True)
-def exp_from_diff(a, b):
-    """The exact difference a - b as a (compressed) expansion array."""
-    x, y = two_diff(a, b)
+def _pair(x, y):
+    """The expansion of x + y for the output (x, y) of Two-Sum/Two-Product/Two-Diff
+    (|y| small against x): [y, x], or [x] when y is 0."""
     if y == 0.0:
         out = np.empty(1)
         out[0] = x
@@ -175,6 +189,13 @@ def exp_from_diff(a, b):
     out[0] = y
     out[1] = x
     return out
+
+
+@numba.njit(cache=True)
+def exp_from_diff(a, b):
+    """The exact difference a - b as a (compressed) expansion array."""
+    x, y = two_diff(a, b)
+    return _pair(x, y)
 
 
 @numba.njit(cache=True)
@@ -206,14 +227,7 @@ def exp_mul(e, f):
         e, f = f, e
     if e.shape[0] == 1:
         x, y = two_product(e[0], f[0])
-        if y == 0.0:
-            out = np.empty(1)
-            out[0] = x
-            return out
-        out = np.empty(2)
-        out[0] = y
-        out[1] = x
-        return out
+        return _pair(x, y)
     cap = 2 * e.shape[0] * f.shape[0]
     acc = np.empty(cap)
     out = np.empty(cap)
@@ -231,12 +245,7 @@ def exp_mul(e, f):
 @numba.njit(cache=True)
 def exp_sign(e):
     """Sign (-1, 0, +1) of an expansion: the sign of its largest component."""
-    top = e[e.shape[0] - 1]
-    if top > 0.0:
-        return 1
-    if top < 0.0:
-        return -1
-    return 0
+    return sign(e[e.shape[0] - 1])
 
 
 @numba.njit(cache=True)

@@ -74,6 +74,7 @@ import numpy as np
 from ..errors import GeometryError
 from . import _rational
 from .expansion import exp_add, exp_from_diff, exp_mul, exp_sign, two_diff
+from .expansion import sign as _sgn
 
 _EPS = 2.0**-53
 # Shewchuk's static bounds, times (1 + 2**-40): the slack covers gradual-underflow
@@ -103,15 +104,6 @@ KIND_INSPHERE = 3
 # each literal kind (which would compile it four times).
 _SPEC = np.array([[2, 2, 3, 2, 0], [4, 2, 4, 3, 1], [3, 3, 4, 0, 0], [5, 3, 5, 4, 1]], dtype=np.int64)
 _KINDS = np.arange(4, dtype=np.int64)
-
-
-@numba.njit(cache=True)
-def _sgn(x):
-    if x > 0.0:
-        return 1
-    if x < 0.0:
-        return -1
-    return 0
 
 
 @numba.njit(cache=True)
@@ -291,11 +283,7 @@ def _int_det_sign(co, dim, npts, ref, lifted, limit):
             top = m[0, a0] * m[1, a1] - m[0, a1] * m[1, a0]
             bot = m[2, b0] * m[3, b1] - m[2, b1] * m[3, b0]
             det += _PSIGN[q] * top * bot
-    if det > 0:
-        return 1
-    if det < 0:
-        return -1
-    return 0
+    return _sgn(det)  # a nonzero int64 keeps its sign as a float
 
 
 @numba.njit(cache=True)
@@ -549,6 +537,19 @@ def insphere_exact(a, b, c, d, e):
 
 
 @numba.njit(cache=True)
+def _top_priority(r, done):
+    """Index of the largest priority in the tuple ``r`` among the points whose
+    bit in the mask ``done`` is not set (the first such index on ties)."""
+    k = -1
+    best = 0
+    for i in range(len(r)):
+        if not (done >> i) & 1 and (k == -1 or r[i] > best):
+            k = i
+            best = r[i]
+    return k
+
+
+@numba.njit(cache=True)
 def incircle_sos_nb(ax, ay, bx, by, cx, cy, dx, dy, ra, rb, rc, rd):
     """incircle_nb with ties broken by symbolic perturbation of the lifting.
 
@@ -564,12 +565,7 @@ def incircle_sos_nb(ax, ay, bx, by, cx, cy, dx, dy, ra, rb, rc, rd):
     r = (np.int64(ra), np.int64(rb), np.int64(rc), np.int64(rd))
     done = 0  # bit mask of points already examined
     for _ in range(4):
-        k = -1
-        best = 0
-        for i in range(4):
-            if not (done >> i) & 1 and (k == -1 or r[i] > best):
-                k = i
-                best = r[i]
+        k = _top_priority(r, done)
         done |= 1 << k
         if k == 3:
             o = -orient2d_nb(ax, ay, bx, by, cx, cy)
@@ -597,12 +593,7 @@ def insphere_sos_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez,
     r = (np.int64(ra), np.int64(rb), np.int64(rc), np.int64(rd), np.int64(re))
     done = 0
     for _ in range(5):
-        k = -1
-        best = 0
-        for i in range(5):
-            if not (done >> i) & 1 and (k == -1 or r[i] > best):
-                k = i
-                best = r[i]
+        k = _top_priority(r, done)
         done |= 1 << k
         if k == 4:
             o = -orient3d_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
