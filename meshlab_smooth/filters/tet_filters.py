@@ -17,19 +17,12 @@ import numpy as np
 
 from ..errors import FilterError
 from .params import Param
+from ..tet.quality import METRICS as TET_METRICS
 from .registry import register_filter
 
-_METRICS = (
-    "radius_ratio",
-    "min_dihedral",
-    "max_dihedral",
-    "aspect_ratio",
-    "aspect_gamma",
-    "scaled_jacobian",
-    "volume",
-    "min_solid_angle",
-    "min_solid_angle_normalized",
-)
+# radius ratio first: the sliver measure is the default, and enum indices in saved
+# .mlx scripts follow this order
+_METRICS = ("radius_ratio",) + tuple(m for m in TET_METRICS if m != "radius_ratio")
 _METRIC_HELP = (
     "radius ratio R/(3r) (ideal 1, > 10 counts as a sliver), min/max dihedral angle in degrees "
     "(ideal 70.53), Verdict aspect ratio and aspect gamma (ideal 1), scaled Jacobian (ideal 1), "
