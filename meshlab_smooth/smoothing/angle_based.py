@@ -24,7 +24,8 @@ import numba
 import numpy as np
 
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb, laplacian_targets
-from meshlab_smooth.smoothing.stars import accumulate, corners, cross3, dot3, vertex_normals
+from meshlab_smooth.smoothing.stars import (accumulate, corners, cross3, cross_nb, dot3, mean_or_keep,
+                                           opposite_edge_nb, vertex_normals)
 
 
 def _tangent(u: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -76,18 +77,23 @@ def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = Non
     rot = V[a] + np.cos(beta)[:, None] * u + np.sin(beta)[:, None] * cross3(nn, u)
     s = accumulate(i, rot, n)
     k = np.bincount(i, minlength=n)
-    out = laplacian_targets(V, F, geom=geom)
-    use = (k > 0) & ~open_star
-    out[use] = s[use] / k[use, None]
-    return out
+    return mean_or_keep(laplacian_targets(V, F, geom=geom), s, k, (k > 0) & ~open_star)
 
 
 @numba.njit(cache=True)
 def _signed_angle(ux, uy, uz, wx, wy, wz, nx, ny, nz):  # pragma: no cover - compiled
-    cx = uy * wz - uz * wy
-    cy = uz * wx - ux * wz
-    cz = ux * wy - uy * wx
+    cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
     return math.atan2(nx * cx + ny * cy + nz * cz, ux * wx + uy * wy + uz * wz)
+
+
+@numba.njit(cache=True)
+def _tangent_nb(V, p, o, nx, ny, nz):  # pragma: no cover - compiled
+    """``V[p] - V[o]`` projected onto the plane of unit normal ``n``."""
+    ux = V[p, 0] - V[o, 0]
+    uy = V[p, 1] - V[o, 1]
+    uz = V[p, 2] - V[o, 2]
+    d = ux * nx + uy * ny + uz * nz
+    return ux - d * nx, uy - d * ny, uz - d * nz
 
 
 @numba.njit(cache=True)
@@ -99,51 +105,20 @@ def angle_based_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cov
     sx = 0.0
     sy = 0.0
     sz = 0.0
-    prev_a = -1
-    f = star[count - 1]
-    k = 0
-    while F[f, k] != v:
-        k += 1
-    prev_a = F[f, (k + 1) % 3]
+    prev_a, _ = opposite_edge_nb(F, star[count - 1], v)
     for t in range(count):
-        f = star[t]
-        k = 0
-        while F[f, k] != v:
-            k += 1
-        a = F[f, (k + 1) % 3]
-        b = F[f, (k + 2) % 3]
+        a, b = opposite_edge_nb(F, star[t], v)
         d = prev_a  # third vertex of the face across spoke v-a
         prev_a = a
         # tangent-plane vectors at a
-        ux = V[v, 0] - V[a, 0]
-        uy = V[v, 1] - V[a, 1]
-        uz = V[v, 2] - V[a, 2]
-        p = ux * nx + uy * ny + uz * nz
-        ux -= p * nx
-        uy -= p * ny
-        uz -= p * nz
-        w1x = V[b, 0] - V[a, 0]
-        w1y = V[b, 1] - V[a, 1]
-        w1z = V[b, 2] - V[a, 2]
-        p = w1x * nx + w1y * ny + w1z * nz
-        w1x -= p * nx
-        w1y -= p * ny
-        w1z -= p * nz
-        w2x = V[d, 0] - V[a, 0]
-        w2y = V[d, 1] - V[a, 1]
-        w2z = V[d, 2] - V[a, 2]
-        p = w2x * nx + w2y * ny + w2z * nz
-        w2x -= p * nx
-        w2y -= p * ny
-        w2z -= p * nz
+        ux, uy, uz = _tangent_nb(V, v, a, nx, ny, nz)
+        w1x, w1y, w1z = _tangent_nb(V, b, a, nx, ny, nz)
+        w2x, w2y, w2z = _tangent_nb(V, d, a, nx, ny, nz)
         beta = 0.5 * (_signed_angle(ux, uy, uz, w1x, w1y, w1z, nx, ny, nz)
                       + _signed_angle(ux, uy, uz, w2x, w2y, w2z, nx, ny, nz))
         cb = math.cos(beta)
         sb = math.sin(beta)
-        # n x u
-        qx = ny * uz - nz * uy
-        qy = nz * ux - nx * uz
-        qz = nx * uy - ny * ux
+        qx, qy, qz = cross_nb(nx, ny, nz, ux, uy, uz)
         sx += V[a, 0] + cb * ux + sb * qx
         sy += V[a, 1] + cb * uy + sb * qy
         sz += V[a, 2] + cb * uz + sb * qz

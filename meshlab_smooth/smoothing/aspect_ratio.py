@@ -22,7 +22,8 @@ import numba
 import numpy as np
 
 from meshlab_smooth.smoothing.cvt import circumcenter_nb
-from meshlab_smooth.smoothing.stars import FaceGeometry, cross3, norm3, scatter_add, spoke_length_ratio
+from meshlab_smooth.smoothing.stars import (FaceGeometry, corner_frame_nb, cross3, cross_nb, mean_or_keep, norm3,
+                                           opposite_edge_nb, scatter_add, spoke_length_ratio)
 
 #: vertices move only when longest / shortest incident edge exceeds this (thesis sec. 2.2.6)
 EDGE_RATIO = 1.5
@@ -48,24 +49,16 @@ def aspect_ratio_targets(V: np.ndarray, F: np.ndarray, normals: np.ndarray | Non
     g = FaceGeometry(V, F) if geom is None else geom
     C = g.circumcenters
     s = np.zeros((g.n, 3))
-    deg = ~g.ok
     for k in range(3):
         i, a, b, ai, bi, ba = g.corner(k)
-        nrm = g.normal
-        if normals is not None and deg.any():
-            nrm = nrm.copy()
-            nrm[deg] = normals[i[deg]]
-        md = cross3(nrm, ba)  # in-plane normal of the opposite edge, towards i
+        md = cross3(g.plane_normals(i, normals), ba)  # in-plane normal of the opposite edge, towards i
         ln = norm3(md)
         ok = ln > 0
         md[ok] /= ln[ok, None]
         R = norm3(g.P[(k + 1) % 3] - C)
         scatter_add(s, i, C + R[:, None] * md)
     cnt = g.face_counts()
-    out = V.copy()
-    move = (cnt > 0) & (spoke_length_ratio(V, F) > ratio)
-    out[move] = s[move] / cnt[move, None]
-    return out
+    return mean_or_keep(V, s, cnt, (cnt > 0) & (spoke_length_ratio(V, F) > ratio))
 
 
 @numba.njit(cache=True)
@@ -77,40 +70,14 @@ def aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no co
     sy = 0.0
     sz = 0.0
     for t in range(count):
-        f = star[t]
-        k = 0
-        while F[f, k] != v:
-            k += 1
-        a = F[f, (k + 1) % 3]
-        b = F[f, (k + 2) % 3]
-        for u in (a, b):
-            dx = V[u, 0] - V[v, 0]
-            dy = V[u, 1] - V[v, 1]
-            dz = V[u, 2] - V[v, 2]
-            L = math.sqrt(dx * dx + dy * dy + dz * dz)
+        a, b = opposite_edge_nb(F, star[t], v)
+        ux, uy, uz, wx, wy, wz, nx, ny, nz, _ = corner_frame_nb(V, v, a, b, nrm)
+        for L in (math.sqrt(ux * ux + uy * uy + uz * uz), math.sqrt(wx * wx + wy * wy + wz * wz)):
             lmin = min(lmin, L)
             lmax = max(lmax, L)
-        cx, cy, cz, ta = circumcenter_nb(V, v, a, b)
-        ux = V[a, 0] - V[v, 0]
-        uy = V[a, 1] - V[v, 1]
-        uz = V[a, 2] - V[v, 2]
-        wx = V[b, 0] - V[v, 0]
-        wy = V[b, 1] - V[v, 1]
-        wz = V[b, 2] - V[v, 2]
-        qx = uy * wz - uz * wy
-        qy = uz * wx - ux * wz
-        qz = ux * wy - uy * wx
-        ql = math.sqrt(qx * qx + qy * qy + qz * qz)
-        if ql > 0.0:
-            nx, ny, nz = qx / ql, qy / ql, qz / ql
-        else:
-            nx, ny, nz = nrm[0], nrm[1], nrm[2]
-        ex = V[b, 0] - V[a, 0]
-        ey = V[b, 1] - V[a, 1]
-        ez = V[b, 2] - V[a, 2]
-        mx = ny * ez - nz * ey
-        my = nz * ex - nx * ez
-        mz = nx * ey - ny * ex
+        cx, cy, cz, _ = circumcenter_nb(V, v, a, b)
+        # in-plane normal of the opposite edge, towards v
+        mx, my, mz = cross_nb(nx, ny, nz, V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2])
         ml = math.sqrt(mx * mx + my * my + mz * mz)
         if ml > 0.0:
             mx, my, mz = mx / ml, my / ml, mz / ml

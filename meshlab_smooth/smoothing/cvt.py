@@ -24,7 +24,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from meshlab_smooth.smoothing.stars import FaceGeometry, scatter_add
+from meshlab_smooth.smoothing.stars import FaceGeometry, cross_nb, edge_vectors_nb, mean_or_keep, scatter_add
 
 
 def cvt_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
@@ -46,10 +46,7 @@ def cvt_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, 
     for k in range(3):
         scatter_add(s, F[:, k], wc)
         scatter_add(w, F[:, k], g.twice_area)
-    out = V.copy()
-    ok = w > 0
-    out[ok] = s[ok] / w[ok, None]
-    return out
+    return mean_or_keep(V, s, w)
 
 
 def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None,
@@ -69,25 +66,14 @@ def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometr
     s = np.zeros((g.n, 3))
     for k in range(3):
         scatter_add(s, F[:, k], g.circumcenters)
-    cnt = g.face_counts()
-    out = V.copy()
-    ok = cnt > 0
-    out[ok] = s[ok] / cnt[ok, None]
-    return out
+    return mean_or_keep(V, s, g.face_counts())
 
 
 @numba.njit(cache=True)
 def circumcenter_nb(V, a, b, c):  # pragma: no cover - compiled
     """Circumcenter of triangle ``(a, b, c)`` in its plane, twice its area (centroid if degenerate)."""
-    ux = V[b, 0] - V[a, 0]
-    uy = V[b, 1] - V[a, 1]
-    uz = V[b, 2] - V[a, 2]
-    wx = V[c, 0] - V[a, 0]
-    wy = V[c, 1] - V[a, 1]
-    wz = V[c, 2] - V[a, 2]
-    cx = uy * wz - uz * wy
-    cy = uz * wx - ux * wz
-    cz = ux * wy - uy * wx
+    ux, uy, uz, wx, wy, wz = edge_vectors_nb(V, a, b, c)
+    cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
     c2 = cx * cx + cy * cy + cz * cz
     if c2 == 0.0:
         return (V[a, 0] + V[b, 0] + V[c, 0]) / 3.0, (V[a, 1] + V[b, 1] + V[c, 1]) / 3.0, \
@@ -95,9 +81,11 @@ def circumcenter_nb(V, a, b, c):  # pragma: no cover - compiled
     uu = ux * ux + uy * uy + uz * uz
     ww = wx * wx + wy * wy + wz * wz
     # |w|^2 (c x u) + |u|^2 (w x c)
-    nx = ww * (cy * uz - cz * uy) + uu * (wy * cz - wz * cy)
-    ny = ww * (cz * ux - cx * uz) + uu * (wz * cx - wx * cz)
-    nz = ww * (cx * uy - cy * ux) + uu * (wx * cy - wy * cx)
+    px, py, pz = cross_nb(cx, cy, cz, ux, uy, uz)
+    qx, qy, qz = cross_nb(wx, wy, wz, cx, cy, cz)
+    nx = ww * px + uu * qx
+    ny = ww * py + uu * qy
+    nz = ww * pz + uu * qz
     return V[a, 0] + nx / (2.0 * c2), V[a, 1] + ny / (2.0 * c2), V[a, 2] + nz / (2.0 * c2), np.sqrt(c2)
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from meshlab_smooth.smoothing.stars import FaceGeometry, scatter_add
+from meshlab_smooth.smoothing.stars import FaceGeometry, mean_or_keep, scatter_add
 
 
 def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
@@ -41,11 +41,7 @@ def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = 
     s = np.zeros((g.n, 3))
     for k in range(3):
         scatter_add(s, F[:, k], g.P[(k + 1) % 3] + g.P[(k + 2) % 3])
-    cnt = g.face_counts()
-    out = V.copy()
-    ok = cnt > 0
-    out[ok] = s[ok] / (2.0 * cnt[ok, None])
-    return out
+    return mean_or_keep(V, s, 2.0 * g.face_counts())
 
 
 @numba.njit(cache=True)

@@ -33,13 +33,11 @@ study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.5.
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
 from meshlab_smooth.smoothing.cvt import cvt_target_nb, cvt_targets
-from meshlab_smooth.smoothing.stars import FaceGeometry, cross3, scatter_add
+from meshlab_smooth.smoothing.stars import FaceGeometry, corner_frame_nb, cross3, cross_nb, opposite_edge_nb, scatter_add
 
 
 def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,
@@ -63,13 +61,9 @@ def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = Non
     n = g.n
     S = np.zeros((n, 3))
     area = np.zeros(n)
-    deg = ~g.ok
     for k in range(3):
         i, a, b, ai, bi, ba = g.corner(k)
-        nrm = g.normal
-        if normals is not None and deg.any():
-            nrm = nrm.copy()
-            nrm[deg] = normals[i[deg]]
+        nrm = g.plane_normals(i, normals)
         # grad |T| = 1/2 n x (b - a), weighted by |a - i|^2 + |b - i|^2
         w = g.sq[k] + g.sq[(k + 2) % 3]
         scatter_add(S, i, cross3(nrm, ba) * (0.5 * w)[:, None])
@@ -93,36 +87,14 @@ def odt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - com
     sz = 0.0
     area = 0.0
     for t in range(count):
-        f = star[t]
-        k = 0
-        while F[f, k] != v:
-            k += 1
-        a = F[f, (k + 1) % 3]
-        b = F[f, (k + 2) % 3]
-        ux = V[a, 0] - V[v, 0]
-        uy = V[a, 1] - V[v, 1]
-        uz = V[a, 2] - V[v, 2]
-        wx = V[b, 0] - V[v, 0]
-        wy = V[b, 1] - V[v, 1]
-        wz = V[b, 2] - V[v, 2]
-        cx = uy * wz - uz * wy
-        cy = uz * wx - ux * wz
-        cz = ux * wy - uy * wx
-        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
-        if ta > 0.0:
-            nx, ny, nz = cx / ta, cy / ta, cz / ta
-        else:
-            nx, ny, nz = nrm[0], nrm[1], nrm[2]
-        ex = wx - ux
-        ey = wy - uy
-        ez = wz - uz
-        gx = 0.5 * (ny * ez - nz * ey)
-        gy = 0.5 * (nz * ex - nx * ez)
-        gz = 0.5 * (nx * ey - ny * ex)
+        a, b = opposite_edge_nb(F, star[t], v)
+        ux, uy, uz, wx, wy, wz, nx, ny, nz, ta = corner_frame_nb(V, v, a, b, nrm)
+        # grad |T| = 1/2 n x (b - a)
+        gx, gy, gz = cross_nb(nx, ny, nz, wx - ux, wy - uy, wz - uz)
         wgt = ux * ux + uy * uy + uz * uz + wx * wx + wy * wy + wz * wz
-        sx += gx * wgt
-        sy += gy * wgt
-        sz += gz * wgt
+        sx += 0.5 * gx * wgt
+        sy += 0.5 * gy * wgt
+        sz += 0.5 * gz * wgt
         area += 0.5 * ta
     if area <= 0.0:
         return V[v, 0], V[v, 1], V[v, 2]

@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 from meshlab_smooth.flips.adjacency import star_nb
-from meshlab_smooth.smoothing.vertex_ops import (FIXED, SLIDE, flip_around_nb, place_nb, star_close_nb,
+from meshlab_smooth.smoothing.vertex_ops import (FIXED, SLIDE, chord_nb, flip_around_nb, place_nb, star_close_nb,
                                                  star_normal_nb, star_quality_nb, star_valid_nb)
 
 #: faces with a smallest angle under this many degrees have their vertices polished
@@ -55,10 +55,7 @@ def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_re
         nrm = star_normal_nb(v, V, F, star, count)
         # search directions: tangent basis (e1, e2), or the curve tangent
         if kind[v] == SLIDE:
-            e0 = V[nxt[v], 0] - V[prev[v], 0]
-            e1 = V[nxt[v], 1] - V[prev[v], 1]
-            e2 = V[nxt[v], 2] - V[prev[v], 2]
-            el = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            e0, e1, e2, el = chord_nb(v, V, prev, nxt)
             if el == 0.0:
                 continue
             ax, ay, az = e0 / el, e1 / el, e2 / el

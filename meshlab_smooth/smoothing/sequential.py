@@ -34,8 +34,8 @@ from meshlab_smooth.smoothing.cvt import average_circumcenter_target_nb, cvt_tar
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb
 from meshlab_smooth.smoothing.methods import CODES, SMART
 from meshlab_smooth.smoothing.odt import odt_target_nb
-from meshlab_smooth.smoothing.vertex_ops import (FIXED, FREE, SLIDE, flip_around_nb, place_nb, star_close_nb,
-                                                 star_normal_nb, star_quality_nb, star_valid_nb)
+from meshlab_smooth.smoothing.vertex_ops import (FIXED, FREE, SLIDE, chord_nb, flip_around_nb, place_nb,
+                                                 star_close_nb, star_normal_nb, star_quality_nb, star_valid_nb)
 
 _C = CODES
 
@@ -79,10 +79,7 @@ def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar
         d1 = t1 - V[v, 1]
         d2 = t2 - V[v, 2]
         if kind[v] == SLIDE:
-            e0 = V[nxt[v], 0] - V[prev[v], 0]
-            e1 = V[nxt[v], 1] - V[prev[v], 1]
-            e2 = V[nxt[v], 2] - V[prev[v], 2]
-            el = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+            e0, e1, e2, el = chord_nb(v, V, prev, nxt)
             if el > 0.0:
                 e0 /= el
                 e1 /= el

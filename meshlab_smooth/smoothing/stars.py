@@ -9,10 +9,14 @@ so a planar mesh is the exact special case.
 
 The primitives below (:func:`cross3`, :func:`dot3`, :func:`norm3`) work on
 column views of (k, 3) arrays: for millions of rows they are several times
-faster than ``np.cross`` / ``np.linalg.norm`` and allocate less.
+faster than ``np.cross`` / ``np.linalg.norm`` and allocate less. Their scalar
+numba twins (:func:`cross_nb`, :func:`edge_vectors_nb`, :func:`opposite_edge_nb`,
+:func:`corner_frame_nb`) are shared by the per-vertex target kernels.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -67,6 +71,48 @@ def scatter_add(out: np.ndarray, index: np.ndarray, values: np.ndarray) -> None:
         out[:, d] += np.bincount(index, weights=values[:, d], minlength=n)
 
 
+def mean_or_keep(V: np.ndarray, s: np.ndarray, w: np.ndarray, move: np.ndarray | None = None) -> np.ndarray:
+    """Copy of ``V`` (n, 3) with rows ``s / w`` ((n, 3) sums over (n,) weights) where ``move`` (default ``w > 0``)."""
+    out = V.copy()
+    ok = w > 0 if move is None else move
+    out[ok] = s[ok] / w[ok, None]
+    return out
+
+
+@numba.njit(cache=True)
+def cross_nb(ux, uy, uz, wx, wy, wz):  # pragma: no cover - compiled
+    """Components of the cross product ``u x w``."""
+    return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+
+
+@numba.njit(cache=True)
+def edge_vectors_nb(V, o, a, b):  # pragma: no cover - compiled
+    """Components of ``V[a] - V[o]`` and ``V[b] - V[o]``."""
+    return (V[a, 0] - V[o, 0], V[a, 1] - V[o, 1], V[a, 2] - V[o, 2],
+            V[b, 0] - V[o, 0], V[b, 1] - V[o, 1], V[b, 2] - V[o, 2])
+
+
+@numba.njit(cache=True)
+def opposite_edge_nb(F, f, v):  # pragma: no cover - compiled
+    """The vertices ``(a, b)`` that follow ``v`` in face ``f`` (its corner ``(v; a, b)``)."""
+    k = 0
+    while F[f, k] != v:
+        k += 1
+    return F[f, (k + 1) % 3], F[f, (k + 2) % 3]
+
+
+@numba.njit(cache=True)
+def corner_frame_nb(V, v, a, b, nrm):  # pragma: no cover - compiled
+    """Corner ``(v; a, b)``: ``u = a - v``, ``w = b - v``, the unit normal of the triangle
+    (``nrm`` if it has zero area) and twice its area, as ``(ux, uy, uz, wx, wy, wz, nx, ny, nz, ta)``."""
+    ux, uy, uz, wx, wy, wz = edge_vectors_nb(V, v, a, b)
+    cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
+    ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if ta > 0.0:
+        return ux, uy, uz, wx, wy, wz, cx / ta, cy / ta, cz / ta, ta
+    return ux, uy, uz, wx, wy, wz, nrm[0], nrm[1], nrm[2], ta
+
+
 @numba.njit(cache=True)
 def _face_geometry_nb(V, F):  # pragma: no cover - compiled
     """Per face, in one pass: cross product (p1-p0) x (p2-p0), twice the area, unit normal
@@ -86,9 +132,7 @@ def _face_geometry_nb(V, F):  # pragma: no cover - compiled
         E[0, f, 0], E[0, f, 1], E[0, f, 2] = ux, uy, uz
         E[1, f, 0], E[1, f, 1], E[1, f, 2] = ex, ey, ez
         E[2, f, 0], E[2, f, 1], E[2, f, 2] = -wx, -wy, -wz
-        cx = uy * wz - uz * wy
-        cy = uz * wx - ux * wz
-        cz = ux * wy - uy * wx
+        cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
         cross[f, 0] = cx
         cross[f, 1] = cy
         cross[f, 2] = cz
@@ -171,6 +215,16 @@ class FaceGeometry:
             cc[ok] = self.P[0][ok] + num[ok] / (2.0 * c2[ok, None])
             self._cc = cc
         return self._cc
+
+    def plane_normals(self, i: np.ndarray, normals: np.ndarray | None = None) -> np.ndarray:
+        """(m, 3) unit face normals; zero-area faces take ``normals[i]`` (vertex normals at slot ids ``i``)
+        when ``normals`` is given, since their own normal is undefined."""
+        deg = ~self.ok
+        if normals is None or not deg.any():
+            return self.normal
+        nrm = self.normal.copy()
+        nrm[deg] = normals[i[deg]]
+        return nrm
 
     def vertex_normals(self) -> np.ndarray:
         """(n, 3) area-weighted unit vertex normals (0 where undefined)."""

@@ -22,6 +22,7 @@ import numpy as np
 
 from meshlab_smooth.flips.surface_flip import lawson_nb
 from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
+from meshlab_smooth.smoothing.stars import cross_nb, edge_vectors_nb
 
 FREE, SLIDE, FIXED = 0, 1, 2
 _DEGENERATE = 1e-12
@@ -35,16 +36,11 @@ def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
     sz = 0.0
     for t in range(count):
         f = star[t]
-        a, b, c = F[f, 0], F[f, 1], F[f, 2]
-        ux = V[b, 0] - V[a, 0]
-        uy = V[b, 1] - V[a, 1]
-        uz = V[b, 2] - V[a, 2]
-        wx = V[c, 0] - V[a, 0]
-        wy = V[c, 1] - V[a, 1]
-        wz = V[c, 2] - V[a, 2]
-        sx += uy * wz - uz * wy
-        sy += uz * wx - ux * wz
-        sz += ux * wy - uy * wx
+        ux, uy, uz, wx, wy, wz = edge_vectors_nb(V, F[f, 0], F[f, 1], F[f, 2])
+        cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
+        sx += cx
+        sy += cy
+        sz += cz
     ln = math.sqrt(sx * sx + sy * sy + sz * sz)
     if ln > 0.0:
         return sx / ln, sy / ln, sz / ln
@@ -52,19 +48,25 @@ def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
-    """Cross product, longest edge squared and sin(min angle) of face ``f`` with vertex ``v`` at ``x``."""
-    pts = np.empty((3, 3))
+def _face_points(P, V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
+    """Fill the (3, 3) ``P`` with the corners of face ``f``, vertex ``v`` placed at ``x``."""
     for k in range(3):
         u = F[f, k]
         if u == v:
-            pts[k, 0] = x0
-            pts[k, 1] = x1
-            pts[k, 2] = x2
+            P[k, 0] = x0
+            P[k, 1] = x1
+            P[k, 2] = x2
         else:
-            pts[k, 0] = V[u, 0]
-            pts[k, 1] = V[u, 1]
-            pts[k, 2] = V[u, 2]
+            P[k, 0] = V[u, 0]
+            P[k, 1] = V[u, 1]
+            P[k, 2] = V[u, 2]
+
+
+@numba.njit(cache=True)
+def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
+    """Cross product, longest edge squared and sin(min angle) of face ``f`` with vertex ``v`` at ``x``."""
+    pts = np.empty((3, 3))
+    _face_points(pts, V, F, f, v, x0, x1, x2)
     ux = pts[1, 0] - pts[0, 0]
     uy = pts[1, 1] - pts[0, 1]
     uz = pts[1, 2] - pts[0, 2]
@@ -74,9 +76,7 @@ def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
     ex = pts[2, 0] - pts[1, 0]
     ey = pts[2, 1] - pts[1, 1]
     ez = pts[2, 2] - pts[1, 2]
-    cx = uy * wz - uz * wy
-    cy = uz * wx - ux * wz
-    cz = ux * wy - uy * wx
+    cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
     l0 = math.sqrt(ux * ux + uy * uy + uz * uz)
     l1 = math.sqrt(ex * ex + ey * ey + ez * ez)
     l2 = math.sqrt(wx * wx + wy * wy + wz * wz)
@@ -115,6 +115,15 @@ def star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref):  # pragma: no 
 
 
 @numba.njit(cache=True)
+def chord_nb(v, V, prev, nxt):  # pragma: no cover - compiled
+    """``V[nxt[v]] - V[prev[v]]`` (the curve tangent at a sliding vertex, unnormalised) and its length."""
+    e0 = V[nxt[v], 0] - V[prev[v], 0]
+    e1 = V[nxt[v], 1] - V[prev[v], 1]
+    e2 = V[nxt[v], 2] - V[prev[v], 2]
+    return e0, e1, e2, math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@numba.njit(cache=True)
 def place_nb(v, x0, x1, x2, kind, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
              max_steps):  # pragma: no cover - compiled
     """Project trial position ``x`` of ``v``: onto its input curve (sliding) or the input surface.
@@ -143,18 +152,9 @@ def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, fe
     ff = np.empty(3, np.int64)
     for t in range(count):
         f = star[t]
+        _face_points(P, V, F, f, v, x0, x1, x2)
         for k in range(3):
-            u = F[f, k]
-            if u == v:
-                P[k, 0] = x0
-                P[k, 1] = x1
-                P[k, 2] = x2
-                ff[k] = foot
-            else:
-                P[k, 0] = V[u, 0]
-                P[k, 1] = V[u, 1]
-                P[k, 2] = V[u, 2]
-                ff[k] = feet[u]
+            ff[k] = foot if F[f, k] == v else feet[F[f, k]]
         if face_far_nb(P, 0, 1, 2, ff[0], ff[1], ff[2], V0, F0, vptr, vidx, max_distance, max_steps):
             return False
     return True
