@@ -231,6 +231,33 @@ def test_features_slide_and_corners_stay():
     assert min_angle(out.vertices, out.faces).min() > min_angle(s.vertices, s.faces).min()
 
 
+def test_curved_feature_curves_are_kept_exactly():
+    """A cylinder's rims are circles of 24 segments (15 deg turns), split in four by
+    subdivision: the polygon corners stay, the subdivision points slide on the straight
+    chords between them, so the rims of the result are exactly the input's."""
+    import trimesh
+
+    cyl = trimesh.creation.cylinder(radius=1.0, height=1.0, sections=24)
+    V, F = trimesh.remesh.subdivide(cyl.vertices, cyl.faces)
+    s = SurfaceMesh(*trimesh.remesh.subdivide(V, F))
+    on_cap = np.isclose(np.abs(s.vertices[:, 2]), 0.5)
+    side = s.faces[(~on_cap[s.faces]).any(axis=1)]  # faces with a vertex off the caps
+    rim = on_cap & np.isin(np.arange(s.n_vertices), side)
+    out, stats = smooth_surface(s, method="odt", feature_angle=60.0)
+    _check_invariants(s, out)
+    assert stats["feature_edges"] == rim.sum()  # two closed rims
+    corners = rim & np.isclose(np.hypot(s.vertices[:, 0], s.vertices[:, 1]), 1.0)
+    assert corners.sum() == 48 and stats["fixed"] >= 48
+    np.testing.assert_array_equal(out.vertices[corners], s.vertices[corners])
+    # every rim vertex stays on the input's rim polygon: same z, on the chord of its sector
+    np.testing.assert_array_equal(out.vertices[rim, 2], s.vertices[rim, 2])
+    a = np.arctan2(out.vertices[rim, 1], out.vertices[rim, 0])
+    mid = (np.floor(a / (2 * np.pi / 24)) + 0.5) * (2 * np.pi / 24)
+    d = out.vertices[rim, 0] * np.cos(mid) + out.vertices[rim, 1] * np.sin(mid)
+    np.testing.assert_allclose(d, np.cos(np.pi / 24), atol=1e-9)
+    assert np.abs(out.vertices[rim] - s.vertices[rim]).max() > 1e-3  # and they did slide
+
+
 def test_selected_vertices_only():
     s = square_delaunay(n_interior=120, n_per_side=8, seed=3)
     sel = s.vertices[:, 0] < 0.5

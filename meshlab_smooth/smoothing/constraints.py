@@ -42,6 +42,10 @@ NOISE_ANGLE = 1e-3
 #: degrees; a face's normal is trusted only if some neighbour's normal is within this angle of it
 AGREE_ANGLE = 20.0
 BOUNDARY_MODES = ("fixed", "slide")
+#: degrees; a curve vertex sliding by d past a turn of angle a cuts the curve by about d sin(a):
+#: curves that turn more than this per vertex (the holes of plate_holes.stl turn by 5-15 deg)
+#: keep their vertices, and the input's feature curves stay exact
+CORNER_ANGLE = 5.0
 
 
 def halfedge_dihedral_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray, geom=None) -> np.ndarray:
@@ -209,7 +213,7 @@ class VertexConstraints:
 
 
 def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | None = 60.0,
-                       corner_angle: float = 35.0, min_feature_edges: int = 3,
+                       corner_angle: float = CORNER_ANGLE, min_feature_edges: int = 3,
                        selected=None, topology=None, geom=None) -> VertexConstraints:
     """Classify the vertices of ``surface`` (see module docstring).
 
@@ -221,7 +225,7 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         Boundary vertices stay put, or slide along their boundary curve.
     feature_angle : float or None, default 60
         Degrees; edges with a larger dihedral angle are features (None: no features).
-    corner_angle : float, default 35
+    corner_angle : float, default 5
         Degrees; a curve vertex where the curve direction turns by more than this is a fixed corner.
     min_feature_edges : int, default 3
         See :func:`feature_halfedges`.
