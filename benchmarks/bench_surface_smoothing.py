@@ -70,6 +70,16 @@ GUARD_FACTOR = 0.7
 
 
 def _rss_mb() -> float:
+    """Peak resident memory of this process in MB. On Linux from VmHWM: getrusage's
+    ru_maxrss survives exec, so a child started by a big parent would report the
+    parent's peak (all three speed runs showed the parent's 1018 MB)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
