@@ -87,15 +87,25 @@ def _at_boundary_bound(wm: WorkMesh, cache: dict) -> bool:
     return False
 
 
-def _run(wm: WorkMesh, sweep, *args):
-    """Run a sweep kernel, growing the arrays and retrying while it reports full."""
+#: Bad tets handed to a sweep kernel at once: between chunks the time limit is checked.
+CHUNK = 2048
+
+
+def _run(wm: WorkMesh, sweep, tets, *args, deadline: float | None = None):
+    """Run a sweep kernel over ``tets`` in chunks of :data:`CHUNK`, growing the arrays and
+    retrying a chunk while the kernel reports full; no new chunk starts after ``deadline``
+    (``time.perf_counter()`` seconds). Every chunk leaves a valid mesh."""
     total = 0
-    for _ in range(20):
-        done, full = sweep(*wm.arrays, *args)
-        total += done
-        if not full:
-            return total
-        wm.ensure(max(len(wm.T) // 2, 1024), max(len(wm.P) // 2, 256))
+    for start in range(0, len(tets), CHUNK):
+        if deadline is not None and start > 0 and time.perf_counter() > deadline:
+            break
+        chunk = tets[start:start + CHUNK]
+        for _ in range(20):
+            done, full = sweep(*wm.arrays, chunk, *args)
+            total += done
+            if not full:
+                break
+            wm.ensure(max(len(wm.T) // 2, 1024), max(len(wm.P) // 2, 256))
     return total
 
 
@@ -119,8 +129,10 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
     # wider queue polishes what the first stage could not reach
     stages = [t for t in STAGES if t < threshold] + [threshold]
     stage = 0
+    deadline = None if time_limit is None else t0 + time_limit
+
     def over_time() -> bool:
-        return time_limit is not None and time.perf_counter() - t0 > time_limit
+        return deadline is not None and time.perf_counter() > deadline
 
     rnd = 0
     stage_rounds = 0
@@ -134,10 +146,10 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             stage, stage_rounds, stall, n_bad_best = stage + 1, 0, 0, None
             continue
         ops = 0
-        n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide")
+        n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide", deadline=deadline)
         stats["flips"] += n
         ops += n
-        n = _run(wm, edge_removal_sweep, _bad(wm, threshold), wm.qm, max_ring, threshold)
+        n = _run(wm, edge_removal_sweep, _bad(wm, threshold), wm.qm, max_ring, threshold, deadline=deadline)
         stats["edge_removals"] += n
         ops += n
         bad = _bad(wm, threshold)
@@ -149,20 +161,21 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                                  smooth_iter)[0]
         stats["smoothed"] += moved
         # a round on a large queue can take long: the time limit is also checked
-        # between its sweeps (each leaves a valid mesh)
+        # between its sweeps and between chunks of a sweep (each leaves a valid mesh)
         if contract and not over_time():
-            n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold)
+            n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold, deadline=deadline)
             stats["contractions"] += n
             ops += n
         if insert_nodes and not over_time():
             wm.ensure(4096, 1024)
             n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
-                     smooth_iter)
+                     smooth_iter, deadline=deadline)
             stats["insertions"] += n
             ops += n
         if insert_nodes and cavity and not over_time():
             n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
-                     smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM)
+                     smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM,
+                     deadline=deadline)
             stats["cavity_insertions"] += n
             ops += n
         rnd += 1
