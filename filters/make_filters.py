@@ -21,7 +21,13 @@ Scripts:
 * ``<method>_smoothing.mlx``: one smoother with its default parameters, for
   odt, cvt, average_circumcenter, aspect_ratio, angle_based, smart_laplacian and
   tangential_laplacian;
-* ``delaunay_flips.mlx``: the standalone surface Delaunay flip filter.
+* ``delaunay_flips.mlx``: the standalone surface Delaunay flip filter;
+* ``tet_improvement.mlx``: the surface cleanup above, then TetGen (thesis mode: no
+  quality switches) on the cleaned surface, our combined tet improvement and the
+  tet quality summary (the boundary surface is the new current layer, the tet mesh
+  is attached to it). Cleaning first matters: on the raw marching-cubes torus
+  (0.05 deg triangles) the frozen boundary caps the tets, and the improvement
+  spends minutes inserting nodes it cannot use.
 
 Run one like meshlabserver: ``meshlab-smooth -i in.ply -o out.ply -s filters/surface_cleanup.mlx``.
 """
@@ -56,8 +62,7 @@ def _fresh() -> mls.MeshSet:
     return ms
 
 
-def write_cleanup(path: Path) -> None:
-    ms = _fresh()
+def _cleanup(ms: mls.MeshSet) -> None:
     ms.apply_filter("meshing_remove_duplicate_vertices")
     ms.apply_filter("meshing_merge_close_vertices", threshold=pymeshlab.PercentageValue(0.001))
     ms.apply_filter("meshing_remove_duplicate_faces")
@@ -68,7 +73,24 @@ def write_cleanup(path: Path) -> None:
     # removing faces can leave new non-manifold vertices: split those too
     ms.apply_filter("meshing_repair_non_manifold_vertices")
     ms.apply_filter("apply_coord_odt_smoothing")
+
+
+def write_cleanup(path: Path) -> None:
+    ms = _fresh()
+    _cleanup(ms)
     ms.apply_filter("compute_scalar_by_triangle_quality_per_face", metric="min_angle")
+    ms.save_filter_script(str(path))
+
+
+def write_tet_improvement(path: Path) -> None:
+    # TetGen needs a closed surface: the bundled torus (the small recording torus is cut open)
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(HERE.parent / "sample_meshes" / "bumpy_torus.ply"))
+    ms.clear_filter_script()
+    _cleanup(ms)
+    ms.apply_filter("generate_tetrahedral_mesh")
+    ms.apply_filter("apply_tet_mesh_improvement")
+    ms.apply_filter("compute_tet_quality")
     ms.save_filter_script(str(path))
 
 
@@ -88,6 +110,9 @@ def write_all(folder: Path = HERE) -> list[Path]:
     ms.apply_filter("meshing_edge_flip_by_delaunay")
     path = folder / "delaunay_flips.mlx"
     ms.save_filter_script(str(path))
+    out.append(path)
+    path = folder / "tet_improvement.mlx"
+    write_tet_improvement(path)
     out.append(path)
     return out
 

@@ -14,6 +14,8 @@ from meshlab_smooth.quality.triangle import min_angle
 ROOT = Path(__file__).resolve().parents[1]
 TORUS = ROOT / "sample_meshes" / "bumpy_torus.ply"
 SCRIPTS = sorted((ROOT / "filters").glob("*.mlx"))
+TET_SCRIPTS = [p for p in SCRIPTS if p.name.startswith("tet_")]
+SURFACE_SCRIPTS = [p for p in SCRIPTS if p not in TET_SCRIPTS]
 SMOOTHERS = ["odt", "cvt", "average_circumcenter", "aspect_ratio", "angle_based", "smart_laplacian",
              "tangential_laplacian"]
 
@@ -41,11 +43,12 @@ def test_shared_bad_meshes(shared_meshes):
 def test_shipped_scripts_exist():
     names = {p.name for p in SCRIPTS}
     assert "surface_cleanup.mlx" in names and "delaunay_flips.mlx" in names
+    assert "tet_improvement.mlx" in names
     for method in SMOOTHERS:
         assert f"{method}_smoothing.mlx" in names
 
 
-@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+@pytest.mark.parametrize("script", SURFACE_SCRIPTS, ids=lambda p: p.name)
 def test_shipped_script_runs_on_the_bundled_torus(script):
     ms = mls.MeshSet()
     ms.load_new_mesh(str(TORUS))
@@ -60,3 +63,20 @@ def test_shipped_script_runs_on_the_bundled_torus(script):
         assert V.shape == V0.shape and F.shape == F0.shape
     if script.name != "delaunay_flips.mlx":
         assert q > 20.0
+
+
+def test_shipped_tet_script_improves_the_tets_of_the_bundled_torus():
+    from meshlab_smooth.tet.quality import quality_summary
+
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(TORUS))
+    ms.load_filter_script(str(ROOT / "filters" / "tet_improvement.mlx"))
+    ms.apply_filter_script()
+    tet = ms.current_tet_mesh()
+    s = quality_summary(tet)
+    assert s["slivers"] == 0
+    assert s["min_dihedral_min"] > 30.0
+    # the boundary surface of the tets is the current layer: the smoothed torus
+    V, F = _arrays(ms)
+    assert len(tet.boundary_faces) == len(F)
+    assert min_angle(V, F).min() > 30.0
