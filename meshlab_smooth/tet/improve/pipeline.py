@@ -56,6 +56,11 @@ CAVITY_TRIES = 2
 CAVITY_PASSES = 2
 CAVITY_RELAX = 2
 CAVITY_RELAX_FROM = 0.9
+#: Node insertion stops once the mesh has this many times the input's tets. On the benchmark
+#: inputs the pipeline ends at 1.03-1.3x; where a frozen boundary of near-degenerate
+#: triangles (a raw marching-cubes surface) pins the worst tets, insertion would otherwise go
+#: on for minutes (105k -> 464k tets in 8 min on the bundled torus) without lifting them.
+MAX_GROWTH = 2.0
 
 
 def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
@@ -113,7 +118,7 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                       time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
                       max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
                       contract: bool = True, patience: int = 3, band: float = np.inf,
-                      cavity: bool = True, progress=None) -> dict:
+                      cavity: bool = True, max_growth: float = MAX_GROWTH, progress=None) -> dict:
     """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics."""
     if edge_choice not in ("LE", "LT"):
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
@@ -130,6 +135,8 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
     stages = [t for t in STAGES if t < threshold] + [threshold]
     stage = 0
     deadline = None if time_limit is None else t0 + time_limit
+
+    tet_cap = max_growth * wm.n_tets
 
     def over_time() -> bool:
         return deadline is not None and time.perf_counter() > deadline
@@ -166,13 +173,14 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold, deadline=deadline)
             stats["contractions"] += n
             ops += n
-        if insert_nodes and not over_time():
+        inserting = insert_nodes and wm.n_tets < tet_cap
+        if inserting and not over_time():
             wm.ensure(4096, 1024)
             n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
                      smooth_iter, deadline=deadline)
             stats["insertions"] += n
             ops += n
-        if insert_nodes and cavity and not over_time():
+        if inserting and cavity and not over_time():
             n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
                      smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM,
                      deadline=deadline)
@@ -245,8 +253,9 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Also insert vertices with a quality-maximising cavity (Stellar; only with
         ``insert_nodes``), see :mod:`~meshlab_smooth.tet.improve.cavity_insertion`.
         (``improve_work_mesh`` also takes ``patience``, default 3: rounds without a
-        better worst quality before stopping, and ``band``, default inf: work only on
-        tets within this much of the current worst.)
+        better worst quality before stopping, ``band``, default inf: work only on
+        tets within this much of the current worst, and ``max_growth``, default 2:
+        no node insertion once the mesh has this many times the input's tets.)
     feature_angle : float, default 30.0
         Feature edge angle (degrees) for ``boundary="slide"``.
     verbose : bool, default False
