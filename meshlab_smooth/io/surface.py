@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import re
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -102,6 +103,12 @@ def scan_nonfinite(p: Path) -> None:
                 " NaN/inf coordinates are not allowed")
 
 
+#: MeshLab's importers and exporters change the process's working directory to the file's
+#: folder and open the bare file name, so two threads loading from different folders at once
+#: (threaded Dask workers) made one fail with "Can't open file": file I/O goes one at a time.
+FILE_IO_LOCK = threading.Lock()
+
+
 def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: bool = True,
               **importer_params) -> int:
     """Load the mesh file ``path`` as a new layer of ``ms``; return the layer id.
@@ -112,7 +119,8 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
     p = check_readable(path)
     scan_nonfinite(p)
     try:
-        pymeshlab.MeshSet.load_new_mesh(ms, str(p), **importer_params)
+        with FILE_IO_LOCK:
+            pymeshlab.MeshSet.load_new_mesh(ms, str(p), **importer_params)
     except pymeshlab.PyMeshLabException as exc:
         detail = " ".join(str(exc).split())
         raise MeshInputError(f"{p}: cannot read this mesh file ({detail})") from None
@@ -138,7 +146,8 @@ def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, **exporter_params)
     """Save the current layer of ``ms`` to ``path`` (format from the extension)."""
     p = check_writable(path)
     try:
-        pymeshlab.MeshSet.save_current_mesh(ms, str(p), **exporter_params)
+        with FILE_IO_LOCK:
+            pymeshlab.MeshSet.save_current_mesh(ms, str(p), **exporter_params)
     except pymeshlab.PyMeshLabException as exc:
         raise MeshInputError(f"{p}: cannot write the mesh ({' '.join(str(exc).split())})") from None
     return p

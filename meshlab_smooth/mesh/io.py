@@ -47,8 +47,11 @@ def _first_detail(exc: Exception) -> str:
 def _load_pymeshlab(p: Path) -> SurfaceMesh:
     import pymeshlab
 
+    from ..io.surface import FILE_IO_LOCK
+
     ms = pymeshlab.MeshSet()
-    ms.load_new_mesh(str(p))
+    with FILE_IO_LOCK:  # MeshLab's importers change the working directory
+        ms.load_new_mesh(str(p))
     return from_pymeshlab(ms.current_mesh())  # copies: the MeshSet dies here
 
 
@@ -142,8 +145,11 @@ def save_surface(surface: SurfaceMesh, path: str | os.PathLike, overwrite: bool 
     flags = {k: v for k, v in wanted.items() if k in _SAVE_FLAGS.get(ext, ())}
     ms = pymeshlab.MeshSet()
     ms.add_mesh(to_pymeshlab(surface))
+    from ..io.surface import FILE_IO_LOCK
+
     try:
-        ms.save_current_mesh(str(p), **flags)
+        with FILE_IO_LOCK:
+            ms.save_current_mesh(str(p), **flags)
     except Exception as exc:
         raise MeshInputError(f"{p}: writing failed: {_first_detail(exc)}") from None
     return p
