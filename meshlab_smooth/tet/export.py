@@ -109,10 +109,13 @@ def _save_ply(path: Path, vertices, faces, face_quality, metric: str, colorize: 
         # MeshLab's ramp paints minval red: put the worst end there
         worst, best = (hi, lo) if metric in HIGHER_IS_WORSE else (lo, hi)
         ms.compute_color_from_scalar_per_face(minval=float(worst), maxval=float(best))
+    from ..io.surface import FILE_IO_LOCK
+
     try:
-        ms.save_current_mesh(
-            str(path), save_face_quality=True, save_face_color=colorize, binary=True
-        )
+        with FILE_IO_LOCK:  # MeshLab's exporters change the working directory
+            ms.save_current_mesh(
+                str(path), save_face_quality=True, save_face_color=colorize, binary=True
+            )
     except pymeshlab.PyMeshLabException as exc:
         raise MeshInputError(f"{path}: cannot write PLY: {exc}") from exc
 
