@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.io.surface import check_readable, check_writable, scan_nonfinite
+from meshlab_smooth.io.surface import FILE_IO_LOCK, check_readable, check_writable, scan_nonfinite
 from meshlab_smooth.mesh.cleanup import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from meshlab_smooth.mesh.surface import SurfaceMesh
@@ -46,8 +46,6 @@ def _first_detail(exc: Exception) -> str:
 
 def _load_pymeshlab(p: Path) -> SurfaceMesh:
     import pymeshlab
-
-    from ..io.surface import FILE_IO_LOCK
 
     ms = pymeshlab.MeshSet()
     with FILE_IO_LOCK:  # MeshLab's importers change the working directory
@@ -145,8 +143,6 @@ def save_surface(surface: SurfaceMesh, path: str | os.PathLike, overwrite: bool 
     flags = {k: v for k, v in wanted.items() if k in _SAVE_FLAGS.get(ext, ())}
     ms = pymeshlab.MeshSet()
     ms.add_mesh(to_pymeshlab(surface))
-    from ..io.surface import FILE_IO_LOCK
-
     try:
         with FILE_IO_LOCK:
             ms.save_current_mesh(str(p), **flags)

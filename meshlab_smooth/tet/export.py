@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.io.surface import FILE_IO_LOCK
 from meshlab_smooth.tet.mesh import LOCAL_FACES, TetMesh
 from meshlab_smooth.tet.quality import METRICS, tet_quality
 
@@ -109,8 +110,6 @@ def _save_ply(path: Path, vertices, faces, face_quality, metric: str, colorize: 
         # MeshLab's ramp paints minval red: put the worst end there
         worst, best = (hi, lo) if metric in HIGHER_IS_WORSE else (lo, hi)
         ms.compute_color_from_scalar_per_face(minval=float(worst), maxval=float(best))
-    from ..io.surface import FILE_IO_LOCK
-
     try:
         with FILE_IO_LOCK:  # MeshLab's exporters change the working directory
             ms.save_current_mesh(

@@ -63,11 +63,15 @@ CAVITY_RELAX_FROM = 0.9
 MAX_GROWTH = 2.0
 
 
-def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
+def _bad_mask(wm: WorkMesh, threshold: float) -> np.ndarray:
     high = wm.high
-    q = wm.Q[:high]
-    ids = np.flatnonzero((q < threshold) & (wm.T[:high, 0] >= 0))
-    return ids[np.argsort(q[ids], kind="stable")]
+    return (wm.Q[:high] < threshold) & (wm.T[:high, 0] >= 0)
+
+
+def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
+    """Live tets below ``threshold``, worst first."""
+    ids = np.flatnonzero(_bad_mask(wm, threshold))
+    return ids[np.argsort(wm.Q[ids], kind="stable")]
 
 
 def _at_boundary_bound(wm: WorkMesh, cache: dict) -> bool:
@@ -152,13 +156,12 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                 break
             stage, stage_rounds, stall, n_bad_best = stage + 1, 0, 0, None
             continue
-        ops = 0
+        # a round on a large queue can take long: the time limit is also checked
+        # between its sweeps and between chunks of a sweep (each leaves a valid mesh)
         n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide", deadline=deadline)
         stats["flips"] += n
-        ops += n
         n = _run(wm, edge_removal_sweep, _bad(wm, threshold), wm.qm, max_ring, threshold, deadline=deadline)
         stats["edge_removals"] += n
-        ops += n
         bad = _bad(wm, threshold)
         verts = np.unique(wm.T[bad].ravel())
         verts = verts[wm.VF[verts] != V_FIXED]
@@ -167,30 +170,25 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             moved = smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
                                  smooth_iter)[0]
         stats["smoothed"] += moved
-        # a round on a large queue can take long: the time limit is also checked
-        # between its sweeps and between chunks of a sweep (each leaves a valid mesh)
         if contract and not over_time():
             n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold, deadline=deadline)
             stats["contractions"] += n
-            ops += n
         inserting = insert_nodes and wm.n_tets < tet_cap
         if inserting and not over_time():
             wm.ensure(4096, 1024)
             n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
                      smooth_iter, deadline=deadline)
             stats["insertions"] += n
-            ops += n
         if inserting and cavity and not over_time():
             n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
                      smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM,
                      deadline=deadline)
             stats["cavity_insertions"] += n
-            ops += n
         rnd += 1
         stage_rounds += 1
         stats["rounds"] = rnd
         q = wm.min_quality()
-        n_bad = len(_bad(wm, threshold))
+        n_bad = int(np.count_nonzero(_bad_mask(wm, threshold)))
         if progress is not None:
             progress(rnd, q, n_bad, time.perf_counter() - t0)
         # progress: a better worst tet, or (once the worst is pinned by a frozen
