@@ -204,6 +204,16 @@ def test_interrupt_during_write_leaves_previous_output_and_no_temp_files(inputs,
 
 
 def test_ctrl_c_with_worker_processes_kills_them_and_cleans_up(inputs, script, tmp_path, monkeypatch):
+    # a shell's background job (`cmd &` without job control) starts with SIGINT ignored, and
+    # Python then keeps it ignored: give the test the Ctrl-C a terminal user has
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _ctrl_c_with_worker_processes(inputs, script, tmp_path, monkeypatch)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ctrl_c_with_worker_processes(inputs, script, tmp_path, monkeypatch):
     out = tmp_path / "out"
     monkeypatch.setattr(MeshSet, "save_current_mesh", _partial_write_then(lambda path: time.sleep(60)))
 
