@@ -56,8 +56,11 @@ def test_cli_with_scheduler(cluster, inputs, script, tmp_path, capsys):
                  "--scheduler", cluster.scheduler_address, "-q"])
     err = capsys.readouterr().err
     assert code == 1 and "3 of 6 meshes failed" in err
+    # the script's per-face quality enables face colour (as MeshLab's own quality filters do),
+    # so an OBJ output comes with its material file
     assert sorted(p.name for p in (tmp_path / "out").rglob("*") if p.is_file()) == sorted(
-        [Path(g).name for g in GOOD] + ["summary.csv", "summary.json"])
+        [Path(g).name for g in GOOD] + [Path(g).name + ".mtl" for g in GOOD if g.endswith(".obj")]
+        + ["summary.csv", "summary.json"])
 
 
 def test_unreachable_scheduler_and_missing_dask_are_user_errors(inputs, script, tmp_path, monkeypatch):

@@ -189,14 +189,29 @@ def test_max_distance_bounds_the_change_of_the_surface():
     assert h["max"] <= 1.2 * lim
 
 
-def test_non_manifold_and_inconsistent_input_is_refused():
-    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0]], float)
-    book = SurfaceMesh(V, [[0, 1, 2], [1, 0, 3], [0, 1, 4]])
-    with pytest.raises(MeshInputError, match="non-manifold"):
-        flip_to_delaunay(book)
-    bad = SurfaceMesh(V[:4], [[0, 1, 2], [0, 1, 3]])
-    with pytest.raises(MeshInputError, match="oriented"):
-        flip_to_delaunay(bad)
+def test_non_manifold_and_inconsistent_spots_are_held_and_the_rest_is_flipped():
+    # a flat strip: quad 0-1-3-2 and quad 4-5-7-6 both have the non-Delaunay diagonal
+    V = np.array([[0, 0, 0], [1, 0, 0], [0.1, 0.3, 0], [1.1, 0.3, 0],
+                  [5, 0, 0], [6, 0, 0], [5.1, 0.3, 0], [6.1, 0.3, 0],
+                  [0.5, 0, 1], [3, 0.15, 0], [0.5, -0.5, -1]], float)
+    quads = [[0, 1, 3], [0, 3, 2], [4, 5, 7], [4, 7, 6]]
+    strip = quads + [[1, 9, 3], [9, 4, 6], [3, 9, 6]]
+    plain, n_plain = flip_to_delaunay(SurfaceMesh(V, strip), planar=False, dihedral_angle=179.0)
+    assert n_plain == 2
+    # two fins on edge 0-1 make it a "book" edge (three faces): that quad is held, the other flips
+    book = SurfaceMesh(V, strip + [[1, 0, 8], [0, 1, 10]])
+    assert book.nonmanifold_edges.size == 1
+    out, n = flip_to_delaunay(book, planar=False, dihedral_angle=179.0)
+    assert n == 1
+    assert np.array_equal(out.faces[[0, 1, 7, 8]], book.faces[[0, 1, 7, 8]])
+    assert np.array_equal(out.faces[[2, 3]], plain.faces[[2, 3]])
+    # a face listed the other way round makes edge 4-7 inconsistent: that quad is held
+    turned = SurfaceMesh(V, quads[:2] + [[4, 5, 7], [4, 6, 7]] + strip[4:])
+    assert not turned.is_consistently_oriented
+    out, n = flip_to_delaunay(turned, planar=False, dihedral_angle=179.0)
+    assert n == 1
+    assert np.array_equal(out.faces[[2, 3]], turned.faces[[2, 3]])
+    assert np.array_equal(out.faces[[0, 1]], plain.faces[[0, 1]])
 
 
 def test_planar_square_sample_is_already_delaunay():

@@ -305,8 +305,9 @@ def test_bad_input_errors_name_the_problem():
     with pytest.raises(MeshInputError, match="zero-area faces.*meshing_remove_null_faces"):
         smooth_surface(SurfaceMesh(V, F), name="wall.obj")
     Vb = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0]], float)
-    with pytest.raises(MeshInputError, match="non-manifold"):
-        smooth_surface(SurfaceMesh(Vb, [[0, 1, 2], [1, 0, 3], [0, 1, 4]]))
+    # non-manifold input is not an error: it is held (tests/test_sessions.py has the real cases)
+    out, stats = smooth_surface(SurfaceMesh(Vb, [[0, 1, 2], [1, 0, 3], [0, 1, 4]]))
+    assert stats["held_vertices"] == 5 and np.array_equal(out.vertices, Vb)
     with pytest.raises(FilterError, match="unknown smoothing method"):
         smooth_surface(s, method="lloyd")
     with pytest.raises(FilterError, match="boundary mode"):

@@ -113,8 +113,10 @@ def test_bad_input_gives_clear_errors():
     ms = mls.MeshSet()
     V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0]], float)
     ms.add_surface(SurfaceMesh(V, [[0, 1, 2], [1, 0, 3], [0, 1, 4]]), "book")
-    with pytest.raises(MeshInputError, match="book.*non-manifold"):
-        ms.apply_coord_odt_smoothing()
+    # a mesh that is all non-manifold is held as it is (MeshLab's smoothing accepts it too)
+    r = ms.apply_coord_odt_smoothing()
+    assert r["held_vertices"] == 5 and r["flips"] == 0
+    np.testing.assert_array_equal(_arrays(ms)[0], V)
     s = square_delaunay(n_interior=20, n_per_side=4)
     Vz = s.vertices.copy()
     a, b, c = s.faces[3]

@@ -25,11 +25,26 @@ def _arrays(ms):
     return np.array(m.vertex_matrix()), np.array(m.face_matrix())
 
 
+def mls_load(path):
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(path))
+    return ms
+
+
 def test_shared_bad_meshes(shared_meshes):
     ms = mls.MeshSet()
     ms.load_new_mesh(str(shared_meshes / "bad" / "cycloidal_nonmanifold.ply"))
-    with pytest.raises(MeshInputError, match="non-manifold"):
-        ms.apply_coord_odt_smoothing(iterations=1)
+    V0 = _arrays(ms)[0]
+    # 242 non-manifold edges: their faces are held, the rest is smoothed
+    r = ms.apply_coord_odt_smoothing(iterations=1)
+    assert r["held_vertices"] > 0 and r["flips"] > 0
+    from meshlab_smooth.mesh.manifold import held_vertices
+    from meshlab_smooth.mesh.surface import SurfaceMesh
+
+    held = held_vertices(SurfaceMesh(V0, _arrays(mls_load(shared_meshes / "bad" / "cycloidal_nonmanifold.ply"))[1]))
+    assert held.sum() == r["held_vertices"]
+    np.testing.assert_array_equal(_arrays(ms)[0][held], V0[held])
+    assert not np.array_equal(_arrays(ms)[0], V0)
     ms = mls.MeshSet()
     ms.load_new_mesh(str(shared_meshes / "bad" / "wallhole_degenerate.obj"))
     with pytest.raises(MeshInputError, match="zero-area faces"):

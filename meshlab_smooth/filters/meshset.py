@@ -8,68 +8,34 @@ names too. It records every filter applied, native and ours, in order, so that
 ``save_filter_script`` writes a MeshLab script that replays the whole session,
 and it runs MeshLab scripts that mix both kinds, all or nothing.
 
-Layers keep their ids. Replacing a layer's mesh (which our filters do) keeps
-positions, faces, normals, colours, quality, texture coordinates and the label;
-it does not keep selections, textures, custom attributes or the layer's
-transformation matrix, which pymeshlab does not let us copy.
+Our filters change only the current layer, and keep on it what their change
+does not invalidate (:mod:`meshlab_smooth.filters.layers` says how and what
+pymeshlab cannot keep). Every layer keeps its id.
 """
 
 from __future__ import annotations
 
-import copy
+import contextlib
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pymeshlab
 
 from ..errors import FilterError, FilterScriptError, MeshLabSmoothError
-from . import native
+from . import layers, native
 from .registry import FilterSpec, closest_filter_names, get_filter, on_register
 from .script import ScriptStep, our_filter_element, read_filter_script, write_filter_script
 
-
-def copy_pymeshlab_mesh(mesh: pymeshlab.Mesh, **overrides: Any) -> pymeshlab.Mesh:
-    """An independent copy of ``mesh`` (``MeshSet.mesh()`` returns a reference that
-    dies with its MeshSet) keeping geometry, normals, colours, quality and texcoords.
-
-    ``overrides`` are ``pymeshlab.Mesh`` constructor arguments that replace the
-    copied ones (e.g. ``f_scalar_array=`` to set the per-face quality)."""
-    kwargs: dict[str, Any] = {
-        "vertex_matrix": np.array(mesh.vertex_matrix(), dtype=np.float64),
-        "face_matrix": np.array(mesh.face_matrix(), dtype=np.int32),
-    }
-    if mesh.edge_number():
-        kwargs["edge_matrix"] = np.array(mesh.edge_matrix(), dtype=np.int32)
-    if mesh.vertex_number():
-        kwargs["v_normals_matrix"] = np.array(mesh.vertex_normal_matrix(), dtype=np.float64)
-        if mesh.has_vertex_scalar():
-            kwargs["v_scalar_array"] = np.array(mesh.vertex_scalar_array(), dtype=np.float64)
-        if mesh.has_vertex_color():
-            kwargs["v_color_matrix"] = np.array(mesh.vertex_color_matrix(), dtype=np.float64)
-        if mesh.has_vertex_tex_coord():
-            kwargs["v_tex_coords_matrix"] = np.array(mesh.vertex_tex_coord_matrix(), dtype=np.float64)
-    if mesh.face_number():
-        kwargs["f_normals_matrix"] = np.array(mesh.face_normal_matrix(), dtype=np.float64)
-        if mesh.has_face_scalar():
-            kwargs["f_scalar_array"] = np.array(mesh.face_scalar_array(), dtype=np.float64)
-        if mesh.has_face_color():
-            kwargs["f_color_matrix"] = np.array(mesh.face_color_matrix(), dtype=np.float64)
-        if mesh.has_wedge_tex_coord():
-            kwargs["w_tex_coords_matrix"] = np.array(mesh.wedge_tex_coord_matrix(), dtype=np.float64)
-    kwargs.update(overrides)
-    return pymeshlab.Mesh(**kwargs)
-
-
-@dataclass
-class _Snapshot:
-    layers: list[tuple[int, pymeshlab.Mesh, str]]
-    current_id: int
-    tet_meshes: dict[int, Any]
-    history_length: int
+#: native filters that create a custom attribute: filter name -> kind (layers.CUSTOM_KINDS)
+_CUSTOM_ATTRIBUTE_FILTERS = {
+    "compute_new_custom_scalar_attribute_per_vertex": "vertex_scalar",
+    "compute_new_custom_scalar_attribute_per_face": "face_scalar",
+    "compute_new_custom_point_attribute_per_vertex": "vertex_point",
+    "compute_new_custom_point_attribute_per_face": "face_point",
+}
 
 
 class MeshSet(pymeshlab.MeshSet):
@@ -93,6 +59,10 @@ class MeshSet(pymeshlab.MeshSet):
         self._native_count = 0
         self._depth = 0  # > 0 while one of our filters runs
         self._script: list[ScriptStep] | None = None
+        # custom attributes known by name, per layer id: {(kind, name)} (pymeshlab cannot list them)
+        self._custom_names: dict[int, set[tuple[str, str]]] = {}
+        # lossless copy of the current layer taken before one of our filters first changed it
+        self._undo: layers.LayerCopies | None = None
 
     # -- applying filters ----------------------------------------------------
     def apply_filter(self, filter_name: str, **kwargs: Any) -> Any:
@@ -111,6 +81,9 @@ class MeshSet(pymeshlab.MeshSet):
         except (RuntimeError, TypeError, ValueError) as exc:
             raise FilterError(f"filter '{filter_name}': bad parameter value ({exc})") from None
         self._native_count += 1
+        kind = _CUSTOM_ATTRIBUTE_FILTERS.get(filter_name)
+        if kind is not None and "name" in kwargs:
+            self.keep_custom_attribute(str(kwargs["name"]), kind)
         if self._depth == 0:
             self._history.append(("native", self._native_count - 1))
         return result
@@ -131,21 +104,62 @@ class MeshSet(pymeshlab.MeshSet):
             raise FilterError(f"filter '{spec.name}' needs a current mesh; the MeshSet is empty")
         diagonal = self._diagonal() if has_mesh else None
         values = spec.bind(kwargs, diagonal)
-        snapshot = self._snapshot() if self._depth == 0 else None
+        outer = self._depth == 0
+        if outer:
+            # no copy up front: a filter computes first and changes the current layer at the
+            # end; its first change takes a lossless copy of that layer (changing_current_layer)
+            ids_before = set(layers.layer_ids(self))
+            current_before = self.current_mesh_id() if has_mesh else -1
+            tets_before = dict(self.tet_meshes)
+            self._undo = None
         self._depth += 1
         try:
             result = spec.function(self, **values)
         except BaseException as exc:
             self._depth -= 1
-            if snapshot is not None:
-                self._restore(snapshot)
+            if outer:
+                self._undo_filter(ids_before, current_before, tets_before)
             if isinstance(exc, MeshLabSmoothError) or not isinstance(exc, Exception):
                 raise
             raise FilterError(f"filter '{spec.name}' failed: {type(exc).__name__}: {exc}") from exc
         self._depth -= 1
-        if self._depth == 0:
+        if outer:
+            self._undo = None
             self._history.append(("ours", spec.name, values, diagonal))
         return result
+
+    def _undo_filter(self, ids_before: set[int], current_before: int, tets_before: dict) -> None:
+        """After a failed filter: the layer it changed back, the layers it added gone."""
+        undo, self._undo = self._undo, None
+        for i in sorted(set(layers.layer_ids(self)) - ids_before):
+            self.set_current_mesh(i)
+            self.delete_current_mesh()
+        if undo is not None:
+            (changed, _, _), = undo.entries
+            others = layers.LayerCopies(self, [i for i in layers.layer_ids(self) if i != changed])
+            layers.rebuild(self, others.layers() + undo.layers(), current_before)
+        elif current_before >= 0 and self.mesh_id_exists(current_before):
+            self.set_current_mesh(current_before)
+        self.tet_meshes = tets_before
+
+    @contextlib.contextmanager
+    def changing_current_layer(self):
+        """Context for a filter about to change the current layer: the first use in a filter
+        run keeps a lossless copy of the layer, so that a failure puts it back."""
+        if self._depth > 0 and self._undo is None and self.mesh_number():
+            self._undo = layers.LayerCopies(self, [self.current_mesh_id()])
+        yield
+
+    def keep_custom_attribute(self, name: str, kind: str = "vertex_scalar", layer_id: int | None = None) -> None:
+        """Name a custom attribute of a layer (default: the current one) so that our filters
+        carry it when they change the layer's connectivity. pymeshlab cannot list custom
+        attributes; those made by MeshLab's ``compute_new_custom_*`` filters through this
+        MeshSet are named automatically. ``kind``: vertex_scalar, vertex_point, face_scalar
+        or face_point."""
+        if kind not in layers.CUSTOM_KINDS:
+            raise FilterError(f"custom attribute kind must be one of {', '.join(layers.CUSTOM_KINDS)}, got {kind!r}")
+        lid = self.current_mesh_id() if layer_id is None else layer_id
+        self._custom_names.setdefault(lid, set()).add((kind, name))
 
     def _diagonal(self) -> float:
         return float(self.current_mesh().bounding_box().diagonal())
@@ -166,24 +180,53 @@ class MeshSet(pymeshlab.MeshSet):
 
     # -- helpers for filters ---------------------------------------------------
     def current_surface(self):
-        """A :class:`~meshlab_smooth.mesh.surface.SurfaceMesh` copy of the current layer."""
+        """A :class:`~meshlab_smooth.mesh.surface.SurfaceMesh` copy of the current layer
+        (its selections are the 'selection' attributes)."""
         from ..mesh.pymeshlab_convert import from_pymeshlab
 
         if self.mesh_number() == 0:
             raise FilterError("the MeshSet has no mesh")
-        return from_pymeshlab(self.current_mesh())
+        return from_pymeshlab(self.current_mesh(), name=self.current_mesh().label() or "current mesh")
+
+    def commit_surface(self, out: Any, before: Any, *, vertex_origin: np.ndarray | None = None,
+                       face_origin: np.ndarray | None = None) -> int:
+        """Write a filter's result ``out`` (SurfaceMesh) over the current layer, which was read as
+        ``before``; return the layer's id.
+
+        With the same faces the layer changes in place (positions and every standard attribute
+        that differs); otherwise it is rebuilt (:func:`meshlab_smooth.filters.layers.replace_current_layer`)
+        with its textures, selections and named custom attributes: per vertex through
+        ``vertex_origin`` (the input vertex of every output vertex; default the same index) and
+        per face through ``face_origin`` (default the same slot: flips keep slots).
+        """
+        from ..mesh.pymeshlab_convert import standard_attribute_changes
+
+        mesh = self.current_mesh()
+        with self.changing_current_layer():
+            if out.n_vertices == before.n_vertices and np.array_equal(out.faces, before.faces):
+                if not np.array_equal(out.vertices, before.vertices):
+                    layers.write_vertex_positions(self, out.vertices)
+                for writer, values in standard_attribute_changes(before, out):
+                    getattr(layers, writer)(self, values)
+                return self.current_mesh_id()
+            custom = layers.carried_custom_attributes(
+                mesh, self._custom_names.get(self.current_mesh_id(), set()), (before.n_vertices, before.n_faces),
+                np.arange(out.n_vertices) if vertex_origin is None else np.asarray(vertex_origin),
+                np.arange(out.n_faces) if face_origin is None else np.asarray(face_origin))
+            textures = dict(mesh.textures()) if mesh.texture_number() == 1 else None
+            scratch = layers.build_layer(out, textures=textures, custom=custom)
+            return layers.replace_current_layer(self, scratch)
 
     def replace_current_mesh(self, surface_or_mesh: Any) -> None:
-        """Replace the current layer's mesh, keeping its id, label and the other layers."""
+        """Replace the current layer's mesh by a new one (SurfaceMesh or pymeshlab.Mesh), keeping
+        its id, label, visibility and transform; the other layers stay as they are."""
         if isinstance(surface_or_mesh, pymeshlab.Mesh):
-            new = surface_or_mesh
+            scratch = pymeshlab.MeshSet()
+            scratch.add_mesh(surface_or_mesh)
         else:
-            from ..mesh.pymeshlab_convert import to_pymeshlab
-
-            new = to_pymeshlab(surface_or_mesh)
-        snap = self._snapshot()
-        layers = [(i, new if i == snap.current_id else m, label) for i, m, label in snap.layers]
-        self._rebuild(layers, snap.current_id)
+            scratch = layers.build_layer(surface_or_mesh)
+        with self.changing_current_layer():
+            layers.replace_current_layer(self, scratch)
 
     def add_surface(self, surface: Any, name: str = "", set_as_current: bool = True) -> int:
         """Add a SurfaceMesh (or pymeshlab.Mesh) as a new layer; return its id."""
@@ -212,46 +255,6 @@ class MeshSet(pymeshlab.MeshSet):
                 raise FilterError("no layer to attach the tetrahedral mesh to")
             layer_id = self.current_mesh_id()
         self.tet_meshes[layer_id] = tet
-
-    # -- all-or-nothing support -------------------------------------------------
-    def _snapshot(self) -> _Snapshot:
-        layers = []
-        if self.mesh_number():
-            current = self.current_mesh_id()
-            found, i = 0, 0
-            while found < self.mesh_number():
-                if self.mesh_id_exists(i):
-                    m = self.mesh(i)
-                    layers.append((i, copy_pymeshlab_mesh(m), m.label()))
-                    found += 1
-                i += 1
-        else:
-            current = -1
-        return _Snapshot(layers, current, dict(self.tet_meshes), len(self._history))
-
-    def _rebuild(self, layers: list[tuple[int, pymeshlab.Mesh, str]], current_id: int) -> None:
-        # pymeshlab numbers layers 0, 1, ... after clear(); placeholder layers fill
-        # the gaps left by deleted ones so that every id comes back unchanged.
-        self.clear()
-        if not layers:
-            return
-        by_id = {i: (m, label) for i, m, label in layers}
-        placeholders = []
-        for i in range(max(by_id) + 1):
-            if i in by_id:
-                self.add_mesh(by_id[i][0], by_id[i][1])
-            else:
-                self.add_mesh(pymeshlab.Mesh(np.zeros((1, 3))), "placeholder")
-                placeholders.append(i)
-        for i in placeholders:
-            self.set_current_mesh(i)
-            self.delete_current_mesh()
-        self.set_current_mesh(current_id)
-
-    def _restore(self, snap: _Snapshot) -> None:
-        self._rebuild(snap.layers, snap.current_id)
-        self.tet_meshes = dict(snap.tet_meshes)
-        del self._history[snap.history_length:]
 
     # -- filter scripts ------------------------------------------------------
     def save_filter_script(self, file_path: str | os.PathLike) -> None:
@@ -299,15 +302,21 @@ class MeshSet(pymeshlab.MeshSet):
 
     def run_filter_steps(self, steps: list[ScriptStep]) -> None:
         """Apply script steps in order, all or nothing."""
-        snapshot = self._snapshot()
+        # native steps may change any layer: keep a lossless copy of all of them
+        snapshot = layers.LayerCopies(self)
+        tets, history = dict(self.tet_meshes), len(self._history)
         for step in steps:
             try:
                 self.apply_filter(step.filter_name, **step.params)
             except MeshLabSmoothError as exc:
-                self._restore(snapshot)
+                lost = layers.restore(self, snapshot)
+                self.tet_meshes = tets
+                del self._history[history:]
+                note = (f" (the texture images of {', '.join(lost)} could not be put back: pymeshlab "
+                        "restores one texture per layer)") if lost else ""
                 raise FilterScriptError(
                     f"script step {step.index + 1} ('{step.display_name}') failed, "
-                    f"mesh set restored: {exc}") from None
+                    f"mesh set restored{note}: {exc}") from None
 
 
 def _install_method(spec: FilterSpec) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .meshset import copy_pymeshlab_mesh
+from . import layers
 from .params import Param
 from .registry import register_filter
 
@@ -56,8 +56,8 @@ def _stats(values: np.ndarray) -> dict:
 )
 def compute_scalar_by_triangle_quality_per_face(ms, *, metric):
     _, _, values = _face_values(ms, metric)
-    # MeshLab stores quality as float; keep inf (shown as the top of the colour ramp)
-    ms.replace_current_mesh(copy_pymeshlab_mesh(ms.current_mesh(), f_scalar_array=values))
+    # in place: the layer keeps everything else (inf stays inf: the top of the colour ramp)
+    layers.write_face_quality(ms, values)
     return _stats(values)
 
 
@@ -85,7 +85,7 @@ def compute_scalar_by_triangle_quality_per_vertex(ms, *, metric):
         fill = values[np.isfinite(values)]
         best = (fill.max() if metric in HIGHER_IS_BETTER else fill.min()) if fill.size else 0.0
         per_vertex[unreferenced] = best
-    ms.replace_current_mesh(copy_pymeshlab_mesh(ms.current_mesh(), v_scalar_array=per_vertex))
+    layers.write_vertex_quality(ms, per_vertex)
     return _stats(per_vertex[~unreferenced])
 
 

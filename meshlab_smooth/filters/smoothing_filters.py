@@ -9,10 +9,15 @@ plane and projecting back onto the input surface. pymeshlab's own
 ``apply_coord_laplacian_smoothing`` is untouched; our tangential Laplacian is
 ``apply_coord_tangential_laplacian_smoothing``.
 
-The filters keep the vertex count and order and the per-vertex attributes
-(colour, quality, texture coordinates); flips change the faces, so per-face
-attributes are dropped when any edge flips. Everything is computed first and
-the layer is replaced once. Non-manifold meshes, zero-area faces and NaN
+The filters keep the vertex count and order and everything on the layer:
+per-vertex and per-face colour, quality and selection, custom attributes,
+textures (texture seams stay where they are and the texture coordinates of moved
+vertices are re-sampled, so the texture stays on the surface), transform and
+visibility; a flip reuses its two face slots, so per-face data follows them.
+Everything is computed first and the layer changes once, in place when no edge
+flipped (:mod:`meshlab_smooth.filters.layers`). Non-manifold spots and
+orientation flips are held (their vertices stay, no flip touches their faces)
+and counted in the result's ``held_vertices``. Zero-area faces and NaN
 coordinates are refused with a :class:`~meshlab_smooth.errors.MeshInputError`
 that says what and where (run ``filters/surface_cleanup.mlx`` first).
 """
@@ -31,9 +36,10 @@ _COMMON_TEXT = (
     "meshes stay exactly planar); with Delaunay flips the star is made Delaunay after the moves "
     "(exact in-circle test on planar meshes), without flips a vertex moves only if the smallest angle of "
     "its star does not drop. Boundary vertices are fixed or slide along the boundary; vertices on feature "
-    "edges (dihedral angle over the feature angle) slide along the feature, corners stay. Keeps the vertex "
-    "count, order and per-vertex attributes. Returns the quality summary before and after, iterations "
-    "and flip counts."
+    "edges (dihedral angle over the feature angle) slide along the feature, corners stay; texture seams "
+    "and non-manifold spots stay as they are. Keeps the vertex count, order and every attribute, selection "
+    "and texture of the layer. Returns the quality summary before and after, iterations, flip counts and "
+    "the number of held vertices."
 )
 
 
@@ -87,14 +93,25 @@ def _summary(surface) -> dict:
     }
 
 
+def _flips_held_back(ms) -> str | None:
+    """Why flips cannot be done on the current layer, or None."""
+    n = ms.current_mesh().texture_number()
+    if n > 1:
+        return (f"the layer has {n} textures and pymeshlab cannot read the per-face texture index, so a "
+                "change of connectivity would lose which face uses which texture")
+    return None
+
+
 def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feature_angle, max_distance,
             selected, schedule, polish):
     from ..smoothing import smooth_surface
 
     surface = ms.current_surface()
     name = ms.current_mesh().label() or "current mesh"
+    held_back = _flips_held_back(ms) if delaunay_flips else None
     out, stats = smooth_surface(
-        surface, method=method, iterations=iterations, tolerance=tolerance, delaunay_flips=delaunay_flips,
+        surface, method=method, iterations=iterations, tolerance=tolerance,
+        delaunay_flips=delaunay_flips and held_back is None,
         boundary=boundary, feature_angle=None if feature_angle >= 180.0 else feature_angle,
         max_distance=max_distance if max_distance > 0 else None, selected=_selection(ms, selected),
         schedule=schedule, polish=polish, progress=getattr(ms, "verbose", False), name=name)
@@ -103,11 +120,14 @@ def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feat
         "iterations": stats["iterations"],
         "converged": stats["converged"],
         "flips": stats["total_flips"],
+        "held_vertices": stats["held_vertices"],
         "seconds": stats["seconds"],
     }
+    if held_back:
+        result["flips_held_back"] = held_back
     result.update({f"before_{k}": v for k, v in _summary(surface).items()})
     result.update({f"after_{k}": v for k, v in _summary(out).items()})
-    ms.replace_current_mesh(out)
+    result["layer_id"] = ms.commit_surface(out, surface)
     return result
 
 
@@ -180,16 +200,20 @@ apply_coord_tangential_laplacian_smoothing = _smoothing_filter(
 )
 def meshing_edge_flip_by_delaunay(ms, *, dihedral_angle, feature_angle, max_distance, selected):
     from ..flips.surface_flip import flip_to_delaunay
+    from ..mesh.manifold import held_vertices
     from ..smoothing.framework import check_input
 
     surface = ms.current_surface()
     name = ms.current_mesh().label() or "current mesh"
+    held_back = _flips_held_back(ms)
+    if held_back:
+        raise FilterError(f"{name}: cannot flip edges: {held_back}")
     check_input(surface, name=name)
     out, n = flip_to_delaunay(
         surface, dihedral_angle=dihedral_angle, feature_angle=None if feature_angle >= 180.0 else feature_angle,
         max_distance=max_distance if max_distance > 0 else None, selected=_selection(ms, selected), name=name)
-    result = {"flips": n}
+    result = {"flips": n, "held_vertices": int(held_vertices(surface).sum())}
     result.update({f"before_{k}": v for k, v in _summary(surface).items()})
     result.update({f"after_{k}": v for k, v in _summary(out).items()})
-    ms.replace_current_mesh(out)
+    result["layer_id"] = ms.commit_surface(out, surface)
     return result

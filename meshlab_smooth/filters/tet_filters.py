@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FilterError
+from . import layers
 from .params import Param
 from ..tet.quality import METRICS as TET_METRICS
 from .registry import register_filter
@@ -121,24 +122,19 @@ def generate_tetrahedral_mesh(ms, *, mode, max_volume, quality_ratio, switches):
 )
 def compute_tet_quality(ms, *, metric):
     from ..tet.quality import quality_summary, tet_quality
-    from .meshset import copy_pymeshlab_mesh
 
     tet = ms.current_tet_mesh()
     q = tet_quality(tet)
     summary = quality_summary(q)
     new = tet.copy()
     new.cell_data[metric] = q[metric]
-    boundary_layer = None
-    if _is_boundary_layer(ms, tet):
-        boundary_layer = copy_pymeshlab_mesh(
-            ms.current_mesh(), f_scalar_array=q[metric][tet.boundary_face_tets]
-        )
+    on_boundary_layer = _is_boundary_layer(ms, tet)
     # every layer that shares this tet mesh gets the updated one
     for lid, attached in list(ms.tet_meshes.items()):
         if attached is tet:
             ms.set_tet_mesh(new, lid)
-    if boundary_layer is not None:
-        ms.replace_current_mesh(boundary_layer)
+    if on_boundary_layer:
+        layers.write_face_quality(ms, q[metric][tet.boundary_face_tets])
     return summary
 
 

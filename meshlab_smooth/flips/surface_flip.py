@@ -496,13 +496,14 @@ class FlipState:
 
 def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle=DEFAULT_DIHEDRAL_ANGLE,
                      max_normal_angle=DEFAULT_MAX_NORMAL_ANGLE, selected=None, max_flips=None,
-                     max_distance=None, name="mesh"):
+                     max_distance=None, texture_seams=True, name="mesh"):
     """Flip edges of ``surface`` until no safe flip is left (Lawson's algorithm).
 
     Parameters
     ----------
     surface : SurfaceMesh
-        Manifold, consistently oriented input; not modified.
+        Input; not modified. Non-manifold spots and orientation flips are left as they
+        are, with no flip in the faces around them (:mod:`meshlab_smooth.mesh.manifold`).
     planar : bool or None, default None
         Exact planar Delaunay (True), surface criterion (False), or decide from the geometry (None).
     feature_angle : float or None, default None
@@ -518,34 +519,55 @@ def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle
         Stop after this many flips (None: 50 x the face count, a safety cap).
     max_distance : float or None, default None
         New triangles must stay within this distance of the input surface (sampled; None: no limit).
+    texture_seams : bool, default True
+        Never flip texture seams (edges whose faces' per-wedge texture coordinates differ).
     name : str, default "mesh"
         How the mesh is called in error messages.
 
-    Returns ``(new_surface, n_flips)``; the new surface has the same vertices
-    (positions, order, attributes) and new faces (face attributes are dropped
-    when any face changed).
+    Returns ``(new_surface, n_flips)``: the same vertices (positions, order,
+    attributes) and new faces (face attributes follow the face slots, texture
+    coordinates are carried).
     """
-    locked = None
-    if feature_angle is not None:
-        from meshlab_smooth.smoothing.constraints import halfedge_dihedral_angles
+    from meshlab_smooth.mesh.manifold import manifold_part, merge_back, needs_part
+    from meshlab_smooth.mesh.texture import carry_texture, seam_halfedges
+    from meshlab_smooth.smoothing.constraints import halfedge_dihedral_angles, pinned_halfedges
 
-        topo = Topology(surface.faces, surface.n_vertices).check(name)
+    surface.validate(name=name)
+    part = manifold_part(surface) if needs_part(surface) else None
+    work = surface if part is None else part.surface
+    if work.n_faces == 0:
+        return surface.copy(), 0
+    topo = Topology(work.faces, work.n_vertices).check(name)
+    locked = np.zeros(topo.F.shape, dtype=bool)
+    if feature_angle is not None:
         # every sharp edge is locked (locking a noisy one costs nothing here)
-        locked = halfedge_dihedral_angles(surface.vertices, topo.F, topo.N) > float(feature_angle)
+        locked |= halfedge_dihedral_angles(work.vertices, topo.F, topo.N) > float(feature_angle)
+    if part is not None:
+        locked |= pinned_halfedges(topo.F, topo.N, part.held)
+    seams = None
+    if "wedge_texcoord" in work.face_attributes:
+        seams = seam_halfedges(work, work.face_attributes["wedge_texcoord"])
+        if texture_seams:
+            locked |= seams
     guard = None
     if max_distance is not None:
         from meshlab_smooth.smoothing.projection import InputSurface
 
-        inp = InputSurface(surface.vertices, surface.faces)
+        inp = InputSurface(work.vertices, work.faces)
         guard = inp.guard(inp.initial_feet(), float(max_distance))
-    state = FlipState(surface, planar=planar, locked=locked, dihedral_angle=dihedral_angle,
-                      max_normal_angle=max_normal_angle, guard=guard, name=name)
-    allowed = None if selected is None else np.asarray(selected, dtype=bool)
-    n_flips = state.flip(surface.vertices, allowed=allowed, max_flips=max_flips)
-    out = surface.copy()
+    state = FlipState(work, planar=planar, locked=locked, dihedral_angle=dihedral_angle,
+                      max_normal_angle=max_normal_angle, guard=guard, topology=topo, name=name)
+    allowed = None
+    if selected is not None:
+        allowed = np.asarray(selected, dtype=bool)
+        allowed = allowed if part is None else allowed[part.vertex_origin]
+    n_flips = state.flip(work.vertices, allowed=allowed, max_flips=max_flips)
+    out = work.copy()
     if n_flips:
-        out.faces = state.F
-        out.face_attributes = {}
+        out.faces = state.F  # same count: face attributes stay with their slots
+        carry_texture(work, out, seams)
+    if part is not None:
+        out = merge_back(surface, part, out)
     return out, n_flips
 
 

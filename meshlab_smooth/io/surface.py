@@ -1,10 +1,14 @@
 """Reading and writing surface meshes through pymeshlab, with clear errors.
 
-pymeshlab reads every format MeshLab reads, but some failures are silent: a
-vertex with a NaN coordinate in an OBJ is dropped together with its faces. We
-check what pymeshlab cannot: the file exists and has a known extension, text
-files have no NaN/inf coordinates, the mesh is not empty, and the output folder
-is writable before any work is done.
+pymeshlab reads every format MeshLab reads, but some failures are silent or
+worse: a vertex with a NaN coordinate in an OBJ is dropped together with its
+faces; a binary STL whose header claims more triangles than the file holds is
+read past its end (or, with some versions, never returns); an OFF face may
+refer to a vertex that does not exist, which later crashes any code indexing
+the vertices. We check what pymeshlab cannot: the file exists and has a known
+extension, text files have no NaN/inf coordinates, a binary STL's size matches
+its triangle count, the loaded mesh is not empty and its faces refer to
+existing vertices, and the output folder is writable before any work is done.
 """
 
 from __future__ import annotations
@@ -79,10 +83,36 @@ def check_writable(path: str | os.PathLike) -> Path:
     return check_writable_file(path, WRITE_EXTENSIONS)
 
 
-def scan_nonfinite(p: Path) -> None:
-    """Raise if a text mesh file spells a NaN or infinite number (pymeshlab drops such vertices)."""
+_OBJ_FACE = re.compile(rb"(?m)^[ \t]*f[ \t]+([^\n#]*)")
+_OBJ_VERTEX = re.compile(rb"(?m)^[ \t]*v[ \t]")
+_OBJ_SLASHES = re.compile(rb"/[^\s]*")
+
+
+def _check_obj_faces(p: Path, data: bytes) -> int:
+    """Raise if an OBJ face names a vertex that does not exist (pymeshlab drops such a face or,
+    for a negative index, takes another vertex); return the number of face lines."""
+    faces = _OBJ_FACE.findall(data)
+    if not faces:
+        return 0
+    n = len(_OBJ_VERTEX.findall(data))
+    try:
+        idx = np.array(_OBJ_SLASHES.sub(b"", b" ".join(faces)).split(), dtype=np.int64)
+    except ValueError:
+        raise MeshInputError(f"{p}: a face line has an index that is not an integer") from None
+    bad = (idx == 0) | (idx > n) | (idx < -n)
+    if bad.any():
+        raise MeshInputError(f"{p}: a face refers to vertex {int(idx[np.argmax(bad)])}, but the file has {n} "
+                             "vertices (OBJ indices run 1..n, or -n..-1 from the end)")
+    return len(faces)
+
+
+def scan_nonfinite(p: Path) -> int | None:
+    """Raise if a text mesh file spells a NaN or infinite number (pymeshlab drops such vertices).
+
+    Returns, for an OBJ, the number of its face lines (every one gives at least one
+    triangle: fewer faces after loading means pymeshlab dropped some), else None."""
     if _extension(p) not in TEXT_EXTENSIONS:
-        return
+        return None
     with open(p, "rb") as fh:
         data = fh.read()
     if _extension(p) in ("ply", "stl"):
@@ -90,17 +120,21 @@ def scan_nonfinite(p: Path) -> None:
         if _extension(p) == "ply":
             end = data.find(b"end_header")
             if end < 0 or b"binary" in data[:end]:
-                return
+                return None
         elif not data[:5].lower() == b"solid" or b"\0" in data[:1024]:
-            return
-    for lineno, line in enumerate(data.splitlines(), start=1):
-        stripped = line.lstrip()
-        if stripped.startswith(b"#") or stripped.startswith(b"comment"):
-            continue
-        if _NONFINITE.search(line):
-            raise MeshInputError(
-                f"{p}: line {lineno} has a non-finite number ({line.strip()[:60].decode(errors='replace')!r});"
-                " NaN/inf coordinates are not allowed")
+            return None
+    if _NONFINITE.search(data):  # one pass in C; find the line only when there is a hit
+        for lineno, line in enumerate(data.splitlines(), start=1):
+            stripped = line.lstrip()
+            if stripped.startswith(b"#") or stripped.startswith(b"comment"):
+                continue
+            if _NONFINITE.search(line):
+                raise MeshInputError(
+                    f"{p}: line {lineno} has a non-finite number ({line.strip()[:60].decode(errors='replace')!r});"
+                    " NaN/inf coordinates are not allowed")
+    if _extension(p) == "obj":
+        return _check_obj_faces(p, data)
+    return None
 
 
 #: MeshLab's importers and exporters change the process's working directory to the file's
@@ -109,33 +143,86 @@ def scan_nonfinite(p: Path) -> None:
 FILE_IO_LOCK = threading.Lock()
 
 
+def check_stl(p: Path) -> None:
+    """Raise unless the STL ``p`` is ASCII or a binary STL whose size matches its triangle count."""
+    size = p.stat().st_size
+    with open(p, "rb") as fh:
+        head = fh.read(512)
+    if size >= 84:
+        count = int.from_bytes(head[80:84], "little")
+        if size == 84 + 50 * count:
+            return  # a well-formed binary STL (even one whose header says "solid")
+    text = head.lstrip()
+    if text[:5].lower() == b"solid" and b"\0" not in head and (b"facet" in head.lower() or size < 512):
+        return  # ASCII STL
+    if size < 84:
+        raise MeshInputError(f"{p}: not an STL file (too short for a binary STL and not ASCII STL)")
+    raise MeshInputError(
+        f"{p}: broken binary STL: the header says {count} triangles, the file holds "
+        f"{(size - 84) / 50:g} ({size} bytes, {84 + 50 * count} expected)")
+
+
+def check_layer(path: str | os.PathLike) -> tuple[Path, int | None]:
+    """Every check of a mesh file before pymeshlab reads it (see module docstring); returns the
+    Path and, for an OBJ, its number of face lines (see :func:`scan_nonfinite`)."""
+    p = check_readable(path)
+    face_lines = scan_nonfinite(p)
+    if _extension(p) == "stl":
+        check_stl(p)
+    return p, face_lines
+
+
+def check_loaded_layer(mesh: pymeshlab.Mesh, require_faces: bool = False) -> str | None:
+    """What is wrong with a layer just loaded, or None: no vertices, (``require_faces``) no
+    faces, NaN/inf coordinates, faces naming vertices that do not exist."""
+    n = mesh.vertex_number()
+    if n == 0:
+        return "the mesh has no vertices"
+    if require_faces and mesh.face_number() == 0:
+        return f"the mesh has {n} vertices and no faces (a point cloud)"
+    bad = ~np.isfinite(mesh.vertex_matrix()).all(axis=1)
+    if bad.any():
+        ids = np.flatnonzero(bad)[:5].tolist()
+        return f"{int(bad.sum())} vertices have NaN/inf coordinates (first ids {ids})"
+    if mesh.face_number():
+        F = mesh.face_matrix()
+        out = np.flatnonzero(((F < 0) | (F >= n)).any(axis=1))
+        if out.size:
+            return (f"{out.size} faces refer to vertices that do not exist (the file has {n} vertices; "
+                    f"face {int(out[0])} is {F[out[0]].tolist()})")
+    return None
+
+
+def layer_ids(ms: pymeshlab.MeshSet) -> list[int]:
+    """Ids of the layers of ``ms`` in ascending order (ids can have gaps)."""
+    ids, i = [], 0
+    while len(ids) < ms.mesh_number():
+        if ms.mesh_id_exists(i):
+            ids.append(i)
+        i += 1
+    return ids
+
+
 def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: bool = True,
               **importer_params) -> int:
     """Load the mesh file ``path`` as a new layer of ``ms``; return the layer id.
 
     Raises MeshInputError for a missing file, unknown extension, corrupt file,
-    NaN/inf coordinates, an empty mesh, or (``require_faces``) a point cloud.
+    NaN/inf coordinates, an empty mesh, faces naming missing vertices, or
+    (``require_faces``) a point cloud.
     """
-    p = check_readable(path)
-    scan_nonfinite(p)
+    p, face_lines = check_layer(path)
     try:
         with FILE_IO_LOCK:
             pymeshlab.MeshSet.load_new_mesh(ms, str(p), **importer_params)
     except pymeshlab.PyMeshLabException as exc:
         detail = " ".join(str(exc).split())
         raise MeshInputError(f"{p}: cannot read this mesh file ({detail})") from None
-    mesh = ms.current_mesh()
     layer = ms.current_mesh_id()
-    problem = None
-    if mesh.vertex_number() == 0:
-        problem = "the mesh has no vertices"
-    elif require_faces and mesh.face_number() == 0:
-        problem = f"the mesh has {mesh.vertex_number()} vertices and no faces (a point cloud)"
-    else:
-        bad = ~np.isfinite(mesh.vertex_matrix()).all(axis=1)
-        if bad.any():
-            ids = np.flatnonzero(bad)[:5].tolist()
-            problem = f"{int(bad.sum())} vertices have NaN/inf coordinates (first ids {ids})"
+    problem = check_loaded_layer(ms.current_mesh(), require_faces)
+    if problem is None and face_lines is not None and ms.current_mesh().face_number() < face_lines:
+        problem = (f"pymeshlab dropped faces: the file has {face_lines} face lines, {ms.current_mesh().face_number()} "
+                   "triangles were read (a face refers to a vertex that does not exist?)")
     if problem:
         pymeshlab.MeshSet.delete_current_mesh(ms)
         raise MeshInputError(f"{p}: {problem}")

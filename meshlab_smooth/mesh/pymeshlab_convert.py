@@ -2,19 +2,13 @@
 
 Kept across a round trip: positions, faces, vertex colour ('color', RGBA
 floats in [0, 1]), vertex quality ('scalar'), vertex texture coordinates
-('texcoord'), face colour ('color'), face quality ('scalar') and wedge
-texture coordinates (face attribute 'wedge_texcoord', (m, 3, 2)). pymeshlab
-stores colours as 8-bit RGBA, so colours come back rounded down to multiples
-of 1/255 (exact when they already are).
-
-What a topology change (flips, splits, collapses done on the SurfaceMesh)
-drops when converting back: face attributes can only follow faces whose count
-is unchanged (assigning ``SurfaceMesh.faces`` with a different face count drops
-them, and after flips they describe the old faces), so face colour / quality /
-wedge texture coordinates of removed or new faces are lost or stale; pymeshlab
-custom attributes are not read (pymeshlab cannot list them), and textures
-(image files named by the mesh) and normals are not carried over (normals are
-recomputed from positions).
+('texcoord'), vertex and face selection ('selection', bool; read only when
+something is selected), face colour ('color'), face quality ('scalar') and
+wedge texture coordinates (face attribute 'wedge_texcoord', (m, 3, 2)).
+pymeshlab stores colours as 8-bit RGBA, so colours come back rounded down to
+multiples of 1/255 (exact when they already are). Selections, textures and
+custom attributes go onto a layer through :mod:`meshlab_smooth.filters.layers`
+(a ``pymeshlab.Mesh`` constructor cannot take them).
 """
 
 from __future__ import annotations
@@ -32,7 +26,20 @@ def _rgba(c: np.ndarray) -> np.ndarray:
     return np.clip(c, 0.0, 1.0)
 
 
-def from_pymeshlab(mesh) -> SurfaceMesh:
+#: standard attributes: (vertex or face, name) -> the filters.layers function writing it in place
+STANDARD_WRITERS = {
+    ("vertex", "color"): "write_vertex_color",
+    ("vertex", "scalar"): "write_vertex_quality",
+    ("vertex", "texcoord"): "write_vertex_texcoords",
+    ("face", "color"): "write_face_color",
+    ("face", "scalar"): "write_face_quality",
+    ("face", "wedge_texcoord"): "write_wedge_texcoords",
+    ("vertex", "selection"): "write_vertex_selection",
+    ("face", "selection"): "write_face_selection",
+}
+
+
+def from_pymeshlab(mesh, name: str = "mesh") -> SurfaceMesh:
     """Copy a ``pymeshlab.Mesh`` into a new :class:`SurfaceMesh`.
 
     Parameters
@@ -41,12 +48,24 @@ def from_pymeshlab(mesh) -> SurfaceMesh:
         Source mesh, e.g. ``ms.current_mesh()``. All arrays are copied, so the
         result stays valid after the MeshSet is gone. A non-compact mesh
         (deleted elements) is compacted first, which modifies ``mesh`` in place.
+    name : str, default "mesh"
+        How the mesh is called in error messages.
+
+    Raises :class:`MeshInputError` when a face refers to a vertex that does not
+    exist (pymeshlab's OFF reader, for one, keeps such faces), so that no kernel
+    ever reads past the vertex array.
     """
     if not mesh.is_compact():
         mesh.compact()
     V = np.array(mesh.vertex_matrix(), dtype=np.float64, copy=True)
     F = np.array(mesh.face_matrix(), dtype=np.int64, copy=True).reshape(-1, 3)
     n, m = V.shape[0], F.shape[0]
+    if m:
+        bad = np.flatnonzero(((F < 0) | (F >= n)).any(axis=1))
+        if bad.size:
+            raise MeshInputError(
+                f"{name}: {bad.size} faces refer to vertices that do not exist (the mesh has {n} vertices; "
+                f"first face {int(bad[0])} = {F[bad[0]].tolist()}); the file is corrupt")
     va, fa = {}, {}
     if n and mesh.has_vertex_color():
         va["color"] = np.array(mesh.vertex_color_matrix(), dtype=np.float64, copy=True)
@@ -54,13 +73,29 @@ def from_pymeshlab(mesh) -> SurfaceMesh:
         va["scalar"] = np.array(mesh.vertex_scalar_array(), dtype=np.float64, copy=True)
     if n and mesh.has_vertex_tex_coord():
         va["texcoord"] = np.array(mesh.vertex_tex_coord_matrix(), dtype=np.float64, copy=True)
+    if n and mesh.selected_vertex_number():
+        va["selection"] = np.array(mesh.vertex_selection_array(), dtype=bool, copy=True)
     if m and mesh.has_face_color():
         fa["color"] = np.array(mesh.face_color_matrix(), dtype=np.float64, copy=True)
     if m and mesh.has_face_scalar():
         fa["scalar"] = np.array(mesh.face_scalar_array(), dtype=np.float64, copy=True)
     if m and mesh.has_wedge_tex_coord():
         fa["wedge_texcoord"] = np.array(mesh.wedge_tex_coord_matrix(), dtype=np.float64, copy=True).reshape(m, 3, 2)
+    if m and mesh.selected_face_number():
+        fa["selection"] = np.array(mesh.face_selection_array(), dtype=bool, copy=True)
     return SurfaceMesh(V, F, va, fa)
+
+
+def standard_attribute_changes(before: SurfaceMesh, after: SurfaceMesh) -> list[tuple[str, np.ndarray]]:
+    """(writer name, values) for every standard attribute of ``after`` that differs from
+    ``before`` (same vertices and faces); the writers are in :mod:`meshlab_smooth.filters.layers`."""
+    out = []
+    for (where, name), writer in STANDARD_WRITERS.items():
+        new = (after.vertex_attributes if where == "vertex" else after.face_attributes).get(name)
+        old = (before.vertex_attributes if where == "vertex" else before.face_attributes).get(name)
+        if new is not None and (old is None or old.shape != new.shape or not np.array_equal(old, new)):
+            out.append((writer, new))
+    return out
 
 
 def to_pymeshlab(surface: SurfaceMesh):
@@ -96,8 +131,8 @@ def to_pymeshlab(surface: SurfaceMesh):
     if "wedge_texcoord" in fa:
         kw["w_tex_coords_matrix"] = np.ascontiguousarray(fa["wedge_texcoord"], dtype=np.float64).reshape(-1, 2)
     out = pymeshlab.Mesh(**kw)
-    standard_v = {"color", "scalar", "texcoord"}
-    standard_f = {"color", "scalar", "wedge_texcoord"}
+    standard_v = {"color", "scalar", "texcoord", "selection"}
+    standard_f = {"color", "scalar", "wedge_texcoord", "selection"}
     for name, a in va.items():
         if name in standard_v or not np.issubdtype(np.asarray(a).dtype, np.number):
             continue

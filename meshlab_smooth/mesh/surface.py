@@ -150,6 +150,8 @@ _TOPOLOGY_CACHE = (
     "boundary_loops",
     "nonmanifold_edges",
     "nonmanifold_vertices",
+    "corner_fans",
+    "inconsistent_edges",
     "is_manifold",
     "is_consistently_oriented",
     "euler_characteristic",
@@ -412,16 +414,13 @@ class SurfaceMesh:
         return _readonly(np.flatnonzero(self.edge_face_count > 2))
 
     @cached_property
-    def nonmanifold_vertices(self) -> np.ndarray:
-        """Ids of vertices whose incident faces form more than one fan.
-
-        Faces around a vertex are connected when they share an edge incident to
-        the vertex (non-manifold edges connect all their faces, so a vertex on
-        a "book" edge alone is not reported here; see :attr:`nonmanifold_edges`).
-        """
+    def corner_fans(self) -> np.ndarray:
+        """(m, 3) fan label of every corner: corners of a vertex have the same label when their
+        faces are connected around the vertex through edges incident to it (labels are global,
+        so each label belongs to one vertex; non-manifold edges connect all their faces)."""
         n, m = self.n_vertices, self.n_faces
         if m == 0:
-            return _readonly(np.zeros(0, dtype=np.int64))
+            return _readonly(np.zeros((0, 3), dtype=np.int64))
         vf = self.vertex_faces
         corner_v = np.repeat(np.arange(n), np.diff(vf.indptr))
         corner_f = vf.indices
@@ -447,9 +446,29 @@ class SurfaceMesh:
         cols = np.concatenate(cols)
         g = coo_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(ncorner, ncorner)).tocsr()
         _, labels = _cc(g, directed=False)
-        fans = np.unique(corner_v * np.int64(ncorner) + labels) // ncorner
+        F = self._faces
+        at = np.searchsorted(ckeys, F.reshape(-1) * np.int64(m) + np.repeat(np.arange(m), 3))
+        return _readonly(labels[at].reshape(m, 3).astype(np.int64))
+
+    @cached_property
+    def nonmanifold_vertices(self) -> np.ndarray:
+        """Ids of vertices whose incident faces form more than one fan (see :attr:`corner_fans`;
+        a vertex on a "book" edge alone is not reported here, see :attr:`nonmanifold_edges`)."""
+        n, m = self.n_vertices, self.n_faces
+        if m == 0:
+            return _readonly(np.zeros(0, dtype=np.int64))
+        fans = np.unique(self._faces.reshape(-1) * np.int64(3 * m) + self.corner_fans.reshape(-1)) // (3 * m)
         nfans = np.bincount(fans, minlength=n)
         return _readonly(np.flatnonzero(nfans > 1))
+
+    @cached_property
+    def inconsistent_edges(self) -> np.ndarray:
+        """Ids of edges with two faces that use them in the same direction (orientation flips there)."""
+        he = self._edge_data[3]
+        inv = self.face_edges.reshape(-1)
+        sign = np.where(he[:, 0] < he[:, 1], 1, -1)
+        s = np.bincount(inv, weights=sign, minlength=len(self.edges))
+        return _readonly(np.flatnonzero((self.edge_face_count == 2) & (s != 0)))
 
     @cached_property
     def is_manifold(self) -> bool:
@@ -459,11 +478,7 @@ class SurfaceMesh:
     @cached_property
     def is_consistently_oriented(self) -> bool:
         """Every edge with exactly two faces is used once in each direction."""
-        he = self._edge_data[3]
-        inv = self.face_edges.reshape(-1)
-        sign = np.where(he[:, 0] < he[:, 1], 1, -1)
-        s = np.bincount(inv, weights=sign, minlength=len(self.edges))
-        return bool(np.all(s[self.edge_face_count == 2] == 0))
+        return bool(self.inconsistent_edges.size == 0)
 
     @cached_property
     def referenced_vertices(self) -> np.ndarray:

@@ -170,6 +170,20 @@ def feature_edges(surface, feature_angle: float | None, min_feature_edges: int =
     return out
 
 
+def pinned_halfedges(F: np.ndarray, N: np.ndarray, pinned: np.ndarray) -> np.ndarray:
+    """(m, 3) bool: both half-edges of every edge of a face touching a ``pinned`` vertex (n,).
+    Locking them means no flip removes or creates an edge at a pinned vertex."""
+    near = np.asarray(pinned, dtype=bool)[F].any(axis=1)
+    lock = np.zeros(F.shape, dtype=bool)
+    lock[near] = True
+    f, i = np.nonzero(near[:, None] & (N >= 0))
+    g = N[f, i]
+    # the twin of half-edge a -> b in face g starts at b
+    j = np.argmax(F[g] == F[f, (i + 1) % 3][:, None], axis=1)
+    lock[g, j] = True
+    return lock
+
+
 @dataclass
 class VertexConstraints:
     """How every vertex may move.
@@ -183,9 +197,12 @@ class VertexConstraints:
     curve_prev, curve_next : (n,) int64
         For sliding vertices, their two neighbours along their curve (-1 otherwise).
     feature : (m, 3) bool
-        Feature half-edges of the input faces (locked for flips).
+        Feature half-edges of the input faces.
     on_boundary : (n,) bool
         Input boundary vertices.
+    locked : (m, 3) bool
+        Half-edges never flipped: the features, the given locked half-edges and every
+        half-edge of a face touching a pinned vertex (both sides of each edge).
     """
 
     kind: np.ndarray
@@ -194,6 +211,7 @@ class VertexConstraints:
     curve_next: np.ndarray
     feature: np.ndarray
     on_boundary: np.ndarray
+    locked: np.ndarray
 
     @property
     def n_free(self) -> int:
@@ -214,7 +232,7 @@ class VertexConstraints:
 
 def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | None = 60.0,
                        corner_angle: float = CORNER_ANGLE, min_feature_edges: int = 3,
-                       selected=None, topology=None, geom=None) -> VertexConstraints:
+                       selected=None, pinned=None, locked=None, topology=None, geom=None) -> VertexConstraints:
     """Classify the vertices of ``surface`` (see module docstring).
 
     Parameters
@@ -231,6 +249,11 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         See :func:`feature_halfedges`.
     selected : (n,) bool array or None, default None
         If given, unselected vertices are fixed.
+    pinned : (n,) bool array or None, default None
+        Vertices held fixed with no flip in the faces around them (non-manifold spots).
+    locked : (m, 3) bool array or None, default None
+        Half-edges never flipped (both sides of each edge given); their vertices are fixed
+        (texture seams).
     topology : :class:`meshlab_smooth.flips.adjacency.Topology` or None, default None
         The mesh's half-edge adjacency, if already computed.
     geom : FaceGeometry or None, default None
@@ -292,7 +315,17 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         if sel.shape != (n,):
             raise FilterError(f"selected must be a boolean array of {n} vertices, got shape {sel.shape}")
         kind[~sel] = FIXED
+    lock = feat.copy()
+    if locked is not None:
+        locked = np.asarray(locked, dtype=bool)
+        lock |= locked
+        f, i = np.nonzero(locked)
+        kind[F[f, i]] = FIXED
+        kind[F[f, (i + 1) % 3]] = FIXED
+    if pinned is not None:
+        kind[np.asarray(pinned, dtype=bool)] = FIXED
+        lock |= pinned_halfedges(F, N, pinned)
     prev[kind != SLIDE] = -1
     nxt[kind != SLIDE] = -1
     return VertexConstraints(kind=kind, curve_edges=np.ascontiguousarray(CE), curve_prev=prev,
-                             curve_next=nxt, feature=feat, on_boundary=on_boundary)
+                             curve_next=nxt, feature=feat, on_boundary=on_boundary, locked=lock)

@@ -37,10 +37,12 @@ worsen the star, where that rule applies), retries rejected vertices with half
 and a quarter of the step, and then runs one Lawson flip pass over the whole
 mesh. ``benchmarks/bench_surface_smoothing.py`` compares the two.
 
-Input requirements: a manifold, consistently oriented mesh with finite
-coordinates and no zero-area faces; otherwise :class:`MeshInputError` says
-what is wrong and where (run the shipped cleanup script ``filters/surface_cleanup.mlx``
-to repair duplicate vertices and null faces first).
+Input requirements: finite coordinates and no zero-area faces; otherwise
+:class:`MeshInputError` says what is wrong and where (run the shipped cleanup
+script ``filters/surface_cleanup.mlx`` to repair duplicate vertices and null
+faces first). Non-manifold spots and orientation flips are held as they are
+(:mod:`meshlab_smooth.mesh.manifold`), and texture seams stay where they are
+(:mod:`meshlab_smooth.mesh.texture`).
 """
 
 from __future__ import annotations
@@ -55,7 +57,9 @@ from meshlab_smooth.errors import FilterError, MeshInputError
 from meshlab_smooth.flips.adjacency import Topology
 from meshlab_smooth.flips.surface_flip import (DEFAULT_DIHEDRAL_ANGLE, DEFAULT_MAX_NORMAL_ANGLE, FlipState,
                                                robust_face_normals)
+from meshlab_smooth.mesh.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.mesh.texture import carry_texture, seam_halfedges
 from meshlab_smooth.smoothing.constraints import FIXED, FREE, SLIDE, BOUNDARY_MODES, vertex_constraints
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
 from meshlab_smooth.smoothing.projection import InputSurface
@@ -69,7 +73,7 @@ _DEGENERATE = 1e-12
 
 def check_input(surface: SurfaceMesh, name: str = "mesh"):
     """Raise :class:`MeshInputError` unless ``surface`` can be smoothed (see module docstring);
-    return its :class:`~meshlab_smooth.flips.adjacency.Topology`.
+    return its :class:`~meshlab_smooth.flips.adjacency.Topology` (None when nothing is manifold).
 
     Parameters
     ----------
@@ -77,7 +81,15 @@ def check_input(surface: SurfaceMesh, name: str = "mesh"):
         The mesh to check.
     name : str, default "mesh"
         How the mesh is called in the message.
+
+    Non-manifold spots and orientation flips are not errors: the check runs on the
+    manifold part (:func:`meshlab_smooth.mesh.manifold.manifold_part`) and returns its topology.
     """
+    surface.validate(require_manifold=False, name=name)
+    if needs_part(surface):
+        surface = manifold_part(surface).surface
+        if surface.n_faces == 0:
+            return None
     return _checked(surface, surface.vertices, name)[0]
 
 
@@ -117,7 +129,7 @@ class _Run:
     """Everything one smoothing run keeps between iterations (working coordinates)."""
 
     def __init__(self, surface, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-                 max_normal_angle, project, name):
+                 max_normal_angle, project, name, pinned=None, locked=None):
         self.method = method
         n = surface.n_vertices
         surface.validate(require_manifold=False, name=name)
@@ -135,7 +147,8 @@ class _Run:
         # topology and input geometry are computed once and shared by every setup step
         topology, geom = _checked(surface, work.vertices, name)
         self.cons = vertex_constraints(work, boundary=boundary, feature_angle=feature_angle,
-                                       selected=selected, topology=topology, geom=geom)
+                                       selected=selected, pinned=pinned, locked=locked, topology=topology,
+                                       geom=geom)
         self.V = np.array(work.vertices, dtype=np.float64, copy=True)
         self.max_distance = None if (max_distance is None or self.planar) else float(max_distance)
         self.project = bool(project) and not self.planar
@@ -143,7 +156,7 @@ class _Run:
                                   curve_through=self.cons.kind == SLIDE)
         self.feet = self.input.initial_feet()
         self.segs = self.input.initial_segments()
-        self.state = FlipState(work, planar=self.planar, locked=self.cons.feature,
+        self.state = FlipState(work, planar=self.planar, locked=self.cons.locked,
                                dihedral_angle=dihedral_angle, max_normal_angle=max_normal_angle,
                                reference_normals=robust_face_normals(work.vertices, topology.F, geom),
                                guard=self.input.guard(self.feet, self.max_distance), topology=topology,
@@ -359,13 +372,15 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
                    seed: int | None = 0, progress: bool = False, project: bool = True,
                    dihedral_angle: float = DEFAULT_DIHEDRAL_ANGLE,
                    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE, backtracks: int = 2,
-                   polish: bool = True, name: str = "mesh"):
+                   polish: bool = True, hold=None, texture_seams: bool = True, name: str = "mesh"):
     """Smooth ``surface`` with ``method``; return ``(new_surface, stats)``.
 
     Parameters
     ----------
     surface : SurfaceMesh
-        Manifold, consistently oriented input without zero-area faces; not modified.
+        Input without zero-area faces; not modified. Where it is not manifold or not
+        consistently oriented, the faces there are left as they are and their vertices held
+        (:mod:`meshlab_smooth.mesh.manifold`; ``stats["held_vertices"]`` counts them).
     method : str, default "odt"
         One of :data:`meshlab_smooth.smoothing.methods.METHODS`.
     iterations : int, default 50
@@ -402,6 +417,12 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         Vectorized schedule: rejected moves are retried with 1/2, 1/4 ... of the step this many times.
     polish : bool, default True
         Run the final worst-element pass (:mod:`meshlab_smooth.smoothing.polish`).
+    hold : (n,) bool array or None, default None
+        Vertices held fixed, with no flip in the faces around them.
+    texture_seams : bool, default True
+        With per-wedge texture coordinates, seam vertices stay and seam edges never flip, so
+        that the texture stays valid (:mod:`meshlab_smooth.mesh.texture`); False ignores seams
+        (the coordinates are still carried and re-sampled).
     name : str, default "mesh"
         How the mesh is called in error messages.
 
@@ -409,7 +430,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     -------
     new_surface : SurfaceMesh
         Same vertex count, order and vertex attributes; new positions and (after flips)
-        new faces. Face attributes are kept only if no edge was flipped.
+        new faces. Face attributes follow the face slots (a flip reuses its two slots);
+        texture coordinates are carried and re-sampled at the new positions.
     stats : dict
         method, schedule, iterations, converged, per-sweep lists (moved, rejected, flips,
         max_move as a fraction of the mean edge length), seconds, vertex counts by kind.
@@ -426,14 +448,34 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     if max_distance is not None and not (max_distance > 0):
         raise FilterError(f"max_distance must be positive or None, got {max_distance}")
     t0 = time.perf_counter()
-    run = _Run(surface, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-               max_normal_angle, project, name)
+    surface.validate(require_manifold=False, name=name)
+    part = manifold_part(surface) if needs_part(surface) else None
+    work = surface if part is None else part.surface
+    pinned = None if hold is None else np.asarray(hold, dtype=bool)
+    if part is not None:
+        pinned = part.held if pinned is None else (part.held | pinned[part.vertex_origin])
+        if selected is not None:
+            selected = np.asarray(selected, dtype=bool)[part.vertex_origin]
+    if work.n_faces == 0:
+        # nothing manifold to smooth: every vertex is held
+        return surface.copy(), {"method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
+                                "planar": False, "iterations": 0, "converged": True, "moved": [], "rejected": [],
+                                "flips": [], "max_move": [], "free": 0, "sliding": 0,
+                                "fixed": surface.n_vertices, "feature_edges": 0,
+                                "held_vertices": int(part.held_input.sum()), "total_flips": 0,
+                                "seconds": time.perf_counter() - t0}
+    seams = None
+    if "wedge_texcoord" in work.face_attributes:
+        seams = seam_halfedges(work, work.face_attributes["wedge_texcoord"])
+    run = _Run(work, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
+               max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None)
     stats = {
         "method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
         "planar": run.planar, "iterations": 0, "converged": False,
         "moved": [], "rejected": [], "flips": [], "max_move": [],
         "free": run.cons.n_free, "sliding": run.cons.n_slide, "fixed": run.cons.n_fixed,
         "feature_edges": run.cons.n_feature_edges,
+        "held_vertices": int(part.held_input.sum()) if part is not None else int(np.sum(pinned)) if pinned is not None else 0,
     }
     if schedule == "sequential":
         from meshlab_smooth.smoothing.sequential import run_sequential
@@ -445,11 +487,13 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         from meshlab_smooth.smoothing.polish import polish_worst
 
         stats["polish"] = polish_worst(run, delaunay_flips=delaunay_flips)
-    out = surface.copy()
-    out.vertices = run.output_vertices(surface)
-    if not np.array_equal(run.state.F, surface.faces):
-        out.faces = run.state.F
-        out.face_attributes = {}
+    out = work.copy()
+    out.vertices = run.output_vertices(work)
+    if not np.array_equal(run.state.F, work.faces):
+        out.faces = run.state.F  # same count: face attributes stay with their slots
+    carry_texture(work, out, seams)
+    if part is not None:
+        out = merge_back(surface, part, out)
     stats["total_flips"] = int(sum(stats["flips"]) + stats.get("polish", {}).get("flips", 0))
     stats["seconds"] = time.perf_counter() - t0
     return out, stats

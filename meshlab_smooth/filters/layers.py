@@ -1,0 +1,350 @@
+"""Reading and writing a MeshSet's layers without losing what the user had on them.
+
+pymeshlab lets a layer inside a MeshSet change only through filters (its
+``Mesh`` has no setters), and it gives ids to new layers only. Our filters
+therefore use three mechanisms, each keeping everything MeshLab stores:
+
+* **in place** (positions, quality, colours, texture coordinates, selections):
+  the new values go into a temporary custom attribute of the layer
+  (``Mesh.add_*_custom_scalar_attribute`` works on a layer), and one of
+  MeshLab's own per-element function filters copies them into the real
+  component (e.g. ``compute_coord_by_function(x="mls_tmp3_0", ...)``). The
+  copy is exact (MeshLab's expressions and attributes are double precision).
+  The layer keeps its id, selections, textures, custom attributes, transform and
+  visibility. The temporary attributes stay on the layer (pymeshlab cannot
+  delete a custom attribute): 8 bytes per element and value, never saved to
+  files;
+* **lossless copies** (``MeshSet.add_mesh(layer)``): pymeshlab's own C++ copy
+  keeps everything VCG stores (selection flags, custom attributes, texture names
+  and per-wedge texture indices); label, visibility, transform matrix and
+  texture images are layer properties, set again (an image through MeshLab's
+  ``set_texture_per_mesh``, which takes one texture: a layer with more than one
+  cannot be copied whole);
+* **rebuild** for a change of connectivity (flips): the new layer is made in
+  a private MeshSet (geometry, colours, quality, texture coordinates, texture,
+  selections and the custom attributes whose names are known), then the
+  MeshSet is cleared and every layer is added back from lossless copies in id
+  order, so that every id and the layer order stay as they were. When another
+  layer cannot be copied whole (more than one texture) or the session holds
+  rasters (which cannot be copied at all), the other layers are left alone
+  instead: the changed layer is deleted and its new version added, with a new
+  id at the end of the layer list (the filter returns the id).
+
+What cannot be kept: on a rebuild, custom attributes whose names pymeshlab
+cannot report (it has no way to list them; names given to MeshLab's
+``compute_new_custom_*`` filters through our MeshSet are known, and
+``MeshSet.keep_custom_attribute`` names others); on a layer with more than one
+texture, connectivity changes are held back (the per-face texture index is not
+readable).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+import pymeshlab
+
+from ..io.ply import write_layer_ply
+from ..io.surface import FILE_IO_LOCK, layer_ids
+
+
+#: prefix of the temporary custom attributes of in-place writes
+TEMP_PREFIX = "mls_tmp"
+#: the kinds of custom attributes, as (element, value) pairs
+CUSTOM_KINDS = ("vertex_scalar", "vertex_point", "face_scalar", "face_point")
+
+
+@dataclass
+class LayerProperties:
+    """What a copy of a layer does not carry: label, visibility, transform, texture images."""
+
+    label: str
+    visible: bool
+    matrix: np.ndarray
+    textures: dict
+
+    @classmethod
+    def of(cls, mesh: pymeshlab.Mesh) -> "LayerProperties":
+        return cls(mesh.label(), bool(mesh.is_visible()), np.array(mesh.transform_matrix(), dtype=np.float64),
+                   dict(mesh.textures()) if mesh.texture_number() else {})
+
+
+def copyable(mesh: pymeshlab.Mesh) -> bool:
+    """True if a copy of the layer ``mesh`` can get everything back (its texture image included)."""
+    n = mesh.texture_number()
+    return n == 0 or (n == 1 and mesh.has_wedge_tex_coord() and len(mesh.textures()) == 1)
+
+
+class LayerCopies:
+    """Copies of some layers of a MeshSet (pymeshlab's lossless C++ copy, in a private
+    MeshSet) with their :class:`LayerProperties`.
+
+    Parameters
+    ----------
+    ms : pymeshlab.MeshSet
+        The session.
+    ids : list of int or None, default None
+        Layers to copy; None: every layer.
+    """
+
+    def __init__(self, ms: pymeshlab.MeshSet, ids: list[int] | None = None) -> None:
+        self.store = pymeshlab.MeshSet()
+        self.entries: list[tuple[int, int, LayerProperties]] = []  # (layer id, store id, properties)
+        for i in layer_ids(ms) if ids is None else ids:
+            mesh = ms.mesh(i)
+            self.store.add_mesh(mesh, mesh.label())
+            self.entries.append((i, self.store.current_mesh_id(), LayerProperties.of(mesh)))
+        self.current_id = ms.current_mesh_id() if ms.mesh_number() else -1
+
+    def layers(self) -> list[tuple[int, pymeshlab.Mesh, LayerProperties]]:
+        return [(i, self.store.mesh(s), props) for i, s, props in self.entries]
+
+
+def rebuild(ms, layers: list[tuple[int, pymeshlab.Mesh, LayerProperties]], current_id: int) -> None:
+    """Clear ``ms`` and add ``layers`` (id, mesh, properties) back so that each keeps its id.
+
+    pymeshlab numbers layers 0, 1, ... after ``clear()``; placeholder layers fill
+    the gaps left by deleted ones and are deleted again. ``ms`` is our MeshSet:
+    native calls go through ``ms.native`` so its record of native filters stays
+    aligned with pymeshlab's.
+    """
+    pymeshlab.MeshSet.clear(ms)
+    if not layers:
+        return
+    by_id = {i: (m, props) for i, m, props in layers}
+    placeholders = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(max(by_id) + 1):
+            if i in by_id:
+                mesh, props = by_id[i]
+                ms.add_mesh(mesh, props.label)
+                _set_properties(ms, i, props, tmp)
+            else:
+                ms.add_mesh(pymeshlab.Mesh(np.zeros((1, 3))), "placeholder")
+                placeholders.append(i)
+    for i in placeholders:
+        ms.set_current_mesh(i)
+        ms.delete_current_mesh()
+    if current_id in by_id:
+        ms.set_current_mesh(current_id)
+
+
+def _set_properties(ms, layer_id: int, props: LayerProperties, tmp: str) -> None:
+    """Give the current layer (id ``layer_id``) the transform, visibility and texture image of ``props``."""
+    if not np.array_equal(props.matrix, np.eye(4)):
+        ms.native("set_matrix", transformmatrix=props.matrix, compose=False, freeze=False, alllayers=False)
+    if not props.visible:
+        ms.set_mesh_visibility(layer_id, False)
+    if len(props.textures) == 1 and ms.current_mesh().has_wedge_tex_coord():
+        (name, image), = props.textures.items()
+        folder = os.path.join(tmp, str(layer_id))  # the file name is the texture's name
+        os.makedirs(folder, exist_ok=True)
+        path = os.path.join(folder, os.path.basename(name) or "texture.png")
+        image.save(path)
+        # keeps the per-wedge texture indices of the copy; the image is read into memory now
+        ms.native("set_texture_per_mesh", textname=path)
+
+
+def restore(ms, copies: LayerCopies) -> list[str]:
+    """Put back the layers in ``copies``, ids and current layer included; return the labels of
+    layers whose texture images could not be put back (more than one texture)."""
+    lost = [props.label for _, mesh, props in copies.layers() if len(props.textures) > 1]
+    if ms.raster_number():
+        # clear() would drop the rasters, which cannot be copied: swap the layers one by one
+        with tempfile.TemporaryDirectory() as tmp:
+            for i, mesh, props in copies.layers():
+                if ms.mesh_id_exists(i):
+                    ms.set_current_mesh(i)
+                    ms.delete_current_mesh()
+                ms.add_mesh(mesh, props.label)
+                _set_properties(ms, ms.current_mesh_id(), props, tmp)
+        return lost
+    rebuild(ms, copies.layers(), copies.current_id)
+    return lost
+
+
+# -- in-place writes ----------------------------------------------------------------------
+def _temp_names(ms, k: int) -> list[str]:
+    ms._temp_counter = getattr(ms, "_temp_counter", 0) + 1
+    return [f"{TEMP_PREFIX}{ms._temp_counter}_{j}" for j in range(k)]
+
+
+def _add_vertex_columns(ms, columns: np.ndarray) -> list[str]:
+    mesh = ms.current_mesh()
+    columns = np.asarray(columns, dtype=np.float64).reshape(mesh.vertex_number(), -1)
+    names = _temp_names(ms, columns.shape[1])
+    for j, name in enumerate(names):
+        mesh.add_vertex_custom_scalar_attribute(np.ascontiguousarray(columns[:, j]), name)
+    return names
+
+
+def _add_face_columns(ms, columns: np.ndarray) -> list[str]:
+    mesh = ms.current_mesh()
+    columns = np.asarray(columns, dtype=np.float64).reshape(mesh.face_number(), -1)
+    names = _temp_names(ms, columns.shape[1])
+    for j, name in enumerate(names):
+        mesh.add_face_custom_scalar_attribute(np.ascontiguousarray(columns[:, j]), name)
+    return names
+
+
+def write_vertex_positions(ms, V: np.ndarray) -> None:
+    """Set the current layer's vertex positions to ``V`` (n, 3), in place and exactly."""
+    x, y, z = _add_vertex_columns(ms, V)
+    ms.native("compute_coord_by_function", x=x, y=y, z=z, onselected=False)
+
+
+def write_vertex_quality(ms, q: np.ndarray) -> None:
+    """Set the current layer's per-vertex quality to ``q`` (n,), in place."""
+    (name,) = _add_vertex_columns(ms, q)
+    ms.native("compute_scalar_by_function_per_vertex", q=name, normalize=False, map=False, onselected=False)
+
+
+def write_face_quality(ms, q: np.ndarray) -> None:
+    """Set the current layer's per-face quality to ``q`` (m,), in place."""
+    (name,) = _add_face_columns(ms, q)
+    ms.native("compute_scalar_by_function_per_face", q=name, normalize=False, map=False, onselected=False)
+
+
+def _rgba255(rgba: np.ndarray) -> np.ndarray:
+    c = np.asarray(rgba, dtype=np.float64)
+    if c.shape[1] == 3:
+        c = np.hstack([c, np.ones((c.shape[0], 1))])
+    return np.round(np.clip(c, 0.0, 1.0) * 255.0)
+
+
+def write_vertex_color(ms, rgba: np.ndarray) -> None:
+    """Set the current layer's per-vertex colour to ``rgba`` (n, 3 or 4) floats in [0, 1], in place."""
+    r, g, b, a = _add_vertex_columns(ms, _rgba255(rgba))
+    ms.native("compute_color_by_function_per_vertex", x=r, y=g, z=b, a=a, onselected=False)
+
+
+def write_face_color(ms, rgba: np.ndarray) -> None:
+    """Set the current layer's per-face colour to ``rgba`` (m, 3 or 4) floats in [0, 1], in place."""
+    r, g, b, a = _add_face_columns(ms, _rgba255(rgba))
+    ms.native("compute_color_by_function_per_face", r=r, g=g, b=b, a=a, onselected=False)
+
+
+def write_vertex_texcoords(ms, uv: np.ndarray) -> None:
+    """Set the current layer's per-vertex texture coordinates to ``uv`` (n, 2), in place."""
+    u, v = _add_vertex_columns(ms, uv)
+    ms.native("compute_texcoord_by_function_per_vertex", u=u, v=v, onselected=False)
+
+
+def write_wedge_texcoords(ms, uv: np.ndarray) -> None:
+    """Set the current layer's per-wedge texture coordinates to ``uv`` (m, 3, 2), in place."""
+    names = _add_face_columns(ms, np.asarray(uv, dtype=np.float64).reshape(-1, 6))
+    ms.native("compute_texcoord_by_function_per_wedge", u0=names[0], v0=names[1], u1=names[2], v1=names[3],
+              u2=names[4], v2=names[5], onselected=False)
+
+
+def write_vertex_selection(ms, selected: np.ndarray) -> None:
+    """Set the current layer's vertex selection to the boolean array ``selected`` (n,)."""
+    write_selection(ms, vertex=selected)
+
+
+def write_face_selection(ms, selected: np.ndarray) -> None:
+    """Set the current layer's face selection to the boolean array ``selected`` (m,)."""
+    write_selection(ms, face=selected)
+
+
+def write_selection(ms, vertex: np.ndarray | None = None, face: np.ndarray | None = None) -> None:
+    """Set the current layer's vertex and / or face selection to the boolean arrays given."""
+    if vertex is not None:
+        (name,) = _add_vertex_columns(ms, np.asarray(vertex, dtype=np.float64))
+        ms.native("compute_selection_by_condition_per_vertex", condselect=f"{name} > 0.5")
+    if face is not None:
+        (name,) = _add_face_columns(ms, np.asarray(face, dtype=np.float64))
+        ms.native("compute_selection_by_condition_per_face", condselect=f"{name} > 0.5")
+
+
+# -- reading ---------------------------------------------------------------------------------
+def read_custom_attributes(mesh: pymeshlab.Mesh, names: set[tuple[str, str]]) -> dict[tuple[str, str], np.ndarray]:
+    """The custom attributes ``(kind, name)`` of ``mesh`` that exist (see :data:`CUSTOM_KINDS`)."""
+    getters = {
+        "vertex_scalar": mesh.vertex_custom_scalar_attribute_array,
+        "vertex_point": mesh.vertex_custom_point_attribute_matrix,
+        "face_scalar": mesh.face_custom_scalar_attribute_array,
+        "face_point": mesh.face_custom_point_attribute_matrix,
+    }
+    out = {}
+    for kind, name in sorted(names):
+        try:
+            out[(kind, name)] = np.array(getters[kind](name), dtype=np.float64, copy=True)
+        except (pymeshlab.PyMeshLabException, RuntimeError, ValueError):
+            continue  # not on this layer (or removed by a topology-changing native filter)
+    return out
+
+
+def carried_custom_attributes(mesh: pymeshlab.Mesh, names: set[tuple[str, str]], counts: tuple[int, int],
+                              vertex_origin: np.ndarray, face_origin: np.ndarray) -> dict:
+    """The named custom attributes of ``mesh`` (``counts`` = its vertex and face counts) moved to a
+    new mesh whose vertex / face ``k`` comes from input element ``origin[k]`` (-1: new, gets 0)."""
+    out = {}
+    for (kind, name), a in read_custom_attributes(mesh, names).items():
+        origin, count = (vertex_origin, counts[0]) if kind.startswith("vertex") else (face_origin, counts[1])
+        if a.shape[0] != count or (origin.size and origin.max() >= count):
+            continue
+        keep = (origin >= 0).reshape((-1,) + (1,) * (a.ndim - 1))
+        out[(kind, name)] = np.where(keep, a[np.maximum(origin, 0)], 0.0)
+    return out
+
+
+def add_custom_attributes(mesh: pymeshlab.Mesh, values: dict[tuple[str, str], np.ndarray]) -> None:
+    """Add custom attributes ``(kind, name) -> array`` to ``mesh``."""
+    adders = {
+        "vertex_scalar": mesh.add_vertex_custom_scalar_attribute,
+        "vertex_point": mesh.add_vertex_custom_point_attribute,
+        "face_scalar": mesh.add_face_custom_scalar_attribute,
+        "face_point": mesh.add_face_custom_point_attribute,
+    }
+    for (kind, name), a in values.items():
+        adders[kind](np.ascontiguousarray(a, dtype=np.float64), name)
+
+
+# -- a new layer for a change of connectivity ----------------------------------------------------
+def build_layer(surface, *, textures: dict | None = None, custom: dict | None = None) -> pymeshlab.MeshSet:
+    """A private MeshSet whose only layer is ``surface`` (SurfaceMesh) with its standard attributes
+    and selections, ``textures`` (name -> ``pymeshlab.Image``; face texture index 0) and the
+    ``custom`` attributes ((kind, name) -> array). Made by loading a PLY written with exactly
+    these components (:mod:`meshlab_smooth.io.ply`), so nothing else appears on the layer."""
+    scratch = pymeshlab.MeshSet()
+    with tempfile.TemporaryDirectory() as tmp:
+        names = []
+        for name, image in (textures or {}).items():
+            rel = name if (name and not os.path.isabs(name) and ".." not in name.split("/")) else (
+                os.path.basename(name) or "texture.png")
+            os.makedirs(os.path.dirname(os.path.join(tmp, rel)), exist_ok=True)
+            image.save(os.path.join(tmp, rel))
+            names.append(rel)
+        path = os.path.join(tmp, "layer.ply")
+        write_layer_ply(path, surface, names)
+        with FILE_IO_LOCK:  # MeshLab's importers change the working directory
+            scratch.load_new_mesh(path)
+    if custom:
+        add_custom_attributes(scratch.current_mesh(), custom)
+    return scratch
+
+
+def replace_current_layer(ms, scratch: pymeshlab.MeshSet) -> int:
+    """Make the layer of ``scratch`` (see :func:`build_layer`) the current layer of ``ms`` in
+    its place: same id, label, visibility and transform, every other layer copied and added
+    back with its id (module docstring). Returns the layer's id, which is new only when the
+    other layers cannot be copied whole or the session holds rasters."""
+    cur = ms.current_mesh_id()
+    props = LayerProperties.of(ms.current_mesh())
+    new_mesh = scratch.current_mesh()
+    props.textures = dict(new_mesh.textures()) if new_mesh.texture_number() else {}
+    others = [i for i in layer_ids(ms) if i != cur]
+    if ms.raster_number() or not all(copyable(ms.mesh(i)) for i in others):
+        ms.delete_current_mesh()
+        ms.add_mesh(new_mesh, props.label)
+        new_id = ms.current_mesh_id()
+        with tempfile.TemporaryDirectory() as tmp:
+            _set_properties(ms, new_id, props, tmp)
+        return new_id
+    copies = LayerCopies(ms, others)
+    rebuild(ms, copies.layers() + [(cur, new_mesh, props)], cur)
+    return cur

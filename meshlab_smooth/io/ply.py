@@ -1,0 +1,107 @@
+"""Binary PLY in the layout MeshLab's reader (VCG) understands, with every per-element component.
+
+pymeshlab's ``Mesh`` constructor always adds per-vertex colour (white) and
+quality (0), and cannot take selections or texture indices. A layer loaded from
+this file has exactly the components written: positions (double), vertex
+colour / quality / texture coordinates / selection, face colour / quality /
+selection, per-wedge texture coordinates with their texture index, and the
+texture file names (``comment TextureFile``; MeshLab reads the images from the
+file's folder). Selection travels in VCG's ``flags`` property (bit 0x20).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+#: VCG's "selected" flag bit, for vertices and faces
+SELECTED_FLAG = 0x20
+
+
+def _u8(rgba: np.ndarray) -> np.ndarray:
+    c = np.asarray(rgba, dtype=np.float64)
+    if c.shape[1] == 3:
+        c = np.hstack([c, np.ones((c.shape[0], 1))])
+    return np.round(np.clip(c, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] | None = None,
+                    texture_index: np.ndarray | None = None) -> None:
+    """Write ``surface`` (SurfaceMesh) and its standard attributes (see
+    :mod:`meshlab_smooth.mesh.pymeshlab_convert`) as binary little-endian PLY.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Output file.
+    surface : SurfaceMesh
+        Mesh with attributes 'color', 'scalar', 'texcoord', 'selection' (vertex) and
+        'color', 'scalar', 'wedge_texcoord', 'selection' (face), each optional.
+    texture_names : list of str or None, default None
+        Texture file names, in texture-index order (written as ``comment TextureFile``).
+    texture_index : (m,) int array or None, default None
+        Texture of every face (default 0) when there are wedge texture coordinates.
+    """
+    va, fa = surface.vertex_attributes, surface.face_attributes
+    n, m = surface.n_vertices, surface.n_faces
+    vfields = [("x", "<f8"), ("y", "<f8"), ("z", "<f8")]
+    vprops = ["double x", "double y", "double z"]
+    if "color" in va:
+        vfields += [("rgba", "u1", (4,))]
+        vprops += ["uchar red", "uchar green", "uchar blue", "uchar alpha"]
+    if "scalar" in va:
+        vfields += [("quality", "<f8")]
+        vprops += ["double quality"]
+    if "texcoord" in va:
+        vfields += [("uv", "<f4", (2,))]
+        vprops += ["float texture_u", "float texture_v"]
+    if "selection" in va:
+        vfields += [("flags", "<i4")]
+        vprops += ["int flags"]
+    vert = np.zeros(n, dtype=vfields)
+    vert["x"], vert["y"], vert["z"] = surface.vertices.T
+    if "color" in va:
+        vert["rgba"] = _u8(va["color"])
+    if "scalar" in va:
+        vert["quality"] = va["scalar"]
+    if "texcoord" in va:
+        vert["uv"] = va["texcoord"]
+    if "selection" in va:
+        vert["flags"] = np.where(va["selection"], SELECTED_FLAG, 0)
+    ffields = [("nv", "u1"), ("v", "<i4", (3,))]
+    fprops = ["list uchar int vertex_indices"]
+    wedges = "wedge_texcoord" in fa
+    if wedges:
+        ffields += [("nt", "u1"), ("uv", "<f4", (6,)), ("texnumber", "<i4")]
+        fprops += ["list uchar float texcoord", "int texnumber"]
+    if "selection" in fa:
+        ffields += [("flags", "<i4")]
+        fprops += ["int flags"]
+    if "color" in fa:
+        ffields += [("rgba", "u1", (4,))]
+        fprops += ["uchar red", "uchar green", "uchar blue", "uchar alpha"]
+    if "scalar" in fa:
+        ffields += [("quality", "<f8")]
+        fprops += ["double quality"]
+    face = np.zeros(m, dtype=ffields)
+    face["nv"] = 3
+    face["v"] = surface.faces
+    if wedges:
+        face["nt"] = 6
+        face["uv"] = np.asarray(fa["wedge_texcoord"]).reshape(m, 6)
+        face["texnumber"] = 0 if texture_index is None else texture_index
+    if "selection" in fa:
+        face["flags"] = np.where(fa["selection"], SELECTED_FLAG, 0)
+    if "color" in fa:
+        face["rgba"] = _u8(fa["color"])
+    if "scalar" in fa:
+        face["quality"] = fa["scalar"]
+    header = ["ply", "format binary_little_endian 1.0", "comment written by meshlab_smooth"]
+    header += [f"comment TextureFile {name}" for name in texture_names or []]
+    header += [f"element vertex {n}"] + [f"property {p}" for p in vprops]
+    header += [f"element face {m}"] + [f"property {p}" for p in fprops] + ["end_header"]
+    with open(path, "wb") as fh:
+        fh.write(("\n".join(header) + "\n").encode("ascii"))
+        fh.write(vert.tobytes())
+        fh.write(face.tobytes())

@@ -1,0 +1,195 @@
+"""MeshLab sessions: our filters change only the current layer and keep what the change does not
+invalidate (selections, colours, quality, custom attributes, textures, transform, visibility, ids)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pymeshlab
+import pytest
+import trimesh
+from scipy.spatial import cKDTree
+
+import meshlab_smooth as mls
+from meshlab_smooth.errors import FilterScriptError
+
+SAMPLES = Path(pymeshlab.__file__).parent / "tests" / "sample_meshes"
+BUNNY = SAMPLES / "bunny10k_textured.obj"
+BONE = SAMPLES / "bone.ply"
+
+
+def _state(mesh: pymeshlab.Mesh) -> dict:
+    """Everything a test can read back from a layer."""
+    return {
+        "V": np.array(mesh.vertex_matrix()),
+        "F": np.array(mesh.face_matrix()),
+        "vsel": np.array(mesh.vertex_selection_array()),
+        "fsel": np.array(mesh.face_selection_array()),
+        "textures": sorted(mesh.textures()),
+        "texture_number": mesh.texture_number(),
+        "matrix": np.array(mesh.transform_matrix()),
+        "visible": mesh.is_visible(),
+        "label": mesh.label(),
+        "wedges": np.array(mesh.wedge_tex_coord_matrix()) if mesh.has_wedge_tex_coord() else None,
+        "fcolor": np.array(mesh.face_color_matrix()) if mesh.has_face_color() else None,
+    }
+
+
+def _assert_same(a: dict, b: dict, skip=()) -> None:
+    for key in a:
+        if key in skip:
+            continue
+        if isinstance(a[key], np.ndarray):
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+        else:
+            assert a[key] == b[key], key
+
+
+def _session() -> mls.MeshSet:
+    """The issue's session: layer 0 the textured bunny with a vertex selection, moved and hidden;
+    layer 1 bone.ply with a face selection."""
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(BUNNY))
+    ms.compute_selection_by_condition_per_vertex(condselect="vi < 300")
+    ms.set_matrix(transformmatrix=np.diag([2.0, 1.0, 1.0, 1.0]), freeze=False)
+    ms.set_mesh_visibility(0, False)
+    ms.load_new_mesh(str(BONE))
+    ms.compute_selection_by_condition_per_face(condselect="fi < 100")
+    return ms
+
+
+def _uv_error(before, after, k=12):
+    """|UV of every output face centroid - the input's UV at the closest input point|."""
+    W_in, W_out = before.face_attributes["wedge_texcoord"], after.face_attributes["wedge_texcoord"]
+    c = after.vertices[after.faces].mean(axis=1)
+    T = before.vertices[before.faces]
+    _, cand = cKDTree(T.mean(axis=1)).query(c, k=k)
+    best, bt, bq = np.full(len(c), np.inf), np.zeros(len(c), int), np.zeros((len(c), 3))
+    for j in range(k):
+        t = cand[:, j]
+        q = trimesh.triangles.closest_point(T[t], c)
+        d = np.linalg.norm(q - c, axis=1)
+        better = d < best
+        best[better], bt[better], bq[better] = d[better], t[better], q[better]
+    bc = trimesh.triangles.points_to_barycentric(T[bt], bq)
+    return np.linalg.norm(W_out.mean(axis=1) - (bc[:, :, None] * W_in[bt]).sum(axis=1), axis=1)
+
+
+def _seams(surface) -> set:
+    from meshlab_smooth.mesh.texture import seam_halfedges
+
+    he = seam_halfedges(surface, surface.face_attributes["wedge_texcoord"])
+    f, i = np.nonzero(he)
+    a, b = surface.faces[f, i], surface.faces[f, (i + 1) % 3]
+    return set(zip(np.minimum(a, b).tolist(), np.maximum(a, b).tolist()))
+
+
+def test_smoothing_one_layer_leaves_the_other_exactly_as_it_was():
+    ms = _session()
+    layer0 = _state(ms.mesh(0))
+    layer1 = _state(ms.mesh(1))
+    r = ms.apply_coord_odt_smoothing()
+    assert r["layer_id"] == 1 and ms.current_mesh_id() == 1 and ms.mesh_number() == 2
+    _assert_same(layer0, _state(ms.mesh(0)))
+    after = _state(ms.mesh(1))
+    assert not np.array_equal(after["V"], layer1["V"])
+    # what smoothing does not invalidate stays: selection, label, visibility, transform
+    np.testing.assert_array_equal(after["fsel"], layer1["fsel"])
+    assert after["label"] == layer1["label"] and after["visible"] and after["fsel"].sum() == 100
+
+
+def test_flips_on_a_textured_layer_keep_the_texture_valid(tmp_path):
+    ms = _session()
+    ms.set_current_mesh(0)
+    ms.compute_selection_by_condition_per_face(condselect="fi < 500")
+    ms.compute_new_custom_scalar_attribute_per_vertex(name="height", expr="y")
+    ms.compute_new_custom_scalar_attribute_per_face(name="ident", expr="fi")
+    before_state = _state(ms.mesh(0))
+    before = ms.current_surface()
+    layer1 = _state(ms.mesh(1))
+    r = ms.apply_coord_odt_smoothing()
+    assert r["flips"] > 100 and r["layer_id"] == 0 and ms.current_mesh_id() == 0
+    _assert_same(layer1, _state(ms.mesh(1)))  # the other layer untouched
+    mesh = ms.current_mesh()
+    st = _state(mesh)
+    after = ms.current_surface()
+    assert not np.array_equal(st["F"], before_state["F"])
+    # layer properties, texture, selections and colours stay
+    for key in ("textures", "texture_number", "matrix", "visible", "label", "vsel", "fsel", "fcolor"):
+        a, b = st[key], before_state[key]
+        assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, key
+    # custom attributes: per vertex by index, per face by slot (a flip reuses its two slots)
+    np.testing.assert_array_equal(mesh.vertex_custom_scalar_attribute_array("height"), before.vertices[:, 1])
+    np.testing.assert_array_equal(mesh.face_custom_scalar_attribute_array("ident"), np.arange(before.n_faces))
+    # seams stay where they were, the texture stays on the surface (re-sampled coordinates
+    # are 3x closer to the input's than the stale ones)
+    assert _seams(after) == _seams(before)
+    err = _uv_error(before, after)
+    stale = after.copy()
+    from meshlab_smooth.mesh.texture import carry_wedge_texcoords, seam_halfedges
+
+    stale.face_attributes["wedge_texcoord"] = carry_wedge_texcoords(
+        before, after, seam_halfedges(before, before.face_attributes["wedge_texcoord"]))
+    assert np.median(err) < np.median(_uv_error(before, stale)) / 3
+    assert np.median(err) < 1e-3
+    # saved as OBJ, the material still names the image and the image is written beside it
+    ms.save_current_mesh(str(tmp_path / "bunny.obj"))
+    assert "map_Kd TextureDouble_A.png" in (tmp_path / "bunny.obj.mtl").read_text()
+    assert (tmp_path / "TextureDouble_A.png").exists()
+
+
+def test_quality_filter_writes_in_place():
+    ms = _session()
+    ms.compute_new_custom_scalar_attribute_per_vertex(name="mark", expr="vi")
+    before = _state(ms.current_mesh())
+    layer0 = _state(ms.mesh(0))
+    r = ms.compute_scalar_by_triangle_quality_per_face(metric="min_angle")
+    mesh = ms.current_mesh()
+    # MeshLab's per-face quality function enables face colour (bone.ply had none)
+    _assert_same(before, _state(mesh), skip=("fcolor",))
+    _assert_same(layer0, _state(ms.mesh(0)))
+    q = np.array(mesh.face_scalar_array())
+    assert q.min() == pytest.approx(r["min"]) and q.max() <= 60.0
+    np.testing.assert_array_equal(mesh.vertex_custom_scalar_attribute_array("mark"), np.arange(mesh.vertex_number()))
+
+
+def test_a_failing_script_restores_every_layer_with_its_texture(tmp_path):
+    ms = _session()
+    layer0, layer1 = _state(ms.mesh(0)), _state(ms.mesh(1))
+    script = tmp_path / "fails.mlx"
+    script.write_text(
+        '<!DOCTYPE FilterScript>\n<FilterScript>\n'
+        ' <filter name="Surface Smoothing: ODT with Delaunay Flips"/>\n'
+        ' <filter name="Per Face Quality: Verdict Triangle Metric"/>\n'
+        ' <filter name="Per Vertex Quality Function">\n'
+        '  <Param type="RichString" name="q" value="no_such_variable"/>\n'
+        ' </filter>\n'
+        '</FilterScript>\n')
+    ms.set_current_mesh(0)
+    ms.load_filter_script(str(script))
+    with pytest.raises(FilterScriptError, match="restored"):
+        ms.apply_filter_script()
+    assert ms.current_mesh_id() == 0
+    _assert_same(layer0, _state(ms.mesh(0)))
+    _assert_same(layer1, _state(ms.mesh(1)))
+    ms.save_current_mesh(str(tmp_path / "bunny.obj"))
+    assert "map_Kd TextureDouble_A.png" in (tmp_path / "bunny.obj.mtl").read_text()
+
+
+def test_non_manifold_vertex_of_the_cow_is_held():
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(SAMPLES / "cow.obj"))
+    ms.meshing_remove_duplicate_vertices()  # merging the duplicates makes vertex 44 non-manifold
+    surface = ms.current_surface()
+    assert surface.nonmanifold_vertices.tolist() == [44]
+    r = ms.apply_coord_odt_smoothing()
+    assert r["held_vertices"] == 1 and r["flips"] > 0
+    assert r["after_min_angle"] > r["before_min_angle"] + 5
+    out = ms.current_surface()
+    np.testing.assert_array_equal(out.vertices[44], surface.vertices[44])
+    star = lambda s: sorted(map(tuple, np.sort(s.faces[np.any(s.faces == 44, axis=1)], axis=1)))  # noqa: E731
+    assert star(out) == star(surface)
+    assert out.nonmanifold_vertices.tolist() == [44] and out.nonmanifold_edges.size == 0
+    r = ms.meshing_edge_flip_by_delaunay()
+    assert r["held_vertices"] == 1
