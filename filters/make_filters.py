@@ -9,15 +9,15 @@ repository root::
 
 Scripts:
 
-* ``surface_cleanup.mlx``: MeshLab's own cleaning (merge duplicate and nearly
-  coincident vertices, remove duplicate and zero-area faces, repair
-  non-manifold edges by removing faces and non-manifold vertices by splitting
-  them, twice, remove unreferenced vertices), then our best smoother (ODT with
-  Delaunay flips), then the per-face min-angle quality (shown as MeshLab's face
+* ``surface_cleanup.mlx``: MeshLab's own cleaning (merge duplicate vertices,
+  remove duplicate and zero-area faces, repair non-manifold edges by removing
+  faces and non-manifold vertices by splitting them, twice, remove unreferenced
+  vertices, orient faces coherently), then our best smoother (ODT with Delaunay
+  flips), then the per-face min-angle quality (shown as MeshLab's face
   quality). This is the documented repair of meshes the smoothers refuse
-  (zero-area faces, non-manifold edges and vertices). MeshLab's
-  ``meshing_re_orient_faces_coherently`` is not included: the script reader
-  cannot resolve its display name (pymeshlab has two filters with it);
+  (zero-area faces). Every parameter is scale-free: MeshLab's Merge Close
+  Vertices is left out because a script stores its threshold as an absolute
+  length (exact duplicates are merged; the smoothers hold what is left);
 * ``<method>_smoothing.mlx``: one smoother with its default parameters, for
   odt, cvt, average_circumcenter, aspect_ratio, angle_based, smart_laplacian and
   tangential_laplacian;
@@ -36,7 +36,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pymeshlab
 
 import meshlab_smooth as mls
 from meshlab_smooth.samples.generators import bumpy_torus_isosurface
@@ -63,8 +62,9 @@ def _fresh() -> mls.MeshSet:
 
 
 def _cleanup(ms: mls.MeshSet) -> None:
+    # no Merge Close Vertices: a script stores its threshold as an absolute length, which is
+    # wrong for a mesh of another size (the smoothers hold near-duplicates instead)
     ms.apply_filter("meshing_remove_duplicate_vertices")
-    ms.apply_filter("meshing_merge_close_vertices", threshold=pymeshlab.PercentageValue(0.001))
     ms.apply_filter("meshing_remove_duplicate_faces")
     ms.apply_filter("meshing_remove_null_faces")
     ms.apply_filter("meshing_repair_non_manifold_edges", method="Remove Faces")
@@ -72,6 +72,7 @@ def _cleanup(ms: mls.MeshSet) -> None:
     ms.apply_filter("meshing_remove_unreferenced_vertices")
     # removing faces can leave new non-manifold vertices: split those too
     ms.apply_filter("meshing_repair_non_manifold_vertices")
+    ms.apply_filter("meshing_re_orient_faces_coherently")
     ms.apply_filter("apply_coord_odt_smoothing")
 
 

@@ -193,3 +193,82 @@ def test_non_manifold_vertex_of_the_cow_is_held():
     assert out.nonmanifold_vertices.tolist() == [44] and out.nonmanifold_edges.size == 0
     r = ms.meshing_edge_flip_by_delaunay()
     assert r["held_vertices"] == 1
+
+
+# -- MeshLab projects ---------------------------------------------------------------------------
+def _copy_project(folder: Path) -> Path:
+    import shutil
+
+    for name in ("sample_project.mlp", "airplane.obj", "bone.ply"):
+        shutil.copy(SAMPLES / name, folder / name)
+    # a transform and a hidden layer, so that the round trip has something to keep
+    text = (folder / "sample_project.mlp").read_text()
+    text = text.replace('<MLMesh visible="1" label="bone.ply"', '<MLMesh visible="0" label="bone.ply"', 1)
+    first = text.index("<MLMatrix44>") + len("<MLMatrix44>")
+    end = text.index("</MLMatrix44>")
+    text = text[:first] + "\n2 0 0 1 \n0 1 0 0 \n0 0 1 0 \n0 0 0 1 \n" + text[end:]
+    (folder / "sample_project.mlp").write_text(text)
+    return folder / "sample_project.mlp"
+
+
+def _digest(folder: Path) -> dict:
+    import hashlib
+
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.iterdir() if p.is_file()}
+
+
+def test_project_round_trip_through_the_cli(tmp_path):
+    from meshlab_smooth.cli.main import main
+
+    project = _copy_project(tmp_path)
+    inputs = _digest(tmp_path)
+    ROOT = Path(__file__).resolve().parents[1]
+    code = main(["-i", str(project), "-o", str(tmp_path / "result.mlp"), "-s",
+                 str(ROOT / "filters" / "odt_smoothing.mlx"), "-q"])
+    assert code == 0
+    after = _digest(tmp_path)
+    assert all(after[name] == digest for name, digest in inputs.items())  # inputs untouched
+    # pymeshlab opens the project: both layers, their labels, transform and visibility
+    ms = pymeshlab.MeshSet()
+    ms.load_project(str(tmp_path / "result.mlp"))
+    assert ms.mesh_number() == 2
+    labels = [ms.mesh(i).label() for i in range(2)]
+    assert labels == ["airplane.obj", "bone.ply"]
+    np.testing.assert_allclose(ms.mesh(0).transform_matrix()[0], [2, 0, 0, 1])
+    assert ms.mesh(0).is_visible() and not ms.mesh(1).is_visible()
+    # the current layer (the last loaded, bone) was smoothed; the other came through unchanged
+    ours = mls.MeshSet()
+    ours.load_project(str(project))
+    V_air = np.array(ours.mesh(0).vertex_matrix())
+    V_bone = np.array(ours.mesh(1).vertex_matrix())
+    np.testing.assert_allclose(ms.mesh(0).vertex_matrix(), V_air)
+    assert ms.mesh(1).vertex_number() == len(V_bone)
+    assert not np.allclose(ms.mesh(1).vertex_matrix(), V_bone)
+
+
+def test_project_in_a_batch(tmp_path):
+    from meshlab_smooth.batch.run import run_batch
+
+    folder = tmp_path / "in"
+    folder.mkdir()
+    project = _copy_project(folder)
+    ROOT = Path(__file__).resolve().parents[1]
+    report = run_batch([str(folder / "*.mlp")], ROOT / "filters" / "odt_smoothing.mlx", tmp_path / "out",
+                       workers=0, progress=False)
+    assert [r.status for r in report.results] == ["ok"]
+    out = tmp_path / "out" / project.name
+    ms = mls.MeshSet()
+    ms.load_project(str(out))
+    assert ms.mesh_number() == 2 and not ms.mesh(1).is_visible()
+
+
+def test_broken_project_files_are_named(tmp_path):
+    project = _copy_project(tmp_path)
+    (tmp_path / "bone.ply").unlink()
+    ms = mls.MeshSet()
+    with pytest.raises(mls.MeshInputError, match=r"sample_project.mlp: layer 'bone.ply'.*not found"):
+        ms.load_project(str(project))
+    assert ms.mesh_number() == 0
+    (tmp_path / "bad.mlp").write_text("<MeshLabProject><MeshGroup>")
+    with pytest.raises(mls.MeshInputError, match="bad.mlp: not a valid MeshLab project"):
+        ms.load_project(str(tmp_path / "bad.mlp"))

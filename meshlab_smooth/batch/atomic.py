@@ -2,7 +2,8 @@
 
 Why a folder and not a single temporary file: pymeshlab writes companion files
 named after the mesh (``mesh.obj`` comes with ``mesh.obj.mtl``, which the OBJ
-names inside), so the mesh must be written under its final name. The
+names inside; a project ``session.mlp`` comes with its layer files
+``session_<n>_<label>``), so the mesh must be written under its final name. The
 temporary folder ``.NAME.TOKEN.batch-tmp`` sits in the output's own folder, so
 ``os.replace`` is a rename on one file system: a reader sees the old output or
 the complete new one, never half a file. Companions are moved first and the
@@ -21,6 +22,8 @@ import re
 import shutil
 from pathlib import Path
 from typing import Iterable
+
+from ..io.project import is_project
 
 _SUFFIX = ".batch-tmp"
 _STALE = re.compile(r"^\.(?P<name>.+)\.[0-9a-f]{8,32}" + re.escape(_SUFFIX) + "$")
@@ -51,7 +54,10 @@ def save_atomically(ms, output: Path, token: str) -> None:
     tmp.mkdir()
     try:
         target = tmp / output.name
-        ms.save_current_mesh(target)
+        if is_project(output):
+            ms.save_project(target)  # its layer files are companions
+        else:
+            ms.save_current_mesh(target)
         for companion in sorted(p for p in tmp.iterdir() if p.name != output.name):
             os.replace(companion, output.parent / companion.name)
         os.replace(target, output)

@@ -8,7 +8,8 @@ An input is one of
   :data:`meshlab_smooth.io.surface.READ_EXTENSIONS` (hidden files and folders,
   those starting with ".", are skipped);
 * a glob (``*``, ``?``, ``[...]``; ``**`` crosses folders): its matches, mesh
-  files only, folders among them scanned as above;
+  files only (MeshLab projects too when the glob ends in ``.mlp``), folders among
+  them scanned as above;
 * a list file: ``@list.txt`` or any ``.txt`` file, one input per line (blank
   lines and lines starting with ``#`` skipped), relative entries taken from the
   list file's folder. Entries may be files, globs, directories or list files;
@@ -33,6 +34,7 @@ from pathlib import Path, PurePath
 from typing import Iterable, Sequence
 
 from ..errors import MeshInputError
+from ..io.project import is_project
 from ..io.surface import READ_EXTENSIONS
 
 _MAGIC = set("*?[")
@@ -113,7 +115,8 @@ class _Collector:
             for match in sorted(globlib.glob(path, recursive=True)):
                 if os.path.isdir(match):
                     self.add_directory(match, root)
-                elif _is_mesh_name(os.path.basename(match), self.pattern):
+                elif _is_mesh_name(os.path.basename(match), self.pattern) or (
+                        is_project(match) and is_project(item)):  # "*.mlp" asks for projects
                     self.add_file(match, root)
             return True
         if os.path.isdir(path):

@@ -1,4 +1,4 @@
-"""The work on one mesh: load, measure, run the script, measure, save atomically.
+"""The work on one mesh (or MeshLab project): load, measure, run the script, measure, save atomically.
 
 :func:`process_one` runs in a worker process (local pool) or on a Dask worker,
 so everything it takes and returns is plain picklable data. The script travels
@@ -63,6 +63,7 @@ def process_one(task: MeshTask, script_text: str, script_name: str) -> dict:
     Returns a dict with the fields of :class:`~meshlab_smooth.batch.report.MeshResult`.
     """
     from ..filters.meshset import MeshSet
+    from ..io.project import is_project
     from ..quality.summary import triangle_quality_summary
     from .atomic import save_atomically
 
@@ -72,7 +73,10 @@ def process_one(task: MeshTask, script_text: str, script_name: str) -> dict:
     try:
         steps = _steps(script_text, script_name)
         ms = MeshSet()
-        ms.load_new_mesh(task.source)
+        if is_project(task.source):
+            ms.load_project(task.source)
+        else:
+            ms.load_new_mesh(task.source)
         result["before"] = triangle_quality_summary(ms.current_surface())
         ms.run_filter_steps(steps)
         after = triangle_quality_summary(ms.current_surface())

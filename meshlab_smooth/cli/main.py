@@ -52,8 +52,10 @@ def _server_parser() -> argparse.ArgumentParser:
         f"(see '{PROG} SUBCOMMAND --help').",
     )
     p.add_argument("-i", "--input", action="append", required=True, metavar="IN",
-                   help="input mesh (repeat for several layers)")
-    p.add_argument("-o", "--output", metavar="OUT", help="where to save the current layer after the script")
+                   help="input mesh (repeat for several layers) or MeshLab project (.mlp: all its layers)")
+    p.add_argument("-o", "--output", metavar="OUT",
+                   help="where to save the current layer after the script; a .mlp saves every layer as a "
+                   "MeshLab project (layer meshes written beside it)")
     p.add_argument("-s", "--script", metavar="SCRIPT.mlx", help="MeshLab filter script to run")
     p.add_argument("--save-script", metavar="OUT.mlx", help="also write the filters applied as a MeshLab script")
     p.add_argument("--json", action="store_true", help="print the before/after quality summaries as JSON")
@@ -65,19 +67,29 @@ def _run_server(argv: Sequence[str]) -> int:
     args = _server_parser().parse_args(argv)
     from ..filters.meshset import MeshSet
     from ..filters.script import read_filter_script
-    from ..io.surface import check_writable
+    from ..io.project import PROJECT_EXTENSION, is_project, project_layers
+    from ..io.surface import check_writable, check_writable_file
     from ..quality.summary import compare_summaries, triangle_quality_summary
 
     steps = read_filter_script(args.script) if args.script else []
+    project_out = bool(args.output) and is_project(args.output)
     if args.output:
-        check_writable(args.output)  # fail before the work, not after it
+        # fail before the work, not after it
+        check_writable_file(args.output, (PROJECT_EXTENSION,)) if project_out else check_writable(args.output)
     ms = MeshSet(verbose=not args.quiet)
     for path in args.input:
-        ms.load_new_mesh(path)
+        ms.load_project(path) if is_project(path) else ms.load_new_mesh(path)
     before = triangle_quality_summary(ms.current_surface())
     ms.run_filter_steps(steps)
     after = triangle_quality_summary(ms.current_surface())
-    if args.output:
+    notes = []
+    if project_out:
+        protect = {Path(p) for p in args.input}
+        for path in args.input:
+            if is_project(path):
+                protect |= {e["file"] for e in project_layers(path)}
+        notes = ms.save_project(args.output, protect=protect)
+    elif args.output:
         ms.save_current_mesh(args.output)
     if args.save_script:
         ms.save_filter_script(args.save_script)
@@ -88,7 +100,9 @@ def _run_server(argv: Sequence[str]) -> int:
     elif not args.quiet:
         print(compare_summaries(before, after, metrics=("min_angle", "max_angle", "radius_ratio")))
         if args.output:
-            print(f"saved {args.output}")
+            print(f"saved {args.output}" + (f" ({ms.mesh_number()} layers)" if project_out else ""))
+        for note in notes:
+            print(f"note: {note}")
     return 0
 
 

@@ -162,7 +162,10 @@ class MeshSet(pymeshlab.MeshSet):
         self._custom_names.setdefault(lid, set()).add((kind, name))
 
     def _diagonal(self) -> float:
-        return float(self.current_mesh().bounding_box().diagonal())
+        from ..mesh.geometry import box_diagonal
+
+        box = self.current_mesh().bounding_box()  # its diagonal() overflows near 1e300
+        return box_diagonal(box.min(), box.max())
 
     def load_new_mesh(self, file_name: str | os.PathLike, **kwargs: Any) -> None:
         """Load a mesh file as a new layer, like pymeshlab, but with clear errors:
@@ -177,6 +180,23 @@ class MeshSet(pymeshlab.MeshSet):
         from ..io.surface import save_mesh
 
         save_mesh(self, file_name, **kwargs)
+
+    def load_project(self, file_name: str | os.PathLike) -> None:
+        """Load every layer of a MeshLab project (``.mlp``), like pymeshlab, with its mesh files
+        checked first (a missing or broken one is a ``MeshInputError`` naming it)."""
+        from ..io.project import load_project
+
+        load_project(self, file_name)
+
+    def save_project(self, file_name: str | os.PathLike, protect=None) -> list[str]:
+        """Save the session as a MeshLab project: every layer's mesh is written beside
+        ``file_name`` (``<project>_<n>_<label>``) and the ``.mlp`` names them (pymeshlab's
+        own ``save_project`` writes only the ``.mlp``, pointing at the files the layers came
+        from). ``protect``: paths that must not be overwritten. Returns notes on what a project
+        cannot hold."""
+        from ..io.project import save_project
+
+        return save_project(self, file_name, protect=protect)
 
     # -- helpers for filters ---------------------------------------------------
     def current_surface(self):

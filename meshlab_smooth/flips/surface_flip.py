@@ -528,11 +528,22 @@ def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle
     attributes) and new faces (face attributes follow the face slots, texture
     coordinates are carried).
     """
+    from meshlab_smooth.mesh.geometry import unit_scale
     from meshlab_smooth.mesh.manifold import manifold_part, merge_back, needs_part
     from meshlab_smooth.mesh.texture import carry_texture, seam_halfedges
     from meshlab_smooth.smoothing.constraints import halfedge_dihedral_angles, pinned_halfedges
 
     surface.validate(name=name)
+    scale = unit_scale(surface.vertices)
+    if scale != 1.0:
+        # decide at unit scale (exact: a power of two), so the flips do not depend on the units
+        out, n_flips = flip_to_delaunay(
+            surface.with_vertices(surface.vertices * scale), planar=planar, feature_angle=feature_angle,
+            dihedral_angle=dihedral_angle, max_normal_angle=max_normal_angle, selected=selected,
+            max_flips=max_flips, max_distance=None if max_distance is None else max_distance * scale,
+            texture_seams=texture_seams, name=name)
+        out.vertices = surface.vertices
+        return out, n_flips
     part = manifold_part(surface) if needs_part(surface) else None
     work = surface if part is None else part.surface
     if work.n_faces == 0:

@@ -23,6 +23,39 @@ import numpy as np
 DEGENERATE_REL_TOL = 1e-14
 
 
+def box_diagonal(lo, hi) -> float:
+    """Length of the diagonal of the box from ``lo`` to ``hi`` (3,), without overflow
+    (inf only if the length itself is beyond float range)."""
+    ext = np.abs(np.asarray(hi, dtype=np.float64) - np.asarray(lo, dtype=np.float64))
+    with np.errstate(over="ignore", invalid="ignore"):
+        big = float(np.max(ext)) if ext.size else 0.0
+        if not np.isfinite(big) or big == 0.0:
+            return big
+        return float(np.sqrt(np.sum((ext / big) ** 2)) * big)
+
+
+def unit_scale(V: np.ndarray) -> float:
+    """A power of two ``s`` that brings the bounding-box diagonal of ``V`` into [0.5, 1).
+
+    Algorithms run on ``s * V`` so that their results do not depend on the units:
+    multiplying by a power of two is exact (no rounding), so the result at any scale
+    is the unit-scale result times the scale, and coordinates near 1e300 (whose
+    products overflow) or 1e-300 (whose products underflow) work like any others.
+    Returns 1.0 for fewer than two distinct points or non-finite coordinates.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    if V.shape[0] < 2:
+        return 1.0
+    diag = box_diagonal(V.min(axis=0), V.max(axis=0))
+    if not np.isfinite(diag) or diag <= 0.0:
+        return 1.0
+    s = float(np.ldexp(1.0, -int(np.frexp(diag)[1])))
+    big = float(np.max(np.abs(V)))
+    if big * s > 1e150:  # a tiny mesh far from the origin: keep the coordinates representable
+        s = float(np.ldexp(1.0, -int(np.frexp(big)[1])))
+    return s
+
+
 def as_points3(vertices) -> np.ndarray:
     """Return ``vertices`` as a float64 (n, 3) array; (n, 2) input gets z = 0.
 

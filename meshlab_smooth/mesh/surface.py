@@ -545,7 +545,7 @@ class SurfaceMesh:
         """Length of the axis-aligned bounding box diagonal (0 for no vertices)."""
         if self.n_vertices == 0:
             return 0.0
-        return float(np.linalg.norm(self._vertices.max(axis=0) - self._vertices.min(axis=0)))
+        return _geo.box_diagonal(self._vertices.min(axis=0), self._vertices.max(axis=0))
 
     @property
     def edge_lengths(self) -> np.ndarray:

@@ -54,7 +54,9 @@ class _Parts:
             raise MeshInputError(
                 f"triangle quality: face indices must be in 0..{V.shape[0] - 1}, got {F.min()}..{F.max()}"
             )
-        E = _geo.face_edge_vectors(V, F)  # E[:, i] from corner i to corner i+1
+        # at unit scale (exact, a power of two): no overflow near 1e300, no underflow near 1e-300
+        self.scale = _geo.unit_scale(V)
+        E = _geo.face_edge_vectors(V * self.scale if self.scale != 1.0 else V, F)  # corner i -> i+1
         self.L = np.linalg.norm(E, axis=2)  # (m, 3)
         cross = np.cross(E[:, 0], -E[:, 2])  # (p1 - p0) x (p2 - p0)
         self.twice_area = np.linalg.norm(cross, axis=1)
@@ -120,7 +122,8 @@ def _scaled_jacobian(p: _Parts) -> np.ndarray:
 
 
 def _area(p: _Parts) -> np.ndarray:
-    return 0.5 * p.twice_area
+    with np.errstate(over="ignore"):  # the area of a 1e300-sized triangle is beyond float range: inf
+        return 0.5 * p.twice_area / p.scale / p.scale  # not / scale**2, which can underflow
 
 
 _FUNCS = {

@@ -57,6 +57,7 @@ from meshlab_smooth.errors import FilterError, MeshInputError
 from meshlab_smooth.flips.adjacency import Topology
 from meshlab_smooth.flips.surface_flip import (DEFAULT_DIHEDRAL_ANGLE, DEFAULT_MAX_NORMAL_ANGLE, FlipState,
                                                robust_face_normals)
+from meshlab_smooth.mesh.geometry import unit_scale
 from meshlab_smooth.mesh.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.mesh.surface import SurfaceMesh
 from meshlab_smooth.mesh.texture import carry_texture, seam_halfedges
@@ -449,6 +450,19 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         raise FilterError(f"max_distance must be positive or None, got {max_distance}")
     t0 = time.perf_counter()
     surface.validate(require_manifold=False, name=name)
+    scale = unit_scale(surface.vertices)
+    if scale != 1.0:
+        # work at unit scale: exact (a power of two), so results do not depend on the units
+        out, stats = smooth_surface(
+            surface.with_vertices(surface.vertices * scale), method=method, iterations=iterations,
+            tolerance=tolerance, delaunay_flips=delaunay_flips, boundary=boundary, feature_angle=feature_angle,
+            max_distance=None if max_distance is None else max_distance * scale, selected=selected,
+            schedule=schedule, seed=seed, progress=progress, project=project, dihedral_angle=dihedral_angle,
+            max_normal_angle=max_normal_angle, backtracks=backtracks, polish=polish, hold=hold,
+            texture_seams=texture_seams, name=name)
+        out.vertices = out.vertices / scale
+        stats["seconds"] = time.perf_counter() - t0
+        return out, stats
     part = manifold_part(surface) if needs_part(surface) else None
     work = surface if part is None else part.surface
     pinned = None if hold is None else np.asarray(hold, dtype=bool)
