@@ -58,7 +58,7 @@ def test_cli_answers_a_broken_stl_at_once(tmp_path):
     ("negative.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 -9\n", "refers to vertex -9"),
     ("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "refers to vertex 0"),
     ("beyond.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 99\n",
-     r"1 faces refer to vertices that do not exist \(the file has 4 vertices; face 1 is \[1, 3, 99\]\)"),
+     r"face 1 refers to vertex 99, but the file has 4 vertices"),
 ])
 def test_faces_naming_missing_vertices(tmp_path, name, text, message):
     path = tmp_path / name
@@ -69,15 +69,26 @@ def test_faces_naming_missing_vertices(tmp_path, name, text, message):
     assert ms.mesh_number() == 0
 
 
-def test_a_layer_with_bad_faces_from_plain_pymeshlab_is_refused_not_crashed(tmp_path):
-    path = tmp_path / "beyond.off"
-    path.write_text("OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 99\n")
-    ms = mls.MeshSet()
-    pymeshlab.MeshSet.load_new_mesh(ms, str(path))  # what a plain pymeshlab session has
-    with pytest.raises(MeshInputError, match="faces refer to vertices that do not exist"):
-        ms.apply_coord_odt_smoothing()
-    with pytest.raises(MeshInputError, match="faces refer to vertices that do not exist"):
-        ms.get_triangle_quality_measures()
+def test_a_layer_with_bad_faces_is_refused_before_any_kernel_reads_it():
+    # pymeshlab's OFF reader can keep such a face (reading past its vertices, which also corrupts
+    # its own memory, so it is not loaded here): our conversion of any layer refuses it
+    from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab
+
+    class Layer:  # what such a layer answers
+        def is_compact(self):
+            return True
+
+        def vertex_matrix(self):
+            return np.eye(4, 3)
+
+        def face_matrix(self):
+            return np.array([[0, 1, 2], [1, 3, 99]], dtype=np.int32)
+
+        def __getattr__(self, name):
+            return lambda *a: False
+
+    with pytest.raises(MeshInputError, match=r"bone: 1 faces refer to vertices that do not exist .*\[1, 3, 99\]"):
+        from_pymeshlab(Layer(), name="bone")
 
 
 def test_coordinates_near_1e300_are_a_mesh_like_any_other(tmp_path):
@@ -121,3 +132,11 @@ def test_the_cleanup_script_does_not_depend_on_the_units():
         q = triangle_quality(V, F, "min_angle")
         assert abs(q.min() - q1.min()) < 0.05 and abs(np.percentile(q, 1) - np.percentile(q1, 1)) < 0.05
         assert np.abs(V - V1).max() < 1e-3 * np.ptp(V1, axis=0).max()
+
+
+def test_obj_face_lines_continued_with_a_backslash_are_read(tmp_path):
+    path = tmp_path / "quad.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 \\\n3 4\n")
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(path))
+    assert ms.current_mesh().face_number() == 2

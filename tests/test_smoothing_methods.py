@@ -59,7 +59,7 @@ def test_odt_and_cvt_differ_on_curved_stars():
 def test_laplacian_is_neighbour_mean_and_average_circumcenter_is_plain_mean():
     rng = np.random.default_rng(0)
     V, F = _star_mesh(_random_star(rng, 6), (0.1, 0.1))
-    np.testing.assert_allclose(TARGETS["laplacian"](V, F)[0], V[1:].mean(axis=0), atol=1e-14)
+    np.testing.assert_allclose(TARGETS["tangential_laplacian"](V, F)[0], V[1:].mean(axis=0), atol=1e-14)
     np.testing.assert_allclose(TARGETS["average_circumcenter"](V, F)[0], circumcenters(V, F).mean(axis=0),
                                atol=1e-14)
 

@@ -76,7 +76,7 @@ def _run_server(argv: Sequence[str]) -> int:
     if args.output:
         # fail before the work, not after it
         check_writable_file(args.output, (PROJECT_EXTENSION,)) if project_out else check_writable(args.output)
-    ms = MeshSet(verbose=not args.quiet)
+    ms = MeshSet(verbose=not args.quiet, quiet=args.quiet)
     for path in args.input:
         ms.load_project(path) if is_project(path) else ms.load_new_mesh(path)
     before = triangle_quality_summary(ms.current_surface())
@@ -172,7 +172,7 @@ def _load_subcommand_modules() -> None:
     import importlib
 
     for module in ("meshlab_smooth.cli.tet_command", "meshlab_smooth.cli.study_command",
-                   "meshlab_smooth.cli.batch_command"):
+                   "meshlab_smooth.cli.batch_command", "meshlab_smooth.cli.warmup_command"):
         try:
             importlib.import_module(module)
         except ModuleNotFoundError as exc:

@@ -12,13 +12,14 @@ application to Voronoi polytopes", Comput. J. 24(2), 1981; the thesis Sec. 2.1.1
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from .core2d import conflict, fill_cavity, locate, start_mesh, walk_state
 
 
-@numba.njit(cache=True)
+@kernel
 def cavity_2d(pts, rank, tri, nbr, mark, stamp, p, seed, stack, cav, bu, bw, bo):
     """Collect the conflict region of p grown from ``seed`` (which must conflict).
 
@@ -57,7 +58,7 @@ def cavity_2d(pts, rank, tri, nbr, mark, stamp, p, seed, stack, cav, bu, bw, bo)
     return ncav, nb
 
 
-@numba.njit(cache=True)
+@kernel
 def triangulate_bw_2d(pts, rank, first, order, seed):
     """Delaunay triangulation of ``pts`` (n, 2), all distinct.
 

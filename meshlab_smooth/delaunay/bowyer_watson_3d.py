@@ -14,14 +14,15 @@ circumspheres contain p forming a cavity").
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from .core2d import walk_state
 from .core3d import FACE, conflict, fill_cavity, grow_mesh, locate, start_mesh
 
 
-@numba.njit(cache=True)
+@kernel
 def cavity_3d(pts, rank, tets, nbr, mark, stamp, p, seeds, nseeds, stack, cav, bf, bo):
     """Conflict region of p grown from ``seeds[:nseeds]`` (which are taken as
     in conflict without testing). Returns (ncav, nboundary), or (-1, -1) if the
@@ -71,7 +72,7 @@ def cavity_3d(pts, rank, tets, nbr, mark, stamp, p, seeds, nseeds, stack, cav, b
     return ncav, nb
 
 
-@numba.njit(cache=True)
+@kernel
 def new_scratch(size):
     """Scratch arrays for cavities of up to ``size`` tetrahedra."""
     stack = np.empty(size, dtype=np.int64)
@@ -87,7 +88,7 @@ def new_scratch(size):
     return stack, cav, bf, bo, hkey, hval, hused
 
 
-@numba.njit(cache=True)
+@kernel
 def triangulate_bw_3d(pts, rank, first, order, seed):
     """Delaunay tetrahedralization of distinct points ``pts`` (n, 3).
 

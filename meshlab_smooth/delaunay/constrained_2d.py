@@ -16,8 +16,9 @@ Segments that cross each other raise GeometryError.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from ..errors import GeometryError
 from .core2d import DEAD, GHOST, ghost_slot, incircle_tri, orient_pts
@@ -27,14 +28,14 @@ _OK = 0
 _CROSS = 1  # the segment crosses a constrained edge
 
 
-@numba.njit(cache=True)
+@kernel
 def _hkey(u, v, n):
     if u > v:
         u, v = v, u
     return np.int64(u) * (n + 1) + v
 
 
-@numba.njit(cache=True)
+@kernel
 def _hset_add(keys, key):
     mask = keys.shape[0] - 1
     h = (key * np.int64(-7046029254386353131)) >> 20 & mask
@@ -45,7 +46,7 @@ def _hset_add(keys, key):
     keys[h] = key
 
 
-@numba.njit(cache=True)
+@kernel
 def _hset_has(keys, key):
     mask = keys.shape[0] - 1
     h = (key * np.int64(-7046029254386353131)) >> 20 & mask
@@ -56,7 +57,7 @@ def _hset_has(keys, key):
     return False
 
 
-@numba.njit(cache=True)
+@kernel
 def _find_edge(tri, nbr, vt, u, v):
     """(t, i): a triangle t and slot i with the edge opposite i equal to {u, v};
     (-1, -1) if u-v is not an edge. Rotates around u from vt[u]."""
@@ -77,14 +78,14 @@ def _find_edge(tri, nbr, vt, u, v):
             return -1, -1
 
 
-@numba.njit(cache=True)
+@kernel
 def _set_vt(tri, vt, t):
     for k in range(3):
         if tri[t, k] >= 0:
             vt[tri[t, k]] = t
 
 
-@numba.njit(cache=True)
+@kernel
 def _between(pts, a, b, x):
     """x (collinear with a, b) lies strictly between them."""
     d = 0.0
@@ -96,7 +97,7 @@ def _between(pts, a, b, x):
     return d > 0.0 and e > 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def _crossings(pts, tri, nbr, vt, cons, a, b, cu, cv):
     """Walk from a towards b. Returns (status, ncross, stop): the edges crossed
     are (cu[k], cv[k]); ``stop`` is b, or a vertex lying on the open segment
@@ -163,7 +164,7 @@ def _crossings(pts, tri, nbr, vt, cons, a, b, cu, cv):
             y = z
 
 
-@numba.njit(cache=True)
+@kernel
 def _insert_segment(pts, tri, nbr, vt, cons, a, b, cu, cv, queue, newedges, counters):
     """Make (a, b) an edge (no vertex on its interior). Returns a status."""
     n = pts.shape[0]
@@ -221,7 +222,7 @@ def _insert_segment(pts, tri, nbr, vt, cons, a, b, cu, cv, queue, newedges, coun
     return _OK
 
 
-@numba.njit(cache=True)
+@kernel
 def _restore_delaunay(pts, rank, tri, nbr, vt, cons, nrows, counters):
     """Lawson flips of every unconstrained, non-locally-Delaunay interior edge."""
     n = pts.shape[0]
@@ -278,7 +279,7 @@ def _restore_delaunay(pts, rank, tri, nbr, vt, cons, nrows, counters):
         ns += 4
 
 
-@numba.njit(cache=True)
+@kernel
 def _recover_all(pts, rank, tri, nbr, nrows, seg):
     """Recover every segment of ``seg`` (internal ids); returns
     (status, index of the failing segment, constrained edges (k, 2), flips)."""

@@ -22,8 +22,9 @@ Every topological decision uses the exact predicates.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import incircle_sos_nb, orient2d_nb
 
@@ -31,7 +32,7 @@ GHOST = -1
 DEAD = -2
 
 
-@numba.njit(cache=True)
+@kernel
 def ghost_slot(tri, t):
     """Slot of the ghost vertex in triangle t, or -1 for a real triangle."""
     if tri[t, 0] == GHOST:
@@ -43,12 +44,12 @@ def ghost_slot(tri, t):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def orient_pts(pts, a, b, c):
     return orient2d_nb(pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1], pts[c, 0], pts[c, 1])
 
 
-@numba.njit(cache=True)
+@kernel
 def incircle_tri(pts, rank, tri, t, p):
     a = tri[t, 0]
     b = tri[t, 1]
@@ -59,7 +60,7 @@ def incircle_tri(pts, rank, tri, t, p):
     )
 
 
-@numba.njit(cache=True)
+@kernel
 def conflict(pts, rank, tri, nbr, t, p):
     """True if point p conflicts with triangle t (real or ghost)."""
     g = ghost_slot(tri, t)
@@ -73,7 +74,7 @@ def conflict(pts, rank, tri, nbr, t, p):
     return incircle_tri(pts, rank, tri, nbr[t, g], p) > 0
 
 
-@numba.njit(cache=True)
+@kernel
 def walk_random(state):
     """xorshift64*: cheap randomness for the stochastic walks of both dimensions."""
     x = state[0]
@@ -84,13 +85,13 @@ def walk_random(state):
     return (x * np.int64(2685821657736338717)) >> 33
 
 
-@numba.njit(cache=True)
+@kernel
 def walk_state(seed):
     """Nonzero xorshift state for :func:`walk_random` from an integer seed."""
     return np.array([np.int64(seed) * 2 + 88172645463325252], dtype=np.int64)
 
 
-@numba.njit(cache=True)
+@kernel
 def locate(pts, tri, nbr, start, p, state, ntri):
     """Triangle containing p (closed), or the ghost triangle whose hull edge p is
     strictly beyond. Stochastic visibility walk from ``start``; falls back to a
@@ -139,7 +140,7 @@ def locate(pts, tri, nbr, start, p, state, ntri):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def new_row(free, cnt):
     """Index of an unused row (free stack first)."""
     if cnt[1] > 0:
@@ -150,7 +151,7 @@ def new_row(free, cnt):
     return r
 
 
-@numba.njit(cache=True)
+@kernel
 def kill_row(tri, free, cnt, t):
     tri[t, 0] = DEAD
     tri[t, 1] = DEAD
@@ -159,7 +160,7 @@ def kill_row(tri, free, cnt, t):
     cnt[1] += 1
 
 
-@numba.njit(cache=True)
+@kernel
 def init_triangle(pts, tri, nbr, free, cnt, a, b, c):
     """Start with the real triangle (a, b, c) (made counterclockwise) and its
     three ghosts. Returns the real triangle's row."""
@@ -190,7 +191,7 @@ def init_triangle(pts, tri, nbr, free, cnt, a, b, c):
     return t
 
 
-@numba.njit(cache=True)
+@kernel
 def start_mesh(pts, first):
     """Mesh arrays for the n points (2n + 16 rows, enough for every triangle and
     ghost) holding the triangle ``first[:3]`` and its ghosts.
@@ -204,7 +205,7 @@ def start_mesh(pts, first):
     return tri, nbr, free, cnt, start
 
 
-@numba.njit(cache=True)
+@kernel
 def fill_cavity(tri, nbr, free, cnt, p, cav, ncav, bu, bw, bo, nb, by_first, nvert):
     """Replace the cavity triangles ``cav[:ncav]`` by the fan from p over the
     boundary edges ``(bu[k], bw[k])`` (counterclockwise as seen from inside, with
@@ -242,7 +243,7 @@ def fill_cavity(tri, nbr, free, cnt, p, cav, ncav, bu, bw, bo, nb, by_first, nve
     return last
 
 
-@numba.njit(cache=True)
+@kernel
 def extract_real(tri, nrows):
     """The real (non-ghost, live) triangles as an (m, 3) int64 array."""
     m = 0

@@ -29,8 +29,9 @@ Deleted rows have ``tets[t, 0] == DEAD`` and go to a free stack.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import insphere_sos_xyz, orient3d_xyz
 from .core2d import new_row, walk_random
@@ -40,7 +41,7 @@ DEAD = -2
 FACE = np.array([[1, 3, 2], [0, 2, 3], [0, 3, 1], [0, 1, 2]], dtype=np.int64)
 
 
-@numba.njit(cache=True)
+@kernel
 def ghost_slot(tets, t):
     """Slot of the ghost vertex in t, or -1 for a real tetrahedron."""
     for i in range(4):
@@ -49,7 +50,7 @@ def ghost_slot(tets, t):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def orient_pts(pts, a, b, c, d):
     return orient3d_xyz(
         pts[a, 0], pts[a, 1], pts[a, 2], pts[b, 0], pts[b, 1], pts[b, 2],
@@ -57,7 +58,7 @@ def orient_pts(pts, a, b, c, d):
     )
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_tet(pts, rank, tets, t, p):
     a = tets[t, 0]
     b = tets[t, 1]
@@ -70,13 +71,13 @@ def insphere_tet(pts, rank, tets, t, p):
     )
 
 
-@numba.njit(cache=True)
+@kernel
 def face_orient(pts, tets, t, i, p):
     """orient3d of the inward face opposite slot i of t with point p."""
     return orient_pts(pts, tets[t, FACE[i, 0]], tets[t, FACE[i, 1]], tets[t, FACE[i, 2]], p)
 
 
-@numba.njit(cache=True)
+@kernel
 def conflict(pts, rank, tets, nbr, t, p):
     """True if p conflicts with tetrahedron t (real or ghost)."""
     g = ghost_slot(tets, t)
@@ -88,7 +89,7 @@ def conflict(pts, rank, tets, nbr, t, p):
     return insphere_tet(pts, rank, tets, nbr[t, g], p) > 0
 
 
-@numba.njit(cache=True)
+@kernel
 def locate(pts, tets, nbr, start, p, state, nrows):
     """Real tetrahedron containing p (closed), or a ghost tetrahedron whose hull
     facet p is strictly beyond. Remembering stochastic walk (Devillers, Pion &
@@ -139,7 +140,7 @@ def locate(pts, tets, nbr, start, p, state, nrows):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def kill_row(tets, free, cnt, t):
     for i in range(4):
         tets[t, i] = DEAD
@@ -147,7 +148,7 @@ def kill_row(tets, free, cnt, t):
     cnt[1] += 1
 
 
-@numba.njit(cache=True)
+@kernel
 def slot_not_in(tets, x, a, b, c):
     """Slot of the vertex of tet x that is none of a, b, c."""
     for s in range(4):
@@ -157,7 +158,7 @@ def slot_not_in(tets, x, a, b, c):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def init_tetrahedron(pts, tets, nbr, free, cnt, a, b, c, d):
     """The real tetrahedron (a, b, c, d) (made positive) and its four ghosts.
     Returns the real row."""
@@ -205,7 +206,7 @@ def init_tetrahedron(pts, tets, nbr, free, cnt, a, b, c, d):
     return t
 
 
-@numba.njit(cache=True)
+@kernel
 def start_mesh(pts, first):
     """Mesh arrays for the n points (7n + 64 rows; callers grow them with
     :func:`grow_mesh`) holding the tetrahedron ``first[:4]`` and its ghosts.
@@ -220,14 +221,14 @@ def start_mesh(pts, first):
     return tets, nbr, mark, free, cnt, start
 
 
-@numba.njit(cache=True)
+@kernel
 def _edge_key(u, v, n):
     if u > v:
         u, v = v, u
     return np.int64(u + 1) * (n + 2) + (v + 1)
 
 
-@numba.njit(cache=True)
+@kernel
 def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, hused, n, out_rows):
     """Replace the cavity rows ``cav[:ncav]`` by the tetrahedra (bf[k], p) over
     its boundary faces ``bf[k]`` (oriented inwards, outer neighbour ``bo[k]``).
@@ -292,7 +293,7 @@ def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, huse
     return last
 
 
-@numba.njit(cache=True)
+@kernel
 def grow_mesh(tets, nbr, mark, free, newcap):
     """Copies of the mesh arrays with ``newcap`` rows."""
     m = tets.shape[0]
@@ -307,7 +308,7 @@ def grow_mesh(tets, nbr, mark, free, newcap):
     return t2, n2, k2, f2
 
 
-@numba.njit(cache=True)
+@kernel
 def extract_real(tets, nrows):
     """The live real tetrahedra as an (m, 4) int64 array."""
     m = 0

@@ -18,11 +18,12 @@ greedily in input order.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def _close_pairs(raw, points, sproj, order, tol, slack):
     """Pairs (i, k), i < k, closer than tol in the scaled ``points`` or with equal
     ``raw`` coordinates, found by scanning the points sorted by projection;
@@ -63,7 +64,7 @@ def _close_pairs(raw, points, sproj, order, tol, slack):
     return pairs[:m], d2s[:m]
 
 
-@numba.njit(cache=True)
+@kernel
 def _greedy(pairs, d2s, keep, dup_of):
     """Skip, in increasing index order, every point with a kept earlier point in
     its close pairs (the nearest such one is recorded)."""

@@ -31,8 +31,9 @@ triangulations", Algorithmica 15, 1996; the thesis Sec. 2.1.2.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from .bowyer_watson_3d import cavity_3d, new_scratch
 from .core2d import walk_state
@@ -58,7 +59,7 @@ _FLIPPED = 1
 _STUCK = 2
 
 
-@numba.njit(cache=True)
+@kernel
 def _orient_replaced(pts, tets, t, slot, v):
     """orient3d of t with slot replaced by v; 1 if the result has the ghost
     vertex (ghost tetrahedra are valid by construction)."""
@@ -79,13 +80,13 @@ def _orient_replaced(pts, tets, t, slot, v):
     return orient_pts(pts, w0, w1, w2, w3)
 
 
-@numba.njit(cache=True)
+@kernel
 def _free(free, cnt, r):
     free[cnt[1]] = r
     cnt[1] += 1
 
 
-@numba.njit(cache=True)
+@kernel
 def _star(tets, nbr, mark, stamp, p, t0, out):
     """All tetrahedra containing p, by a search from t0 (which contains p) across
     the faces through p. Returns their count, or -1 if ``out`` is too small."""
@@ -109,7 +110,7 @@ def _star(tets, nbr, mark, stamp, p, t0, out):
     return n
 
 
-@numba.njit(cache=True)
+@kernel
 def _push_ring_result(tets, queue, nq, rows, nrows):
     for k in range(nrows):
         r = rows[k]
@@ -119,7 +120,7 @@ def _push_ring_result(tets, queue, nq, rows, nrows):
     return nq
 
 
-@numba.njit(cache=True)
+@kernel
 def _flip23_push(tets, nbr, free, cnt, t, ip, u, queue, nq, counters):
     """2-3 flip of t and its neighbour u across the face opposite slot ip; the
     three result rows are queued. Returns the new queue length."""
@@ -132,7 +133,7 @@ def _flip23_push(tets, nbr, free, cnt, t, ip, u, queue, nq, counters):
     return nq + 3
 
 
-@numba.njit(cache=True)
+@kernel
 def _try_32(pts, tets, nbr, free, cnt, t, s0, s1, ring, queue, nq, counters):
     """3-2 flip of edge slots (s0, s1) of t if its degree is 3 and both new
     tetrahedra are valid. Returns the new queue length, or -1 if not done."""
@@ -157,7 +158,7 @@ def _try_32(pts, tets, nbr, free, cnt, t, s0, s1, ring, queue, nq, counters):
     return nq + 2
 
 
-@numba.njit(cache=True)
+@kernel
 def _try_44(pts, tets, nbr, free, cnt, t, s0, s1, ip, y, ring, queue, nq, counters):
     """4-4 flip of edge slots (s0, s1) of t towards the new edge from
     tets[t, ip] to y, if the edge has degree 4 and the new tetrahedra are valid."""
@@ -185,7 +186,7 @@ def _try_44(pts, tets, nbr, free, cnt, t, s0, s1, ip, y, ring, queue, nq, counte
     return _push_ring_result(tets, queue, nq, rows, 5)
 
 
-@numba.njit(cache=True)
+@kernel
 def _process_face(pts, rank, tets, nbr, free, cnt, t, p, queue, nq, ring, counters):
     """Check the link face opposite p in t and flip it if needed.
     Returns (action, new queue length)."""
@@ -272,7 +273,7 @@ def _process_face(pts, rank, tets, nbr, free, cnt, t, p, queue, nq, ring, counte
     return _NOTHING, nq
 
 
-@numba.njit(cache=True)
+@kernel
 def _split_rows(tets, nbr, t, p_zero_slots, nz, ring):
     """Rows of the simplex star to split: t alone, t and its face neighbour, or
     the ring of an edge. Returns the count written to ``ring``."""
@@ -296,7 +297,7 @@ def _split_rows(tets, nbr, t, p_zero_slots, nz, ring):
     return r if r > 0 else -r
 
 
-@numba.njit(cache=True)
+@kernel
 def triangulate_flips_3d(pts, rank, first, order, seed):
     """Same contract as :func:`.bowyer_watson_3d.triangulate_bw_3d`; also
     returns counters [2-3 flips, 3-2 flips, 4-4 flips, cavity repairs]."""

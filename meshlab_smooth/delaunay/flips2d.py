@@ -20,12 +20,13 @@ structure (e.g. Shewchuk's Triangle).
 
 from __future__ import annotations
 
-import numba
+
+from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import incircle_nb, orient2d_nb
 
 
-@numba.njit(cache=True)
+@kernel
 def slot_towards(nbr, u, t):
     """Slot of triangle u whose neighbour is t (u and t must be adjacent)."""
     j = 0
@@ -34,7 +35,7 @@ def slot_towards(nbr, u, t):
     return j
 
 
-@numba.njit(cache=True)
+@kernel
 def flip22_2d(tri, nbr, t, i):
     """Flip the edge opposite vertex slot ``i`` of triangle ``t``.
 
@@ -85,7 +86,7 @@ def flip22_2d(tri, nbr, t, i):
     return u
 
 
-@numba.njit(cache=True)
+@kernel
 def is_locally_delaunay_2d(points, tri, nbr, t, i):
     """True if the edge opposite slot ``i`` of ``t`` is locally Delaunay (the apex
     of the neighbour is not strictly inside the circumcircle of ``t``), or is a
@@ -107,7 +108,7 @@ def is_locally_delaunay_2d(points, tri, nbr, t, i):
     )
 
 
-@numba.njit(cache=True)
+@kernel
 def is_flippable_2d(points, tri, nbr, t, i):
     """True if the edge opposite slot ``i`` of ``t`` is interior and its
     quadrilateral is strictly convex, so :func:`flip22_2d` gives two

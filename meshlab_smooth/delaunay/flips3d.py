@@ -36,8 +36,9 @@ for regular triangulations", Algorithmica 15, 1996; the thesis Sec. 2.1.2
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import insphere_xyz
 from .core3d import DEAD, FACE, orient_pts, slot_not_in
@@ -50,7 +51,7 @@ FLIP_22 = 4
 FLIP_STUCK = -1  # not locally Delaunay, but no flip applies now
 
 
-@numba.njit(cache=True)
+@kernel
 def slot_of(tets, t, v):
     """Slot of vertex v in tetrahedron t, or -1."""
     for s in range(4):
@@ -59,7 +60,7 @@ def slot_of(tets, t, v):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def flip23(tets, nbr, t, i, new):
     """2-3 flip of tetrahedron ``t`` and its neighbour across the face opposite
     slot ``i``.
@@ -113,7 +114,7 @@ def flip23(tets, nbr, t, i, new):
             nbr[nu[k], bu[k]] = rows[k]
 
 
-@numba.njit(cache=True)
+@kernel
 def _outer23(tets, nbr, t, u, a, b, fsk, ak, am, al):
     """For the new tetrahedron replacing face vertex ak: the outer neighbours
     across {a, am, al} (from t) and {b, am, al} (from u), with back slots."""
@@ -124,7 +125,7 @@ def _outer23(tets, nbr, t, u, a, b, fsk, ak, am, al):
     return x, bx, y, by
 
 
-@numba.njit(cache=True)
+@kernel
 def flip32(tets, nbr, t, i, j):
     """3-2 flip removing the edge (tets[t, i], tets[t, j]) of degree 3.
 
@@ -194,7 +195,7 @@ def flip32(tets, nbr, t, i, j):
     return u2
 
 
-@numba.njit(cache=True)
+@kernel
 def edge_ring(tets, nbr, t, i, j, out):
     """Tetrahedra around the edge (tets[t, i], tets[t, j]), starting at t.
 
@@ -233,7 +234,7 @@ def edge_ring(tets, nbr, t, i, j, out):
         cur = nxt
 
 
-@numba.njit(cache=True)
+@kernel
 def flip44(tets, nbr, t, i, j, k, spare):
     """4-4 flip of the degree-4 edge (tets[t, i], tets[t, j]).
 
@@ -257,7 +258,7 @@ def flip44(tets, nbr, t, i, j, k, spare):
     return flip32(tets, nbr, flat, i, j)
 
 
-@numba.njit(cache=True)
+@kernel
 def flip22(tets, nbr, t, i, j, k, spare):
     """2-2 flip of the boundary edge (tets[t, i], tets[t, j]) shared by exactly
     two tetrahedra, t = (e0, e1, x0, x1) with x0 = tets[t, k] and
@@ -293,7 +294,7 @@ def flip22(tets, nbr, t, i, j, k, spare):
     return flat
 
 
-@numba.njit(cache=True)
+@kernel
 def replaced_orientation(points, tets, t, slot, v):
     """orient3d of tetrahedron t with the vertex in ``slot`` replaced by v."""
     w = np.empty(4, dtype=np.int64)
@@ -303,7 +304,7 @@ def replaced_orientation(points, tets, t, slot, v):
     return orient_pts(points, w[0], w[1], w[2], w[3])
 
 
-@numba.njit(cache=True)
+@kernel
 def crossing_signs(o0, o1, o2):
     """Where the line from the apex a of t to the apex b across face F meets F,
     from the orientations ``o_k`` of t with the k-th vertex of F replaced by b:
@@ -326,7 +327,7 @@ def crossing_signs(o0, o1, o2):
     return neg, zero, kneg, kzero
 
 
-@numba.njit(cache=True)
+@kernel
 def is_locally_delaunay_3d(points, tets, nbr, t, i):
     """True if the face opposite slot i of t is a boundary face or the apex of
     the neighbour is not strictly inside the circumsphere of t (exact)."""
@@ -348,7 +349,7 @@ def is_locally_delaunay_3d(points, tets, nbr, t, i):
     )
 
 
-@numba.njit(cache=True)
+@kernel
 def classify_face(points, tets, nbr, t, i):
     """Which flip makes the face opposite slot ``i`` of ``t`` locally Delaunay.
 

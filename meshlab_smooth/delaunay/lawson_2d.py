@@ -15,14 +15,15 @@ B. Joe / L. Guibas & J. Stolfi for the insertion-by-flips analysis.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from .core2d import GHOST, conflict, fill_cavity, ghost_slot, locate, orient_pts, start_mesh, walk_state
 from .flips2d import flip22_2d, slot_towards
 
 
-@numba.njit(cache=True)
+@kernel
 def _split(pts, tri, nbr, free, cnt, p, t, cav, bu, bw, bo, by_first, n):
     """Split the triangle(s) containing p: returns a new row."""
     ncav = 1
@@ -57,7 +58,7 @@ def _split(pts, tri, nbr, free, cnt, p, t, cav, bu, bw, bo, by_first, n):
     return nb
 
 
-@numba.njit(cache=True)
+@kernel
 def _want_flip(pts, rank, tri, nbr, t, i):
     """Should the link edge opposite p = tri[t, i] be flipped? Decided exactly;
     the flip must also leave a counterclockwise real triangle."""
@@ -81,7 +82,7 @@ def _want_flip(pts, rank, tri, nbr, t, i):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def triangulate_lawson_2d(pts, rank, first, order, seed):
     """Same contract as :func:`.bowyer_watson_2d.triangulate_bw_2d`; also
     returns the number of flips performed."""

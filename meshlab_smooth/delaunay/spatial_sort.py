@@ -17,11 +17,12 @@ locality of the curve order.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def _hilbert_keys(q, bits):
     """Hilbert index of integer grid coordinates q (n, d) with ``bits`` bits each."""
     n, dim = q.shape

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pymeshlab
 
+from .. import warmup
 from ..errors import FilterError, FilterScriptError, MeshLabSmoothError
 from . import layers, native
 from .registry import FilterSpec, closest_filter_names, get_filter, on_register
@@ -46,11 +47,16 @@ class MeshSet(pymeshlab.MeshSet):
     verbose : bool
         Show progress bars and per-iteration lines of long filters. Default False
         (like pymeshlab, which prints nothing).
+    quiet : bool
+        Not even the one line that says the kernels are being compiled (first run after
+        an install only, :mod:`meshlab_smooth.warmup`). Default False.
     """
 
-    def __init__(self, verbose: bool = False) -> None:
+    def __init__(self, verbose: bool = False, quiet: bool = False) -> None:
         super().__init__()
         self.verbose = verbose
+        #: print nothing at all, not even the one-time "compiling kernels" notice
+        self.quiet = quiet
         #: tetrahedral meshes attached to layers, by layer id
         self.tet_meshes: dict[int, Any] = {}
         # What save_filter_script writes: ("native", k) is the k-th native filter
@@ -105,6 +111,8 @@ class MeshSet(pymeshlab.MeshSet):
         diagonal = self._diagonal() if has_mesh else None
         values = spec.bind(kwargs, diagonal)
         outer = self._depth == 0
+        if outer and spec.category in ("smoothing", "flip"):
+            warmup.prepare(quiet=self.quiet)
         if outer:
             # no copy up front: a filter computes first and changes the current layer at the
             # end; its first change takes a lossless copy of that layer (changing_current_layer)

@@ -171,7 +171,7 @@ apply_coord_smart_laplacian_smoothing = _smoothing_filter(
     "Smart Laplacian smoothing (thesis sec. 2.2.2): the neighbour centroid, taken only if the smallest angle "
     "of the star does not drop (also with flips).")
 apply_coord_tangential_laplacian_smoothing = _smoothing_filter(
-    "laplacian", "apply_coord_tangential_laplacian_smoothing", "Tangential Laplacian with Delaunay Flips",
+    "tangential_laplacian", "apply_coord_tangential_laplacian_smoothing", "Tangential Laplacian with Delaunay Flips",
     "Laplacian smoothing (thesis eq. 2.1) in the tangent plane with projection onto the input surface and "
     "Delaunay flips; unlike pymeshlab's apply_coord_laplacian_smoothing it does not shrink the surface.")
 

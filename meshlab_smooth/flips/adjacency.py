@@ -18,8 +18,9 @@ star of a vertex is walked face to face.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.errors import MeshInputError
 
@@ -104,7 +105,7 @@ class Topology:
         return self
 
 
-@numba.njit(cache=True)
+@kernel
 def _match_half_edges(key, order, a, b, m):  # pragma: no cover - compiled
     """Pair the half-edges with equal (sorted) keys: neighbours, non-manifold and misoriented edges."""
     N = np.full((m, 3), -1, np.int64)
@@ -138,7 +139,7 @@ def _match_half_edges(key, order, a, b, m):  # pragma: no cover - compiled
     return N, nm, inc
 
 
-@numba.njit(cache=True)
+@kernel
 def _single_fan(F, N, vf, deg):  # pragma: no cover - compiled
     """(n,) bool: the faces around every vertex form one fan (the walk from ``vf`` meets all of them)."""
     n = vf.shape[0]
@@ -167,7 +168,7 @@ def build_adjacency(surface, name: str = "mesh") -> tuple[np.ndarray, np.ndarray
     return topo.F, topo.N, topo.vf
 
 
-@numba.njit(cache=True)
+@kernel
 def local_index(F, f, v):  # pragma: no cover - compiled
     """Position (0, 1, 2) of vertex ``v`` in face ``f``, or -1."""
     if F[f, 0] == v:
@@ -179,7 +180,7 @@ def local_index(F, f, v):  # pragma: no cover - compiled
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def star_nb(v, F, N, vf, out):  # pragma: no cover - compiled
     """Faces around vertex ``v`` in counter-clockwise order, written to ``out``.
 
@@ -224,7 +225,7 @@ def star_nb(v, F, N, vf, out):  # pragma: no cover - compiled
     return count, is_open
 
 
-@numba.njit(cache=True)
+@kernel
 def has_edge_nb(a, b, F, N, vf, buf):  # pragma: no cover - compiled
     """True if vertices ``a`` and ``b`` are joined by an edge (``buf``: scratch int64 array)."""
     count, _ = star_nb(a, F, N, vf, buf)
@@ -250,7 +251,7 @@ def vertex_stars_csr(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     return _stars_csr_nb(np.ascontiguousarray(F, dtype=np.int64), n)
 
 
-@numba.njit(cache=True)
+@kernel
 def _stars_csr_nb(F, n):  # pragma: no cover - compiled
     # a counting sort: O(m), no comparison sort
     indptr = np.zeros(n + 1, np.int64)

@@ -8,32 +8,33 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
 
-@numba.njit(cache=True, inline="always")
+
+@kernel(inline="always")
 def sub(P, a, b):  # pragma: no cover - compiled
     """``P[a] - P[b]`` as a tuple."""
     return P[a, 0] - P[b, 0], P[a, 1] - P[b, 1], P[a, 2] - P[b, 2]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def cross(u, w):  # pragma: no cover - compiled
     return u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def dot(u, w):  # pragma: no cover - compiled
     return u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def norm(u):  # pragma: no cover - compiled
     return math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
 
 
-@numba.njit(cache=True)
+@kernel
 def unit(u):  # pragma: no cover - compiled
     """``u / |u|`` and ``|u|`` (zero vector for zero length)."""
     n = norm(u)
@@ -42,25 +43,25 @@ def unit(u):  # pragma: no cover - compiled
     return (u[0] / n, u[1] / n, u[2] / n), n
 
 
-@numba.njit(cache=True)
+@kernel
 def angle_between(u, w):  # pragma: no cover - compiled
     """Unsigned angle (radians) between vectors ``u`` and ``w`` (atan2: accurate near 0 and pi)."""
     return math.atan2(norm(cross(u, w)), dot(u, w))
 
 
-@numba.njit(cache=True)
+@kernel
 def corner_angle(P, v, a, b):  # pragma: no cover - compiled
     """Angle at ``P[v]`` of triangle ``(v, a, b)``."""
     return angle_between(sub(P, a, v), sub(P, b, v))
 
 
-@numba.njit(cache=True)
+@kernel
 def tri_cross(P, a, b, c):  # pragma: no cover - compiled
     """``(P[b] - P[a]) x (P[c] - P[a])`` (twice the area times the unit normal)."""
     return cross(sub(P, b, a), sub(P, c, a))
 
 
-@numba.njit(cache=True)
+@kernel
 def tri_min_angle(P, a, b, c):  # pragma: no cover - compiled
     """Smallest interior angle (radians) of triangle ``(a, b, c)``; 0 for a degenerate one."""
     x = corner_angle(P, a, b, c)
@@ -70,7 +71,7 @@ def tri_min_angle(P, a, b, c):  # pragma: no cover - compiled
     return m if m > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def tri_max_edge_sq(P, a, b, c):  # pragma: no cover - compiled
     u = sub(P, b, a)
     w = sub(P, c, b)
@@ -78,7 +79,7 @@ def tri_max_edge_sq(P, a, b, c):  # pragma: no cover - compiled
     return max(dot(u, u), dot(w, w), dot(s, s))
 
 
-@numba.njit(cache=True)
+@kernel
 def rows_cross(P, F):  # pragma: no cover - compiled
     """(m, 3) unnormalised normals of faces ``F`` in positions ``P``."""
     out = np.empty((F.shape[0], 3))

@@ -5,9 +5,9 @@ is replaced by ``c-d`` (triangles ``(c, a, d)`` and ``(d, b, c)``) when it is
 not Delaunay and the flip is safe:
 
 * **planar meshes**: ``d`` lies strictly inside the circumcircle of ``(a, b, c)``
-  by the exact predicate :func:`meshlab_smooth.predicates.kernels.incircle_nb`,
+  by the exact predicate :func:`meshlab_smooth.predicates.kernels.incircle_lazy_nb`,
   and both new triangles are strictly counter-clockwise by the exact
-  :func:`~meshlab_smooth.predicates.kernels.orient2d_nb` (the quad is convex).
+  :func:`~meshlab_smooth.predicates.kernels.orient2d_lazy_nb` (the quad is convex).
   Lawson's algorithm then terminates in the Delaunay triangulation of the
   vertices (with the boundary edges kept);
 * **curved surfaces**: the four points are nearly coplanar, the angles
@@ -43,12 +43,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.flips.adjacency import Topology, has_edge_nb
 from meshlab_smooth.flips.nbgeom import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
-from meshlab_smooth.predicates.kernels import incircle_nb, orient2d_nb
+from meshlab_smooth.predicates.kernels import incircle_lazy_nb, incircle_nb, orient2d_lazy_nb
 from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_surface_nb
 
 #: default largest angle (degrees) between the normals of the two triangles of a flipped edge
@@ -61,7 +62,7 @@ DEFAULT_ANGLE_TOL = 1e-9
 DEGENERATE_TOL = 1e-12
 
 
-@numba.njit(cache=True)
+@kernel
 def _twin_slot(F, g, a, b):  # pragma: no cover - compiled
     """Slot ``j`` of half-edge ``b -> a`` in face ``g`` (-1 if absent)."""
     for j in range(3):
@@ -70,7 +71,7 @@ def _twin_slot(F, g, a, b):  # pragma: no cover - compiled
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def _unit_tri_normal(P, a, b, c):  # pragma: no cover - compiled
     """Unit normal of ``(a, b, c)`` and whether it is non-degenerate."""
     cr = tri_cross(P, a, b, c)
@@ -80,7 +81,7 @@ def _unit_tri_normal(P, a, b, c):  # pragma: no cover - compiled
     return (cr[0] / n, cr[1] / n, cr[2] / n), True
 
 
-@numba.njit(cache=True)
+@kernel
 def _crossing_far(V, a, b, c, d, foot, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
     """True if the point of segment ``cd`` closest to line ``ab`` is farther than ``limit`` from the input."""
     ux = V[d, 0] - V[c, 0]
@@ -109,7 +110,7 @@ def _crossing_far(V, a, b, c, d, foot, V0, F0, vptr, vidx, limit, max_steps):  #
     return d2 > limit * limit
 
 
-@numba.njit(cache=True)
+@kernel
 def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
                  g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, buf):  # pragma: no cover - compiled
     """Should half-edge ``(f, i)`` be flipped? Returns the twin slot in ``N[f, i]``, or -1."""
@@ -128,11 +129,11 @@ def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, 
     if not (allowed[a] or allowed[b]):
         return -1
     if planar:
-        if incircle_nb(P2[a, 0], P2[a, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1], P2[d, 0], P2[d, 1]) <= 0:
+        if incircle_lazy_nb(P2[a, 0], P2[a, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1], P2[d, 0], P2[d, 1]) <= 0:
             return -1
-        if orient2d_nb(P2[c, 0], P2[c, 1], P2[a, 0], P2[a, 1], P2[d, 0], P2[d, 1]) <= 0:
+        if orient2d_lazy_nb(P2[c, 0], P2[c, 1], P2[a, 0], P2[a, 1], P2[d, 0], P2[d, 1]) <= 0:
             return -1
-        if orient2d_nb(P2[d, 0], P2[d, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1]) <= 0:
+        if orient2d_lazy_nb(P2[d, 0], P2[d, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1]) <= 0:
             return -1
     else:
         # cheap pretest, no trigonometry: alpha + beta > pi + tol <=> sin(alpha + beta) < -sin(tol)
@@ -193,7 +194,7 @@ def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, 
     return j
 
 
-@numba.njit(cache=True)
+@kernel
 def _replace_neighbor(F, N, h, old, new, u, w):  # pragma: no cover - compiled
     """In face ``h``, the half-edge ``u -> w`` now borders ``new`` instead of ``old``."""
     if h < 0:
@@ -204,7 +205,7 @@ def _replace_neighbor(F, N, h, old, new, u, w):  # pragma: no cover - compiled
             return
 
 
-@numba.njit(cache=True)
+@kernel
 def flip_edge_nb(f, i, j, F, N, vf, locked, RN):  # pragma: no cover - compiled
     """Flip half-edge ``(f, i)`` whose twin is slot ``j`` of ``g = N[f, i]``, in place.
 
@@ -264,7 +265,7 @@ def flip_edge_nb(f, i, j, F, N, vf, locked, RN):  # pragma: no cover - compiled
     RN[g, 2] = r2
 
 
-@numba.njit(cache=True)
+@kernel
 def lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
               g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, seeds, max_flips):  # pragma: no cover - compiled
     """Lawson's flip loop over a FIFO queue of half-edges ``3 * f + i`` (Algorithm 2).
@@ -312,7 +313,7 @@ def lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, 
     return nflips
 
 
-@numba.njit(cache=True)
+@kernel
 def non_delaunay_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
                     g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps):  # pragma: no cover - compiled
     """(m, 3) bool: half-edge ``(f, i)`` (with ``f < N[f, i]``) passes :func:`flip_test_nb`."""
@@ -351,7 +352,7 @@ def robust_face_normals(V: np.ndarray, F: np.ndarray, geom=None) -> np.ndarray:
     return _robust_normals_nb(np.ascontiguousarray(F, dtype=np.int64), g.vertex_normals(), g.normal)
 
 
-@numba.njit(cache=True)
+@kernel
 def _robust_normals_nb(F, vn, fn):  # pragma: no cover - compiled
     out = np.empty((F.shape[0], 3))
     for f in range(F.shape[0]):
@@ -440,12 +441,17 @@ class FlipState:
         return (self.gap_ratio, self.cos_ref, self.angle_tol) + tuple(self.guard)
 
     def plane_coords(self, V: np.ndarray) -> np.ndarray:
-        """(n, 2) coordinates in the mesh plane (a dummy (1, 2) array for curved surfaces)."""
-        if not self.planar:
-            return np.zeros((1, 2))
-        origin, _, u, v = self.frame
-        D = V - origin
-        return np.ascontiguousarray(np.c_[D @ u, D @ v])
+        """(n, 2) coordinates in the mesh plane (a dummy (1, 2) array for curved surfaces).
+
+        Always a strided view of an (n, 3) array, like the ``V[:, :2]`` the smoothing kernels
+        pass: numba compiles the flip kernels once per array layout."""
+        X = np.zeros((2 if not self.planar else max(V.shape[0], 2), 3))  # 2 rows: never contiguous
+        if self.planar:
+            origin, _, u, v = self.frame
+            D = V - origin
+            X[:, 0] = D @ u
+            X[:, 1] = D @ v
+        return X[:, :2]
 
     def flip(self, V: np.ndarray, seeds: np.ndarray | None = None, allowed: np.ndarray | None = None,
              max_flips: int | None = None) -> int:
@@ -613,7 +619,7 @@ def locally_delaunay_planar(surface) -> np.ndarray:
     return _bad_incircle_edges(P, topo.F, topo.N)
 
 
-@numba.njit(cache=True)
+@kernel
 def _bad_incircle_nb(P, F, N):  # pragma: no cover - compiled
     out = np.zeros(F.shape, np.bool_)
     for f in range(F.shape[0]):

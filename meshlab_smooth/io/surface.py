@@ -91,6 +91,7 @@ _OBJ_SLASHES = re.compile(rb"/[^\s]*")
 def _check_obj_faces(p: Path, data: bytes) -> int:
     """Raise if an OBJ face names a vertex that does not exist (pymeshlab drops such a face or,
     for a negative index, takes another vertex); return the number of face lines."""
+    data = data.replace(b"\\\r\n", b" ").replace(b"\\\n", b" ")  # a "\" at the end continues the line
     faces = _OBJ_FACE.findall(data)
     if not faces:
         return 0
@@ -106,10 +107,36 @@ def _check_obj_faces(p: Path, data: bytes) -> int:
     return len(faces)
 
 
+def _check_off_faces(p: Path, data: bytes) -> int | None:
+    """Raise if an ASCII OFF face names a vertex that does not exist (pymeshlab's reader then
+    reads past its vertices and keeps or drops the face at random); return the face count."""
+    lines = [ln.split(b"#", 1)[0].split() for ln in data.splitlines()]
+    lines = [t for t in lines if t]
+    if not lines or not lines[0][0].upper().endswith(b"OFF"):
+        return None  # not the ASCII OFF this checks (pymeshlab says what is wrong)
+    head = lines[0][1:] if len(lines[0]) > 1 else (lines[1] if len(lines) > 1 else [])
+    start = 1 if len(lines[0]) > 1 else 2
+    try:
+        nv, nf = int(head[0]), int(head[1])
+    except (IndexError, ValueError):
+        return None
+    for k, tokens in enumerate(lines[start + nv:start + nv + nf]):
+        try:
+            count = int(tokens[0])
+            idx = [int(t) for t in tokens[1:1 + count]]
+        except ValueError:
+            raise MeshInputError(f"{p}: face {k} is not a list of vertex indices") from None
+        bad = [i for i in idx if i < 0 or i >= nv]
+        if bad or len(idx) < count:
+            what = f"vertex {bad[0]}" if bad else f"{count} vertices but lists {len(idx)}"
+            raise MeshInputError(f"{p}: face {k} refers to {what}, but the file has {nv} vertices (0..{nv - 1})")
+    return nf
+
+
 def scan_nonfinite(p: Path) -> int | None:
     """Raise if a text mesh file spells a NaN or infinite number (pymeshlab drops such vertices).
 
-    Returns, for an OBJ, the number of its face lines (every one gives at least one
+    Returns, for an OBJ or OFF, the number of its faces (every one gives at least one
     triangle: fewer faces after loading means pymeshlab dropped some), else None."""
     if _extension(p) not in TEXT_EXTENSIONS:
         return None
@@ -134,6 +161,8 @@ def scan_nonfinite(p: Path) -> int | None:
                     " NaN/inf coordinates are not allowed")
     if _extension(p) == "obj":
         return _check_obj_faces(p, data)
+    if _extension(p) == "off":
+        return _check_off_faces(p, data)
     return None
 
 

@@ -59,7 +59,7 @@ def needs_part(surface: SurfaceMesh) -> bool:
 
 def manifold_part(surface: SurfaceMesh) -> ManifoldPart:
     """The manifold part of ``surface`` (module docstring); its faces' indices must be in range."""
-    n, m = surface.n_vertices, surface.n_faces
+    n = surface.n_vertices
     bad_edge = np.zeros(len(surface.edges), dtype=bool)
     bad_edge[surface.nonmanifold_edges] = True
     bad_edge[surface.inconsistent_edges] = True

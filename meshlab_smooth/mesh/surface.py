@@ -30,8 +30,9 @@ from __future__ import annotations
 from functools import cached_property
 from typing import NamedTuple
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as _cc
 
@@ -72,7 +73,7 @@ def _csr_from_rows(rows: np.ndarray, items: np.ndarray, nrows: int) -> CSR:
     return CSR(*_readonly(indptr, np.ascontiguousarray(items[order], dtype=np.int64)))
 
 
-@numba.njit(cache=True)
+@kernel
 def _walk_loops(src, dst, n):  # pragma: no cover - compiled
     """Chain boundary edges (src[k] -> dst[k]) into closed vertex loops.
 
@@ -195,8 +196,10 @@ class SurfaceMesh:
                 pass  # integral floats (e.g. from a text file) are accepted
             else:
                 raise MeshInputError(f"SurfaceMesh: faces must be integer vertex indices, got dtype {F.dtype}")
-        self._vertices = np.array(V, dtype=np.float64, copy=True)
-        self._faces = np.array(F, dtype=np.int64, copy=True)
+        # C order always: pymeshlab hands out Fortran-ordered arrays, and a numba kernel is
+        # compiled once per array layout it sees
+        self._vertices = np.array(V, dtype=np.float64, order="C", copy=True)
+        self._faces = np.array(F, dtype=np.int64, order="C", copy=True)
         self.vertex_attributes: dict[str, np.ndarray] = {}
         self.face_attributes: dict[str, np.ndarray] = {}
         for name, arr in (vertex_attributes or {}).items():
@@ -218,7 +221,7 @@ class SurfaceMesh:
                 f"SurfaceMesh.vertices: new positions must have shape {self._vertices.shape}, got {V.shape}"
                 " (changing the vertex count needs a new SurfaceMesh)"
             )
-        self._vertices = np.array(V, dtype=np.float64, copy=True)
+        self._vertices = np.array(V, dtype=np.float64, order="C", copy=True)
 
     @property
     def faces(self) -> np.ndarray:
@@ -232,7 +235,7 @@ class SurfaceMesh:
             F = np.zeros((0, 3), dtype=np.int64)
         if F.ndim != 2 or F.shape[1] != 3:
             raise MeshInputError(f"SurfaceMesh.faces: faces must have shape (m, 3), got {F.shape}")
-        F = np.array(F, dtype=np.int64, copy=True)
+        F = np.array(F, dtype=np.int64, order="C", copy=True)
         if F.shape[0] != self._faces.shape[0]:
             # face attributes no longer correspond to faces: drop them
             self.face_attributes = {}

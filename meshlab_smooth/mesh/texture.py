@@ -20,8 +20,9 @@ coordinates to one of its vertices. Smoothing keeps the texture valid by
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.mesh.surface import SurfaceMesh
 
@@ -54,7 +55,7 @@ def seam_vertices(surface: SurfaceMesh, seams: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _carry_nb(F_out, N_out, n, seam_keys, he_keys, he_face, he_corner, W_in, vertex_uv, on_seam):  # pragma: no cover - compiled
     m = F_out.shape[0]
     W = np.empty((m, 3, 2))
@@ -105,7 +106,6 @@ def carry_wedge_texcoords(before: SurfaceMesh, after: SurfaceMesh, seams: np.nda
     W_in = np.ascontiguousarray(before.face_attributes["wedge_texcoord"], dtype=np.float64)
     F_in = before.faces
     n = np.int64(max(before.n_vertices, 1))
-    m = F_in.shape[0]
     on_seam = seam_vertices(before, seams)
     f, i = np.nonzero(seams)
     a, b = F_in[f, i], F_in[f, (i + 1) % 3]
@@ -121,7 +121,7 @@ def carry_wedge_texcoords(before: SurfaceMesh, after: SurfaceMesh, seams: np.nda
                      W_in, vertex_uv, on_seam)
 
 
-@numba.njit(cache=True)
+@kernel
 def _closest_on_triangle(p, a, b, c):  # pragma: no cover - compiled
     """Barycentric weights of the point of triangle abc closest to p (Ericson, Real-Time
     Collision Detection, 5.1.5) and the squared distance."""
@@ -166,7 +166,7 @@ def _closest_on_triangle(p, a, b, c):  # pragma: no cover - compiled
     return w, d @ d
 
 
-@numba.njit(cache=True)
+@kernel
 def _resample_nb(verts, P, V_in, F_in, N_in, seams, vptr, vidx, W_in, depth):  # pragma: no cover - compiled
     out = np.empty((verts.shape[0], 2))
     found = np.zeros(verts.shape[0], np.bool_)

@@ -14,8 +14,9 @@ Fast Robust Geometric Predicates", Discrete Comput. Geom. 18:305-363 (1997).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from ..errors import GeometryError
 from .kernels import (
@@ -28,19 +29,19 @@ from .kernels import (
 )
 
 
-@numba.njit(cache=True)
+@kernel
 def _orient2d_loop(a, b, c, out):
     for i in range(out.shape[0]):
         out[i] = orient2d_nb(a[i, 0], a[i, 1], b[i, 0], b[i, 1], c[i, 0], c[i, 1])
 
 
-@numba.njit(cache=True)
+@kernel
 def _incircle_loop(a, b, c, d, out):
     for i in range(out.shape[0]):
         out[i] = incircle_nb(a[i, 0], a[i, 1], b[i, 0], b[i, 1], c[i, 0], c[i, 1], d[i, 0], d[i, 1])
 
 
-@numba.njit(cache=True)
+@kernel
 def _orient3d_loop(a, b, c, d, out):
     for i in range(out.shape[0]):
         out[i] = orient3d_xyz(
@@ -49,7 +50,7 @@ def _orient3d_loop(a, b, c, d, out):
         )
 
 
-@numba.njit(cache=True)
+@kernel
 def _insphere_loop(a, b, c, d, e, out):
     for i in range(out.shape[0]):
         out[i] = insphere_xyz(
@@ -58,7 +59,7 @@ def _insphere_loop(a, b, c, d, e, out):
         )
 
 
-@numba.njit(cache=True)
+@kernel
 def _incircle_sos_loop(a, b, c, d, r, out):
     for i in range(out.shape[0]):
         out[i] = incircle_sos_nb(
@@ -67,7 +68,7 @@ def _incircle_sos_loop(a, b, c, d, r, out):
         )
 
 
-@numba.njit(cache=True)
+@kernel
 def _insphere_sos_loop(a, b, c, d, e, r, out):
     for i in range(out.shape[0]):
         out[i] = insphere_sos_xyz(

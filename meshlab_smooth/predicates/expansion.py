@@ -20,14 +20,15 @@ return the number of components written.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 #: 2**ceil(53/2) + 1, the constant of Dekker's split for binary64.
 SPLITTER = 134217729.0
 
 
-@numba.njit(cache=True)
+@kernel
 def sign(x):
     """Sign (-1, 0, +1) of the float x."""
     if x > 0.0:
@@ -37,7 +38,7 @@ def sign(x):
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def two_sum(a, b):
     """Return (x, y) with x = fl(a + b) and x + y == a + b exactly (Knuth)."""
     x = a + b
@@ -46,14 +47,14 @@ def two_sum(a, b):
     return x, (a - av) + (b - bv)
 
 
-@numba.njit(cache=True)
+@kernel
 def fast_two_sum(a, b):
     """Two-Sum that requires |a| >= |b| (or a == 0); three flops (Dekker)."""
     x = a + b
     return x, b - (x - a)
 
 
-@numba.njit(cache=True)
+@kernel
 def two_diff(a, b):
     """Return (x, y) with x = fl(a - b) and x + y == a - b exactly."""
     x = a - b
@@ -62,7 +63,7 @@ def two_diff(a, b):
     return x, (a - av) + (bv - b)
 
 
-@numba.njit(cache=True)
+@kernel
 def split(a):
     """Dekker's split: a == hi + lo with hi, lo of at most 26 significant bits."""
     c = SPLITTER * a
@@ -71,7 +72,7 @@ def split(a):
     return hi, a - hi
 
 
-@numba.njit(cache=True)
+@kernel
 def two_product(a, b):
     """Return (x, y) with x = fl(a * b) and x + y == a * b exactly (Dekker/Veltkamp,
     no fused multiply-add needed)."""
@@ -84,7 +85,7 @@ def two_product(a, b):
     return x, alo * blo - err3
 
 
-@numba.njit(cache=True)
+@kernel
 def _push_nonzero(h, hi, x):
     """Zero elimination: append x to h[:hi] unless it is 0; returns the new length."""
     if x != 0.0:
@@ -93,7 +94,7 @@ def _push_nonzero(h, hi, x):
     return hi
 
 
-@numba.njit(cache=True)
+@kernel
 def _push_last(h, hi, q):
     """Append the final (largest) component q, kept even if 0 when h[:hi] is
     empty so the result has at least one component; returns the length."""
@@ -103,7 +104,7 @@ def _push_last(h, hi, q):
     return hi
 
 
-@numba.njit(cache=True)
+@kernel
 def fast_expansion_sum(elen, e, flen, f, h):
     """h = e + f; returns len(h). Zero components are eliminated.
 
@@ -132,7 +133,7 @@ def fast_expansion_sum(elen, e, flen, f, h):
     return _push_last(h, hi, q)
 
 
-@numba.njit(cache=True)
+@kernel
 def scale_expansion(elen, e, b, h):
     """h = b * e for a float b; returns len(h) (at most 2*elen), zeros eliminated."""
     q, hh = two_product(e[0], b)
@@ -146,7 +147,7 @@ def scale_expansion(elen, e, b, h):
     return _push_last(h, hi, q)
 
 
-@numba.njit(cache=True)
+@kernel
 def compress(elen, e, h):
     """Rewrite the expansion e into h with as few components as possible
     (nonadjacent); returns len(h). ``h`` may alias ``e``."""
@@ -177,7 +178,7 @@ def compress(elen, e, h):
 # ---------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@kernel
 def _pair(x, y):
     """The expansion of x + y for the output (x, y) of Two-Sum/Two-Product/Two-Diff
     (|y| small against x): [y, x], or [x] when y is 0."""
@@ -191,14 +192,14 @@ def _pair(x, y):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_from_diff(a, b):
     """The exact difference a - b as a (compressed) expansion array."""
     x, y = two_diff(a, b)
     return _pair(x, y)
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_add(e, f):
     """Exact e + f (compressed)."""
     h = np.empty(e.shape[0] + f.shape[0])
@@ -207,19 +208,19 @@ def exp_add(e, f):
     return h[:n].copy()
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_neg(e):
     """Exact -e."""
     return -e
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_sub(e, f):
     """Exact e - f (compressed)."""
     return exp_add(e, -f)
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_mul(e, f):
     """Exact e * f (compressed): the sum over the components of f of e scaled by
     that component."""
@@ -242,13 +243,13 @@ def exp_mul(e, f):
     return acc[:accn].copy()
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_sign(e):
     """Sign (-1, 0, +1) of an expansion: the sign of its largest component."""
     return sign(e[e.shape[0] - 1])
 
 
-@numba.njit(cache=True)
+@kernel
 def exp_estimate(e):
     """Floating-point approximation of the value of an expansion."""
     s = 0.0

@@ -71,6 +71,8 @@ import math
 import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
+
 from ..errors import GeometryError
 from . import _rational
 from .expansion import exp_add, exp_from_diff, exp_mul, exp_sign, two_diff
@@ -106,7 +108,7 @@ _SPEC = np.array([[2, 2, 3, 2, 0], [4, 2, 4, 3, 1], [3, 3, 4, 0, 0], [5, 3, 5, 4
 _KINDS = np.arange(4, dtype=np.int64)
 
 
-@numba.njit(cache=True)
+@kernel
 def _rescale(coords, degree):
     """Scale ``coords`` in place by a power of two so that max |c| is in [0.5, 1).
 
@@ -138,7 +140,7 @@ def _rescale(coords, degree):
     return status
 
 
-@numba.njit(cache=True)
+@kernel
 def _fallback(kind, coords):
     with numba.objmode(r="int64"):
         r = _rational.exact_sign(kind, coords)
@@ -158,7 +160,7 @@ _COMPL = np.array([[2, 3], [1, 3], [1, 2], [0, 3], [0, 2], [0, 1]], dtype=np.int
 _PSIGN = np.array([1, -1, 1, 1, -1, 1], dtype=np.int64)
 
 
-@numba.njit(cache=True)
+@kernel
 def _minor2(ent, lens, r0, r1, c0, c1):
     """Exact 2x2 minor of rows r0, r1 and columns c0, c1."""
     a = exp_mul(ent[r0, c0, : lens[r0, c0]], ent[r1, c1, : lens[r1, c1]])
@@ -166,7 +168,7 @@ def _minor2(ent, lens, r0, r1, c0, c1):
     return exp_add(a, -b)
 
 
-@numba.njit(cache=True)
+@kernel
 def _exact_core(co, dim, npts, ref, lifted):
     """Exact sign of det M, where the rows of M are p_k - p_ref for every point
     k != ref (in order) of the flat coordinate array ``co`` (npts points of
@@ -195,18 +197,19 @@ def _exact_core(co, dim, npts, ref, lifted):
             lens[r, dim] = lift.shape[0]
         r += 1
     if n == 2:
-        return exp_sign(_minor2(ent, lens, 0, 1, 0, 1))
+        # np.int64 rows / columns: literals would compile one specialization per call site
+        return exp_sign(_minor2(ent, lens, np.int64(0), np.int64(1), np.int64(0), np.int64(1)))
     acc = np.zeros(1)
     if n == 3:
         for j in range(3):
             c0 = 1 if j == 0 else 0
             c1 = 1 if j == 2 else 2
-            term = exp_mul(ent[0, j, : lens[0, j]], _minor2(ent, lens, 1, 2, c0, c1))
+            term = exp_mul(ent[0, j, : lens[0, j]], _minor2(ent, lens, np.int64(1), np.int64(2), c0, c1))
             acc = exp_add(acc, -term if j == 1 else term)
         return exp_sign(acc)
     for q in range(6):
-        top = _minor2(ent, lens, 0, 1, _PAIRS[q, 0], _PAIRS[q, 1])
-        bot = _minor2(ent, lens, 2, 3, _COMPL[q, 0], _COMPL[q, 1])
+        top = _minor2(ent, lens, np.int64(0), np.int64(1), _PAIRS[q, 0], _PAIRS[q, 1])
+        bot = _minor2(ent, lens, np.int64(2), np.int64(3), _COMPL[q, 0], _COMPL[q, 1])
         term = exp_mul(top, bot)
         acc = exp_add(acc, -term if _PSIGN[q] < 0 else term)
     return exp_sign(acc)
@@ -218,7 +221,7 @@ def _exact_core(co, dim, npts, ref, lifted):
 _INT_LIMIT = np.array([2.0**30, 2.0**14, 2.0**20, 2.0**11])
 
 
-@numba.njit(cache=True)
+@kernel
 def _low_bit(d):
     """Exponent of the lowest set bit of the nonzero double d."""
     m, e = math.frexp(d)
@@ -230,7 +233,7 @@ def _low_bit(d):
     return e - 53 + tz
 
 
-@numba.njit(cache=True)
+@kernel
 def _int_det_sign(co, dim, npts, ref, lifted, limit):
     """Sign of the determinant of :func:`_exact_core` in int64 arithmetic when
     every coordinate difference is exact and, after division by their common
@@ -286,7 +289,7 @@ def _int_det_sign(co, dim, npts, ref, lifted, limit):
     return _sgn(det)  # a nonzero int64 keeps its sign as a float
 
 
-@numba.njit(cache=True)
+@kernel
 def _exact(kind, co):
     """Exact sign of predicate ``kind`` for the flat coordinates ``co``."""
     keep = co.copy()
@@ -303,25 +306,25 @@ def _exact(kind, co):
     return -s if kind == KIND_INSPHERE else s
 
 
-@numba.njit(cache=True)
+@kernel
 def orient2d_exact(ax, ay, bx, by, cx, cy):
     """Exact orient2d (no filter); see module docstring for the convention."""
     return _exact(_KINDS[0], np.array([ax, ay, bx, by, cx, cy]))
 
 
-@numba.njit(cache=True)
+@kernel
 def incircle_exact(ax, ay, bx, by, cx, cy, dx, dy):
     """Exact incircle (no filter)."""
     return _exact(_KINDS[1], np.array([ax, ay, bx, by, cx, cy, dx, dy]))
 
 
-@numba.njit(cache=True)
+@kernel
 def orient3d_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     """Exact orient3d (no filter), package convention (+1 = positive volume)."""
     return _exact(_KINDS[2], np.array([ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz]))
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     """Exact insphere (no filter), package convention."""
     return _exact(_KINDS[3], np.array([ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez]))
@@ -332,9 +335,13 @@ def insphere_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, e
 # ---------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
-def orient2d_nb(ax, ay, bx, by, cx, cy):
-    """+1 if (a, b, c) counterclockwise, -1 clockwise, 0 collinear. Scalars."""
+#: what a filter returns when floating point cannot certify the sign
+UNSURE = 2
+
+
+@kernel
+def orient2d_filter(ax, ay, bx, by, cx, cy):
+    """The floating-point stage of :func:`orient2d_nb`: the sign, or :data:`UNSURE`."""
     acx = ax - cx
     bcx = bx - cx
     acy = ay - cy
@@ -346,13 +353,19 @@ def orient2d_nb(ax, ay, bx, by, cx, cy):
     m = max(max(abs(acx), abs(bcx)), max(abs(acy), abs(bcy)))
     if abs(det) > errbound and errbound >= _FILTER_MIN and m <= _FILTER_MAXDIFF:
         return _sgn(det)
-    return orient2d_exact(ax, ay, bx, by, cx, cy)
+    return UNSURE
 
 
-@numba.njit(cache=True)
-def incircle_nb(ax, ay, bx, by, cx, cy, dx, dy):
-    """+1 if d inside the circle through counterclockwise a, b, c; -1 outside;
-    0 cocircular (sign flips for clockwise a, b, c). Scalars."""
+@kernel
+def orient2d_nb(ax, ay, bx, by, cx, cy):
+    """+1 if (a, b, c) counterclockwise, -1 clockwise, 0 collinear. Scalars."""
+    r = orient2d_filter(ax, ay, bx, by, cx, cy)
+    return r if r != UNSURE else orient2d_exact(ax, ay, bx, by, cx, cy)
+
+
+@kernel
+def incircle_filter(ax, ay, bx, by, cx, cy, dx, dy):
+    """The floating-point stage of :func:`incircle_nb`: the sign, or :data:`UNSURE`."""
     adx = ax - dx
     bdx = bx - dx
     cdx = cx - dx
@@ -378,10 +391,51 @@ def incircle_nb(ax, ay, bx, by, cx, cy, dx, dy):
     m = max(max(max(abs(adx), abs(bdx)), max(abs(cdx), abs(ady))), max(abs(bdy), abs(cdy)))
     if abs(det) > errbound and errbound >= _FILTER_MIN and m <= _FILTER_MAXDIFF:
         return _sgn(det)
-    return incircle_exact(ax, ay, bx, by, cx, cy, dx, dy)
+    return UNSURE
 
 
-@numba.njit(cache=True)
+@kernel
+def incircle_nb(ax, ay, bx, by, cx, cy, dx, dy):
+    """+1 if d inside the circle through counterclockwise a, b, c; -1 outside;
+    0 cocircular (sign flips for clockwise a, b, c). Scalars."""
+    r = incircle_filter(ax, ay, bx, by, cx, cy, dx, dy)
+    return r if r != UNSURE else incircle_exact(ax, ay, bx, by, cx, cy, dx, dy)
+
+
+# The same predicates for kernels where the exact stage is rarely reached (the surface
+# flips: planar meshes only): it runs through Python, so that it is compiled on first use
+# instead of with every kernel that calls it (about 12 s of a cold start).
+def _orient2d_exact_py(ax, ay, bx, by, cx, cy):
+    return int(orient2d_exact(ax, ay, bx, by, cx, cy))
+
+
+def _incircle_exact_py(ax, ay, bx, by, cx, cy, dx, dy):
+    return int(incircle_exact(ax, ay, bx, by, cx, cy, dx, dy))
+
+
+@kernel
+def orient2d_lazy_nb(ax, ay, bx, by, cx, cy):
+    """:func:`orient2d_nb` with its exact stage compiled on first use."""
+    r = orient2d_filter(ax, ay, bx, by, cx, cy)
+    if r != UNSURE:
+        return r
+    with numba.objmode(r="int64"):
+        r = _orient2d_exact_py(ax, ay, bx, by, cx, cy)
+    return r
+
+
+@kernel
+def incircle_lazy_nb(ax, ay, bx, by, cx, cy, dx, dy):
+    """:func:`incircle_nb` with its exact stage compiled on first use."""
+    r = incircle_filter(ax, ay, bx, by, cx, cy, dx, dy)
+    if r != UNSURE:
+        return r
+    with numba.objmode(r="int64"):
+        r = _incircle_exact_py(ax, ay, bx, by, cx, cy, dx, dy)
+    return r
+
+
+@kernel
 def orient3d_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     """+1 iff det[b-a, c-a, d-a] > 0 (positive volume), -1 negative, 0 coplanar.
     Scalars. NOTE: the negative of Shewchuk's orient3d."""
@@ -416,7 +470,7 @@ def orient3d_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):
     return orient3d_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     """For positively oriented (a, b, c, d): +1 if e strictly inside the
     circumsphere, -1 outside, 0 cospherical. Scalars."""
@@ -491,25 +545,25 @@ def insphere_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     return insphere_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez)
 
 
-@numba.njit(cache=True)
+@kernel
 def orient2d_pt(a, b, c):
     """orient2d_nb on length-2 arrays."""
     return orient2d_nb(a[0], a[1], b[0], b[1], c[0], c[1])
 
 
-@numba.njit(cache=True)
+@kernel
 def incircle_pt(a, b, c, d):
     """incircle_nb on length-2 arrays."""
     return incircle_nb(a[0], a[1], b[0], b[1], c[0], c[1], d[0], d[1])
 
 
-@numba.njit(cache=True)
+@kernel
 def orient3d_nb(a, b, c, d):
     """orient3d on length-3 float64 arrays: +1 iff det[b-a, c-a, d-a] > 0."""
     return orient3d_xyz(a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0], d[1], d[2])
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_nb(a, b, c, d, e):
     """insphere on length-3 float64 arrays (see module docstring)."""
     return insphere_xyz(
@@ -517,13 +571,13 @@ def insphere_nb(a, b, c, d, e):
     )
 
 
-@numba.njit(cache=True)
+@kernel
 def orient3d_exact(a, b, c, d):
     """Exact-stage orient3d on length-3 arrays (skips the filter; for testing)."""
     return orient3d_exact_xyz(a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0], d[1], d[2])
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_exact(a, b, c, d, e):
     """Exact-stage insphere on length-3 arrays (skips the filter; for testing)."""
     return insphere_exact_xyz(
@@ -536,7 +590,7 @@ def insphere_exact(a, b, c, d, e):
 # ---------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@kernel
 def _top_priority(r, done):
     """Index of the largest priority in the tuple ``r`` among the points whose
     bit in the mask ``done`` is not set (the first such index on ties)."""
@@ -549,7 +603,7 @@ def _top_priority(r, done):
     return k
 
 
-@numba.njit(cache=True)
+@kernel
 def incircle_sos_nb(ax, ay, bx, by, cx, cy, dx, dy, ra, rb, rc, rd):
     """incircle_nb with ties broken by symbolic perturbation of the lifting.
 
@@ -580,7 +634,7 @@ def incircle_sos_nb(ax, ay, bx, by, cx, cy, dx, dy, ra, rb, rc, rd):
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_sos_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez, ra, rb, rc, rd, re):
     """insphere_xyz with ties broken by symbolic perturbation of the lifting
     (priorities ``ra..re``, larger = perturbed more): the sign of the first
@@ -610,7 +664,7 @@ def insphere_sos_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez,
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere_sos_nb(a, b, c, d, e, ra, rb, rc, rd, re):
     """insphere_sos_xyz on length-3 arrays."""
     return insphere_sos_xyz(

@@ -31,115 +31,123 @@ with flipping in 2D and 3D", sec. 2.3).
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from meshlab_smooth.errors import FilterError, MeshInputError
+from meshlab_smooth.jit import kernel
 from meshlab_smooth.mesh import geometry as _geo
 
-_SQRT3 = np.sqrt(3.0)
+_SQRT3 = math.sqrt(3.0)
+_DEGREES = 180.0 / math.pi
+_DEG_TOL = _geo.DEGENERATE_REL_TOL
+#: the row of every metric in the kernel's output
+ROWS = ("min_angle", "max_angle", "aspect_ratio", "radius_ratio", "edge_ratio", "scaled_jacobian", "area")
 
 
-class _Parts:
-    """Shared intermediate quantities of all metrics for one (V, F)."""
-
-    def __init__(self, vertices, faces):
-        V = _geo.as_points3(vertices)
-        F = np.asarray(faces)
-        if F.size == 0:
-            F = np.zeros((0, 3), dtype=np.int64)
-        if F.ndim != 2 or F.shape[1] != 3:
-            raise MeshInputError(f"triangle quality: faces must have shape (m, 3), got {F.shape}")
-        F = F.astype(np.int64, copy=False)
-        if F.size and (F.min() < 0 or F.max() >= V.shape[0]):
-            raise MeshInputError(
-                f"triangle quality: face indices must be in 0..{V.shape[0] - 1}, got {F.min()}..{F.max()}"
-            )
-        # at unit scale (exact, a power of two): no overflow near 1e300, no underflow near 1e-300
-        self.scale = _geo.unit_scale(V)
-        E = _geo.face_edge_vectors(V * self.scale if self.scale != 1.0 else V, F)  # corner i -> i+1
-        self.L = np.linalg.norm(E, axis=2)  # (m, 3)
-        cross = np.cross(E[:, 0], -E[:, 2])  # (p1 - p0) x (p2 - p0)
-        self.twice_area = np.linalg.norm(cross, axis=1)
-        self.lmax = self.L.max(axis=1) if len(F) else np.zeros(0)
-        self.lmin = self.L.min(axis=1) if len(F) else np.zeros(0)
-        self.perimeter = self.L.sum(axis=1)
-        with np.errstate(invalid="ignore"):
-            # NaN coordinates give NaN everywhere; they are not "degenerate"
-            self.degenerate = self.twice_area <= _geo.DEGENERATE_REL_TOL * self.lmax * self.lmax
-        self.E = E
-        self.ok = ~self.degenerate
-
-    def corner_angles(self) -> np.ndarray:
-        """(m, 3) interior angle in radians at corner i, between edges i and i-1."""
-        out_e = self.E  # leaves corner i
-        in_e = -np.roll(self.E, 1, axis=1)  # also leaves corner i (reversed edge i-1)
-        cr = np.linalg.norm(np.cross(out_e, in_e), axis=2)
-        dot = np.einsum("mij,mij->mi", out_e, in_e)
-        return np.arctan2(cr, dot)  # atan2 is accurate for tiny and near-180 angles
-
-    def result(self, good_values: np.ndarray, worst: float) -> np.ndarray:
-        out = np.full(self.degenerate.shape, worst, dtype=np.float64)
-        out[self.ok] = good_values
-        return out
-
-
-def _min_angle(p: _Parts) -> np.ndarray:
-    a = np.degrees(p.corner_angles()[p.ok].min(axis=1)) if p.ok.any() else np.zeros(0)
-    return p.result(a, 0.0)
-
-
-def _max_angle(p: _Parts) -> np.ndarray:
-    a = np.degrees(p.corner_angles()[p.ok].max(axis=1)) if p.ok.any() else np.zeros(0)
-    return p.result(a, 180.0)
-
-
-def _aspect_ratio(p: _Parts) -> np.ndarray:
-    ok = p.ok
-    # L_max / (2 sqrt3 r) with r = 2A / perimeter = L_max * perimeter / (2 sqrt3 * twice_area)
-    return p.result(p.lmax[ok] * p.perimeter[ok] / (2.0 * _SQRT3 * p.twice_area[ok]), np.inf)
-
-
-def _radius_ratio(p: _Parts) -> np.ndarray:
-    ok = p.ok
-    L = p.L[ok]
-    ta = p.twice_area[ok]
-    R = L.prod(axis=1) / (2.0 * ta)  # abc / (4A)
-    r = ta / p.perimeter[ok]  # 2A / (a + b + c)
-    return p.result(R / (2.0 * r), np.inf)
+@kernel(parallel=True)
+def _metrics_nb(V, F, scale, wanted, out, degenerate):  # pragma: no cover - compiled
+    """The metrics ``wanted`` (7,) bool of every face in one pass (rows of ``out`` in :data:`ROWS`
+    order; rows not wanted are left as they are)."""
+    angles = wanted[0] or wanted[1]
+    for f in numba.prange(F.shape[0]):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        p0x, p0y, p0z = V[a, 0] * scale, V[a, 1] * scale, V[a, 2] * scale
+        p1x, p1y, p1z = V[b, 0] * scale, V[b, 1] * scale, V[b, 2] * scale
+        p2x, p2y, p2z = V[c, 0] * scale, V[c, 1] * scale, V[c, 2] * scale
+        # edge i goes from corner i to corner i + 1
+        e0x, e0y, e0z = p1x - p0x, p1y - p0y, p1z - p0z
+        e1x, e1y, e1z = p2x - p1x, p2y - p1y, p2z - p1z
+        e2x, e2y, e2z = p0x - p2x, p0y - p2y, p0z - p2z
+        l0 = math.sqrt(e0x * e0x + e0y * e0y + e0z * e0z)
+        l1 = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+        l2 = math.sqrt(e2x * e2x + e2y * e2y + e2z * e2z)
+        # (p1 - p0) x (p2 - p0) = e0 x (-e2)
+        cx = -(e0y * e2z - e0z * e2y)
+        cy = -(e0z * e2x - e0x * e2z)
+        cz = -(e0x * e2y - e0y * e2x)
+        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+        lmax = max(l0, l1, l2)
+        lmin = min(l0, l1, l2)
+        per = l0 + l1 + l2
+        if wanted[6]:
+            out[6, f] = 0.5 * ta / scale / scale  # not / scale**2, which can underflow
+        if ta <= _DEG_TOL * lmax * lmax:  # False for NaN: NaN coordinates give NaN, not "degenerate"
+            degenerate[f] = True
+            out[0, f] = 0.0
+            out[1, f] = 180.0
+            out[2, f] = np.inf
+            out[3, f] = np.inf
+            out[4, f] = np.inf
+            out[5, f] = 0.0
+            continue
+        if angles:
+            # the angle at corner i is between edge i and the reversed edge i - 1 (atan2: accurate
+            # for tiny and for nearly flat angles)
+            amin = np.inf
+            amax = -np.inf
+            for k in range(3):
+                if k == 0:
+                    ox, oy, oz, ix, iy, iz = e0x, e0y, e0z, -e2x, -e2y, -e2z
+                elif k == 1:
+                    ox, oy, oz, ix, iy, iz = e1x, e1y, e1z, -e0x, -e0y, -e0z
+                else:
+                    ox, oy, oz, ix, iy, iz = e2x, e2y, e2z, -e1x, -e1y, -e1z
+                qx, qy, qz = oy * iz - oz * iy, oz * ix - ox * iz, ox * iy - oy * ix
+                ang = math.atan2(math.sqrt(qx * qx + qy * qy + qz * qz), ox * ix + oy * iy + oz * iz)
+                amin = min(amin, ang)
+                amax = max(amax, ang)
+            out[0, f] = amin * _DEGREES
+            out[1, f] = amax * _DEGREES
+        if wanted[2]:
+            out[2, f] = lmax * per / (2.0 * _SQRT3 * ta)
+        if wanted[3]:
+            R = l0 * l1 * l2 / (2.0 * ta)  # abc / (4A)
+            r = ta / per  # 2A / (a + b + c)
+            out[3, f] = R / (2.0 * r)
+        if wanted[4]:
+            out[4, f] = lmax / lmin
+        if wanted[5]:
+            # corner i is between edges i and i - 1: 2A / (|e_i| |e_i-1|) = sin(angle_i)
+            out[5, f] = ta / max(l0 * l2, l1 * l0, l2 * l1) * (2.0 / _SQRT3)
 
 
-def _edge_ratio(p: _Parts) -> np.ndarray:
-    ok = p.ok
-    return p.result(p.lmax[ok] / p.lmin[ok], np.inf)
+def _checked(vertices, faces) -> tuple[np.ndarray, np.ndarray]:
+    V = np.ascontiguousarray(_geo.as_points3(vertices))
+    F = np.asarray(faces)
+    if F.size == 0:
+        F = np.zeros((0, 3), dtype=np.int64)
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise MeshInputError(f"triangle quality: faces must have shape (m, 3), got {F.shape}")
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    if F.size and (F.min() < 0 or F.max() >= V.shape[0]):
+        raise MeshInputError(
+            f"triangle quality: face indices must be in 0..{V.shape[0] - 1}, got {F.min()}..{F.max()}"
+        )
+    return V, F
 
 
-def _scaled_jacobian(p: _Parts) -> np.ndarray:
-    ok = p.ok
-    L = p.L[ok]
-    # corner i is between edges i and i-1; 2A / (|e_i| |e_{i-1}|) = sin(angle_i)
-    prod = np.max(L * np.roll(L, 1, axis=1), axis=1)
-    return p.result(p.twice_area[ok] / prod * (2.0 / _SQRT3), 0.0)
+def _compute(vertices, faces, names=ROWS) -> tuple[np.ndarray, np.ndarray]:
+    """The metrics ``names`` as rows of a (7, m) array (other rows undefined) and the degenerate
+    mask (m,): one pass over the faces on every core, at unit scale (exact, a power of two: no
+    overflow near 1e300, no underflow near 1e-300)."""
+    V, F = _checked(vertices, faces)
+    out = np.empty((len(ROWS), F.shape[0]))
+    degenerate = np.zeros(F.shape[0], dtype=np.bool_)
+    if F.shape[0]:
+        wanted = np.array([name in names for name in ROWS])
+        with np.errstate(over="ignore"):  # the area of a 1e300-sized triangle is beyond float range: inf
+            _metrics_nb(V, F, _geo.unit_scale(V), wanted, out, degenerate)
+    return out, degenerate
 
 
-def _area(p: _Parts) -> np.ndarray:
-    with np.errstate(over="ignore"):  # the area of a 1e300-sized triangle is beyond float range: inf
-        return 0.5 * p.twice_area / p.scale / p.scale  # not / scale**2, which can underflow
+def _public(name: str):
+    row = ROWS.index(name)
 
-
-_FUNCS = {
-    "min_angle": _min_angle,
-    "max_angle": _max_angle,
-    "aspect_ratio": _aspect_ratio,
-    "radius_ratio": _radius_ratio,
-    "edge_ratio": _edge_ratio,
-    "scaled_jacobian": _scaled_jacobian,
-    "area": _area,
-}
-
-
-def _public(name: str, func):
     def metric(vertices, faces) -> np.ndarray:
-        return func(_Parts(vertices, faces))
+        return _compute(vertices, faces, (name,))[0][row]
 
     metric.__name__ = name
     metric.__qualname__ = name
@@ -151,13 +159,13 @@ def _public(name: str, func):
     return metric
 
 
-min_angle = _public("min_angle", _min_angle)
-max_angle = _public("max_angle", _max_angle)
-aspect_ratio = _public("aspect_ratio", _aspect_ratio)
-radius_ratio = _public("radius_ratio", _radius_ratio)
-edge_ratio = _public("edge_ratio", _edge_ratio)
-scaled_jacobian = _public("scaled_jacobian", _scaled_jacobian)
-area = _public("area", _area)
+min_angle = _public("min_angle")
+max_angle = _public("max_angle")
+aspect_ratio = _public("aspect_ratio")
+radius_ratio = _public("radius_ratio")
+edge_ratio = _public("edge_ratio")
+scaled_jacobian = _public("scaled_jacobian")
+area = _public("area")
 
 #: metric name -> function(vertices, faces) -> (m,) float64
 METRICS = {
@@ -212,7 +220,7 @@ def triangle_quality(vertices, faces, metric: str) -> np.ndarray:
 
 
 def all_triangle_metrics(vertices, faces) -> dict[str, np.ndarray]:
-    """Every metric of :data:`METRICS` at once (shares the edge computations).
+    """Every metric of :data:`METRICS` at once (one pass over the faces).
 
     Parameters
     ----------
@@ -221,10 +229,16 @@ def all_triangle_metrics(vertices, faces) -> dict[str, np.ndarray]:
     faces : array_like of int (m, 3)
         Triangles.
     """
-    p = _Parts(vertices, faces)
-    return {name: f(p) for name, f in _FUNCS.items()}
+    out, _ = _compute(vertices, faces)
+    return {name: out[k] for k, name in enumerate(ROWS)}
+
+
+def metrics_and_degenerate(vertices, faces) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """:func:`all_triangle_metrics` and :func:`degenerate_faces` from the same pass."""
+    out, degenerate = _compute(vertices, faces)
+    return {name: out[k] for k, name in enumerate(ROWS)}, degenerate
 
 
 def degenerate_faces(vertices, faces) -> np.ndarray:
     """Boolean (m,) mask of the zero-area faces that get the worst metric values."""
-    return _Parts(vertices, faces).degenerate.copy()
+    return _compute(vertices, faces, ())[1]

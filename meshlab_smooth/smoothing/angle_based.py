@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb, laplacian_targets
 from meshlab_smooth.smoothing.stars import (accumulate, corners, cross3, cross_nb, dot3, mean_or_keep,
@@ -80,13 +81,13 @@ def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = Non
     return mean_or_keep(laplacian_targets(V, F, geom=geom), s, k, (k > 0) & ~open_star)
 
 
-@numba.njit(cache=True)
+@kernel
 def _signed_angle(ux, uy, uz, wx, wy, wz, nx, ny, nz):  # pragma: no cover - compiled
     cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
     return math.atan2(nx * cx + ny * cy + nz * cz, ux * wx + uy * wy + uz * wz)
 
 
-@numba.njit(cache=True)
+@kernel
 def _tangent_nb(V, p, o, nx, ny, nz):  # pragma: no cover - compiled
     """``V[p] - V[o]`` projected onto the plane of unit normal ``n``."""
     ux = V[p, 0] - V[o, 0]
@@ -96,7 +97,7 @@ def _tangent_nb(V, p, o, nx, ny, nz):  # pragma: no cover - compiled
     return ux - d * nx, uy - d * ny, uz - d * nz
 
 
-@numba.njit(cache=True)
+@kernel
 def angle_based_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`angle_based_targets` over the counter-clockwise ``star`` of ``v``."""
     if is_open or count < 3:

@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.smoothing.cvt import circumcenter_nb
 from meshlab_smooth.smoothing.stars import (FaceGeometry, corner_frame_nb, cross3, cross_nb, mean_or_keep, norm3,
@@ -61,7 +62,7 @@ def aspect_ratio_targets(V: np.ndarray, F: np.ndarray, normals: np.ndarray | Non
     return mean_or_keep(V, s, cnt, (cnt > 0) & (spoke_length_ratio(V, F) > ratio))
 
 
-@numba.njit(cache=True)
+@kernel
 def aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`aspect_ratio_targets` (with the default ratio 1.5)."""
     lmin = np.inf

@@ -21,8 +21,9 @@ study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.4.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.smoothing.stars import FaceGeometry, cross_nb, edge_vectors_nb, mean_or_keep, scatter_add
 
@@ -69,7 +70,7 @@ def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometr
     return mean_or_keep(V, s, g.face_counts())
 
 
-@numba.njit(cache=True)
+@kernel
 def circumcenter_nb(V, a, b, c):  # pragma: no cover - compiled
     """Circumcenter of triangle ``(a, b, c)`` in its plane, twice its area (centroid if degenerate)."""
     ux, uy, uz, wx, wy, wz = edge_vectors_nb(V, a, b, c)
@@ -89,7 +90,7 @@ def circumcenter_nb(V, a, b, c):  # pragma: no cover - compiled
     return V[a, 0] + nx / (2.0 * c2), V[a, 1] + ny / (2.0 * c2), V[a, 2] + nz / (2.0 * c2), np.sqrt(c2)
 
 
-@numba.njit(cache=True)
+@kernel
 def cvt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`cvt_targets`."""
     sx = 0.0
@@ -108,7 +109,7 @@ def cvt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - com
     return sx / w, sy / w, sz / w
 
 
-@numba.njit(cache=True)
+@kernel
 def average_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`average_circumcenter_targets`."""
     sx = 0.0

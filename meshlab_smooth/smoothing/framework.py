@@ -50,8 +50,9 @@ from __future__ import annotations
 import math
 import time
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.errors import FilterError, MeshInputError
 from meshlab_smooth.flips.adjacency import Topology
@@ -321,7 +322,7 @@ class _Run:
         return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _faces_bad_nb(P, V, F, faces, RN, cos_ref):  # pragma: no cover - compiled
     """(k,) bool: face ``faces[t]`` with positions ``P`` is degenerate, inverted with respect to its
     positions ``V`` (normal turned by 90 degrees or more), or more than ``acos(cos_ref)`` off its

@@ -14,8 +14,9 @@ Laplacian and optimization-based mesh smoothing techniques", AMD 220, 1997.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.smoothing.stars import FaceGeometry, mean_or_keep, scatter_add
 
@@ -44,7 +45,7 @@ def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = 
     return mean_or_keep(V, s, 2.0 * g.face_counts())
 
 
-@numba.njit(cache=True)
+@kernel
 def laplacian_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`laplacian_targets` over the ordered ``star`` faces of ``v``."""
     sx = 0.0

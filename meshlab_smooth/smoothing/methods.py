@@ -3,7 +3,7 @@
 ===================== ====================================================== ==================
 name                  target                                                 module
 ===================== ====================================================== ==================
-laplacian             neighbour centroid (eq. 2.1)                           laplace
+tangential_laplacian  neighbour centroid (eq. 2.1), moved in the tangent plane  laplace
 smart_laplacian       neighbour centroid, move only if the star improves     laplace
 odt                   Chen and Xu's ODT point (eq. 2.5)                      odt
 cvt                   area-weighted centroid of circumcenters (eq. 2.4)      cvt
@@ -24,7 +24,7 @@ from meshlab_smooth.smoothing.odt import odt_targets
 
 #: name -> vectorized target function(V, F, N=, normals=, open_star=) -> (n, 3)
 TARGETS = {
-    "laplacian": laplacian_targets,
+    "tangential_laplacian": laplacian_targets,
     "smart_laplacian": laplacian_targets,
     "odt": odt_targets,
     "cvt": cvt_targets,
@@ -41,10 +41,15 @@ SMART = frozenset({"smart_laplacian"})
 
 METHODS = tuple(TARGETS)
 
+#: other names users write: on a surface the Laplacian is always the tangential one
+ALIASES = {"laplacian": "tangential_laplacian"}
+
 
 def method_name(method: str) -> str:
-    """Normalise a method name ('ODT', 'smart-laplacian' ...) or raise FilterError listing the valid ones."""
+    """Normalise a method name ('ODT', 'smart-laplacian', 'laplacian' ...) or raise FilterError
+    listing the valid ones."""
     key = str(method).strip().lower().replace("-", "_").replace(" ", "_")
+    key = ALIASES.get(key, key)
     if key not in TARGETS:
         raise FilterError(f"unknown smoothing method '{method}'; valid methods: {', '.join(METHODS)}")
     return key

@@ -33,8 +33,9 @@ study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.5.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.smoothing.cvt import cvt_target_nb, cvt_targets
 from meshlab_smooth.smoothing.stars import FaceGeometry, corner_frame_nb, cross3, cross_nb, opposite_edge_nb, scatter_add
@@ -77,7 +78,7 @@ def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = Non
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def odt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`odt_targets` over the ordered ``star`` faces of ``v``."""
     if is_open:

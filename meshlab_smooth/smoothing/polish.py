@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.flips.adjacency import star_nb
 from meshlab_smooth.smoothing.vertex_ops import (FIXED, SLIDE, chord_nb, flip_around_nb, place_nb, star_close_nb,
@@ -37,7 +38,7 @@ from meshlab_smooth.smoothing.vertex_ops import (FIXED, SLIDE, chord_nb, flip_ar
 DEFAULT_POLISH_ANGLE = 40.0
 
 
-@numba.njit(cache=True)
+@kernel
 def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol, kind, prev,
               nxt, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps, max_distance,
               flips, directions, max_iter, max_flips):  # pragma: no cover - compiled

@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.flips.adjacency import vertex_stars_csr
 
 
-@numba.njit(cache=True)
+@kernel
 def closest_point_triangle(px, py, pz, V, a, b, c):  # pragma: no cover - compiled
     """Closest point to ``p`` on triangle ``(V[a], V[b], V[c])`` and its squared distance."""
     ax, ay, az = V[a, 0], V[a, 1], V[a, 2]
@@ -77,7 +78,7 @@ def closest_point_triangle(px, py, pz, V, a, b, c):  # pragma: no cover - compil
     return qx, qy, qz, dx * dx + dy * dy + dz * dz
 
 
-@numba.njit(cache=True)
+@kernel
 def closest_point_segment(px, py, pz, V, a, b):  # pragma: no cover - compiled
     """Closest point to ``p`` on segment ``V[a]-V[b]`` and its squared distance."""
     ax, ay, az = V[a, 0], V[a, 1], V[a, 2]
@@ -92,7 +93,7 @@ def closest_point_segment(px, py, pz, V, a, b):  # pragma: no cover - compiled
     return qx, qy, qz, dx * dx + dy * dy + dz * dz
 
 
-@numba.njit(cache=True)
+@kernel
 def walk_to_surface_nb(px, py, pz, foot, V0, F0, vptr, vidx, max_steps):  # pragma: no cover - compiled
     """Greedy walk from input face ``foot`` to the closest input face of point ``p``.
 
@@ -128,7 +129,7 @@ def walk_to_surface_nb(px, py, pz, foot, V0, F0, vptr, vidx, max_steps):  # prag
     return qx, qy, qz, best, f, False
 
 
-@numba.njit(cache=True)
+@kernel
 def walk_to_curve_nb(px, py, pz, seg, V0, S, sptr, sidx, through, max_steps):  # pragma: no cover - compiled
     """Greedy walk along input curve segments ``S`` from segment ``seg``; like :func:`walk_to_surface_nb`.
 
@@ -158,7 +159,7 @@ def walk_to_curve_nb(px, py, pz, seg, V0, S, sptr, sidx, through, max_steps):  #
     return qx, qy, qz, best, s, False
 
 
-@numba.njit(cache=True)
+@kernel
 def _project_many_surface(P, feet, V0, F0, vptr, vidx, max_steps, Q, out_feet, settled, d2):  # pragma: no cover
     for k in range(P.shape[0]):
         x, y, z, d, f, ok = walk_to_surface_nb(P[k, 0], P[k, 1], P[k, 2], feet[k], V0, F0, vptr, vidx, max_steps)
@@ -170,7 +171,7 @@ def _project_many_surface(P, feet, V0, F0, vptr, vidx, max_steps, Q, out_feet, s
         d2[k] = d
 
 
-@numba.njit(cache=True)
+@kernel
 def _project_many_curve(P, segs, V0, S, sptr, sidx, through, max_steps, Q, out_segs, settled, d2):  # pragma: no cover
     for k in range(P.shape[0]):
         x, y, z, d, s, ok = walk_to_curve_nb(P[k, 0], P[k, 1], P[k, 2], segs[k], V0, S, sptr, sidx, through,
@@ -194,7 +195,7 @@ SAMPLE_WEIGHTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.
 EDGE_BAND = 0.25
 
 
-@numba.njit(cache=True)
+@kernel
 def _sample_weights(s):  # pragma: no cover - compiled
     if s == 0:
         return 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0
@@ -211,7 +212,7 @@ def _sample_weights(s):  # pragma: no cover - compiled
     return 1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0
 
 
-@numba.njit(cache=True)
+@kernel
 def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover
     """Largest distance to the input of the sample points of triangle ``(P[a], P[b], P[c])``.
 
@@ -352,7 +353,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     return math.sqrt(worst)
 
 
-@numba.njit(cache=True)
+@kernel
 def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vidx, lim2, bounded,
                      max_steps):  # pragma: no cover - compiled
     """Squared distance of ``p`` to the input; returns it and the last foot.
@@ -377,7 +378,7 @@ def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vid
     return d2, f
 
 
-@numba.njit(cache=True)
+@kernel
 def _crossing_in_plane(nx, ny, nz, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):  # pragma: no cover
     """Where segment ``ab`` crosses segment ``cd`` seen along the unit normal ``n`` (``cd``
     projected onto the plane through ``a`` normal to ``n``).
@@ -405,14 +406,14 @@ def _crossing_in_plane(nx, ny, nz, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, d
             cx + t * (dx - cx), cy + t * (dy - cy), cz + t * (dz - cz))
 
 
-@numba.njit(cache=True)
+@kernel
 def face_far_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
     """True if a sample point of triangle ``(P[a], P[b], P[c])`` (input faces ``fa, fb, fc`` under its
     corners) is farther than ``limit`` from the input (:func:`face_distance_nb`)."""
     return face_distance_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps) > limit
 
 
-@numba.njit(cache=True)
+@kernel
 def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
     """(k,) :func:`face_distance_nb` of every face id in ``faces``, walking from the foot of its first corner."""
     out = np.zeros(faces.shape[0])

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.flips.adjacency import star_nb
 from meshlab_smooth.smoothing.angle_based import angle_based_target_nb
@@ -40,7 +41,7 @@ from meshlab_smooth.smoothing.vertex_ops import (FIXED, FREE, SLIDE, chord_nb, f
 _C = CODES
 
 
-@numba.njit(cache=True)
+@kernel
 def target_nb(code, v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Target of method ``code`` (see :data:`meshlab_smooth.smoothing.methods.CODES`) for vertex ``v``."""
     if code == 0 or code == 1:
@@ -56,7 +57,7 @@ def target_nb(code, v, V, F, star, count, is_open, nrm):  # pragma: no cover - c
     return angle_based_target_nb(v, V, F, star, count, is_open, nrm)
 
 
-@numba.njit(cache=True)
+@kernel
 def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref,
              angle_tol, kind, prev, nxt, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
              max_steps, max_distance, max_flips):  # pragma: no cover - compiled

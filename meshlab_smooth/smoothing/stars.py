@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 
 def cross3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -79,20 +80,20 @@ def mean_or_keep(V: np.ndarray, s: np.ndarray, w: np.ndarray, move: np.ndarray |
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def cross_nb(ux, uy, uz, wx, wy, wz):  # pragma: no cover - compiled
     """Components of the cross product ``u x w``."""
     return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
 
 
-@numba.njit(cache=True)
+@kernel
 def edge_vectors_nb(V, o, a, b):  # pragma: no cover - compiled
     """Components of ``V[a] - V[o]`` and ``V[b] - V[o]``."""
     return (V[a, 0] - V[o, 0], V[a, 1] - V[o, 1], V[a, 2] - V[o, 2],
             V[b, 0] - V[o, 0], V[b, 1] - V[o, 1], V[b, 2] - V[o, 2])
 
 
-@numba.njit(cache=True)
+@kernel
 def opposite_edge_nb(F, f, v):  # pragma: no cover - compiled
     """The vertices ``(a, b)`` that follow ``v`` in face ``f`` (its corner ``(v; a, b)``)."""
     k = 0
@@ -101,7 +102,7 @@ def opposite_edge_nb(F, f, v):  # pragma: no cover - compiled
     return F[f, (k + 1) % 3], F[f, (k + 2) % 3]
 
 
-@numba.njit(cache=True)
+@kernel
 def corner_frame_nb(V, v, a, b, nrm):  # pragma: no cover - compiled
     """Corner ``(v; a, b)``: ``u = a - v``, ``w = b - v``, the unit normal of the triangle
     (``nrm`` if it has zero area) and twice its area, as ``(ux, uy, uz, wx, wy, wz, nx, ny, nz, ta)``."""
@@ -113,7 +114,7 @@ def corner_frame_nb(V, v, a, b, nrm):  # pragma: no cover - compiled
     return ux, uy, uz, wx, wy, wz, nrm[0], nrm[1], nrm[2], ta
 
 
-@numba.njit(cache=True)
+@kernel
 def _face_geometry_nb(V, F):  # pragma: no cover - compiled
     """Per face, in one pass: cross product (p1-p0) x (p2-p0), twice the area, unit normal
     (0 if degenerate), the squared edge lengths |p_{k+1} - p_k|^2 and the edge vectors
@@ -148,7 +149,7 @@ def _face_geometry_nb(V, F):  # pragma: no cover - compiled
     return cross, ta, nrm, sq, E
 
 
-@numba.njit(cache=True)
+@kernel
 def _vertex_normals_nb(F, cross, n):  # pragma: no cover - compiled
     """(n, 3) area-weighted unit vertex normals from the faces' cross products."""
     acc = np.zeros((n, 3))

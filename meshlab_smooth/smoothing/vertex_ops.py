@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.flips.surface_flip import lawson_nb
 from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
@@ -28,7 +29,7 @@ FREE, SLIDE, FIXED = 0, 1, 2
 _DEGENERATE = 1e-12
 
 
-@numba.njit(cache=True)
+@kernel
 def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
     """Area-weighted unit normal of the star of ``v``."""
     sx = 0.0
@@ -47,7 +48,7 @@ def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
     return 0.0, 0.0, 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def _face_points(P, V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
     """Fill the (3, 3) ``P`` with the corners of face ``f``, vertex ``v`` placed at ``x``."""
     for k in range(3):
@@ -62,7 +63,7 @@ def _face_points(P, V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
             P[k, 2] = V[u, 2]
 
 
-@numba.njit(cache=True)
+@kernel
 def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
     """Cross product, longest edge squared and sin(min angle) of face ``f`` with vertex ``v`` at ``x``."""
     pts = np.empty((3, 3))
@@ -87,7 +88,7 @@ def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
     return cx, cy, cz, lmax * lmax, min(s, 1.0)
 
 
-@numba.njit(cache=True)
+@kernel
 def star_quality_nb(v, x0, x1, x2, V, F, star, count):  # pragma: no cover - compiled
     """Smallest sin(min angle) over the star faces with ``v`` at ``x``."""
     q = 1.0
@@ -97,7 +98,7 @@ def star_quality_nb(v, x0, x1, x2, V, F, star, count):  # pragma: no cover - com
     return q
 
 
-@numba.njit(cache=True)
+@kernel
 def star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref):  # pragma: no cover - compiled
     """True if moving ``v`` to ``x`` keeps every star face non-degenerate, uninverted and unfolded."""
     for t in range(count):
@@ -114,7 +115,7 @@ def star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref):  # pragma: no 
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def chord_nb(v, V, prev, nxt):  # pragma: no cover - compiled
     """``V[nxt[v]] - V[prev[v]]`` (the curve tangent at a sliding vertex, unnormalised) and its length."""
     e0 = V[nxt[v], 0] - V[prev[v], 0]
@@ -123,7 +124,7 @@ def chord_nb(v, V, prev, nxt):  # pragma: no cover - compiled
     return e0, e1, e2, math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
 
 
-@numba.njit(cache=True)
+@kernel
 def place_nb(v, x0, x1, x2, kind, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
              max_steps):  # pragma: no cover - compiled
     """Project trial position ``x`` of ``v``: onto its input curve (sliding) or the input surface.
@@ -141,7 +142,7 @@ def place_nb(v, x0, x1, x2, kind, project, V0, F0, vptr, vidx, S, sptr, sidx, th
     return x0, x1, x2, foot, seg
 
 
-@numba.njit(cache=True)
+@kernel
 def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, feet, max_distance,
                   max_steps):  # pragma: no cover - compiled
     """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
@@ -155,12 +156,14 @@ def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, fe
         _face_points(P, V, F, f, v, x0, x1, x2)
         for k in range(3):
             ff[k] = foot if F[f, k] == v else feet[F[f, k]]
-        if face_far_nb(P, 0, 1, 2, ff[0], ff[1], ff[2], V0, F0, vptr, vidx, max_distance, max_steps):
+        # np.int64 corners: literal 0, 1, 2 would make numba compile another specialization
+        if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], V0, F0, vptr, vidx, max_distance,
+                       max_steps):
             return False
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
                    g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, max_flips):  # pragma: no cover - compiled
     """makeDelaunay(v) (thesis Algorithm 2): Lawson's queue seeded with every edge of the star faces."""

@@ -19,8 +19,9 @@ is valid iff det[b-a, c-a, d-a] > 0 by the exact ``orient3d``.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._kernels import F1, I1, I2, QUALITY_CODES, signature, tet_quality
@@ -44,7 +45,7 @@ MAX_CAVITY = 256
 MAX_STAR = 1024
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def local_index(T, t, v):
     """Local index of vertex v in tet t, or -1."""
     for i in range(4):
@@ -53,7 +54,7 @@ def local_index(T, t, v):
     return -1
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def neighbor_index(N, u, t):
     """Local face index j of tet u with N[u, j] == t, or -1."""
     for j in range(4):
@@ -62,7 +63,7 @@ def neighbor_index(N, u, t):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def new_stamp(MARK, cnt):
     """A fresh visit stamp (MARK entries equal to it mean 'visited')."""
     cnt[C_STAMP] += 1
@@ -72,7 +73,7 @@ def new_stamp(MARK, cnt):
     return cnt[C_STAMP]
 
 
-@numba.njit(cache=True)
+@kernel
 def gather_star(v, T, N, VT, MARK, cnt, out):
     """Tets incident to vertex v into ``out``; returns their count (-1 if > len(out))."""
     t0 = VT[v]
@@ -99,7 +100,7 @@ def gather_star(v, T, N, VT, MARK, cnt, out):
     return n
 
 
-@numba.njit(cache=True)
+@kernel
 def even_pair(T, t, a, b):
     """(x, y) such that (a, b, x, y) is an even permutation of tet t."""
     ia = local_index(T, t, a)
@@ -123,7 +124,7 @@ def even_pair(T, t, a, b):
     return T[t, iy], T[t, ix]
 
 
-@numba.njit(cache=True)
+@kernel
 def edge_ring(a, b, t0, T, N, ring_v, ring_t):
     """Tets around edge (a, b) starting at tet t0 (which contains a and b).
 
@@ -160,7 +161,7 @@ def edge_ring(a, b, t0, T, N, ring_v, ring_t):
         t = nxt
 
 
-@numba.njit(cache=True)
+@kernel
 def find_edge_tet(a, b, T, N, VT, MARK, cnt, buf):
     """A tet containing both a and b, or -1."""
     ns = gather_star(a, T, N, VT, MARK, cnt, buf)
@@ -170,7 +171,7 @@ def find_edge_tet(a, b, T, N, VT, MARK, cnt, buf):
     return -1
 
 
-@numba.njit(cache=True)
+@kernel
 def _sorted3(x, y, z):
     if x > y:
         x, y = y, x
@@ -184,7 +185,7 @@ def _sorted3(x, y, z):
 _LF = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))
 
 
-@numba.njit(cache=True)
+@kernel
 def face_parity(x0, x1, x2, x3, i):
     """Parity of the outward-oriented face opposite local vertex i of tet
     (x0, x1, x2, x3): two positive tets sharing a face lie on opposite sides iff
@@ -197,13 +198,12 @@ def face_parity(x0, x1, x2, x3, i):
     return ((a > b) + (a > c) + (b > c)) % 2
 
 
-@numba.njit(cache=True)
+@kernel
 def free_capacity(T, cnt):
     return cnt[C_NFREE] + (T.shape[0] - cnt[C_HIGH])
 
 
-@numba.njit(signature("int64", I2, I2, I1, F1, I1, I1, I1, I1, "int64", I2, "int64", F1, I1, "boolean"),
-           cache=True)
+@kernel(signature("int64", I2, I2, I1, F1, I1, I1, I1, I1, "int64", I2, "int64", F1, I1, "boolean"))
 def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots_out, bchange):
     """Replace tets ``old[:nold]`` by the tets ``new[:nnew]`` (rows of vertex ids,
     positively oriented, qualities ``newq``); the slots of the new tets are
@@ -337,7 +337,7 @@ def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slo
     return 1
 
 
-@numba.njit(cache=True)
+@kernel
 def all_qualities(P, T, Q, high, qm):
     for t in range(high):
         if T[t, 0] >= 0:

@@ -37,6 +37,8 @@ import math
 import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
+
 import llvmlite.binding as _llvm
 from llvmlite import ir as _ir
 from numba import types as _types
@@ -59,7 +61,7 @@ PRED_ORIENT = 0
 PRED_INSPHERE = 1
 
 
-@numba.cfunc(_PRED_SIG, cache=True)
+@numba.cfunc(_PRED_SIG)
 def _predicate_cfunc(kind, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     if kind == PRED_ORIENT:
         return orient3d_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)
@@ -117,14 +119,14 @@ def signature(ret: str, *args: str) -> str:
 _PQ = signature("float64", P2, "int64", "int64", "int64", "int64")
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def orient(P, a, b, c, d):
     """Exact sign of det[b-a, c-a, d-a] for point ids a, b, c, d of ``P``."""
     return _predicate(PRED_ORIENT, P[a, 0], P[a, 1], P[a, 2], P[b, 0], P[b, 1], P[b, 2],
                       P[c, 0], P[c, 1], P[c, 2], P[d, 0], P[d, 1], P[d, 2], 0.0, 0.0, 0.0)
 
 
-@numba.njit(cache=True)
+@kernel
 def insphere(P, a, b, c, d, e):
     """+1 if point e is strictly inside the circumsphere of the positive tet
     (a, b, c, d), -1 outside, 0 cospherical (exact)."""
@@ -132,12 +134,12 @@ def insphere(P, a, b, c, d, e):
                       P[c, 0], P[c, 1], P[c, 2], P[d, 0], P[d, 1], P[d, 2], P[e, 0], P[e, 1], P[e, 2])
 
 
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _cross(ux, uy, uz, vx, vy, vz):
     return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
 
 
-@numba.njit(cache=True)
+@kernel
 def _min_dihedral_cos(P, a, b, c, d):
     """Largest cosine of the six dihedral angles (-> smallest angle)."""
     x0, y0, z0 = P[a, 0], P[a, 1], P[a, 2]
@@ -166,7 +168,7 @@ def _min_dihedral_cos(P, a, b, c, d):
     return min(c, 1.0)
 
 
-@numba.njit(cache=True)
+@kernel
 def _min_solid(P, a, b, c, d):
     """Smallest of the four vertex solid angles (sr), Van Oosterom-Strackee:
     tan(omega_o / 2) = 6V / den_o with den_o = l_j l_k l_l + (e_j.e_k) l_l +
@@ -201,7 +203,7 @@ def _min_solid(P, a, b, c, d):
     return 2.0 * math.atan2(vol6, max(max(d0, d1), max(d2, d3)))
 
 
-@numba.njit(_PQ, cache=True)
+@kernel(_PQ)
 def radius_ratio(P, a, b, c, d):
     """R / (3 r) of the tet (inf when flat)."""
     x0, y0, z0 = P[a, 0], P[a, 1], P[a, 2]
@@ -236,7 +238,7 @@ def radius_ratio(P, a, b, c, d):
     return rr if rr >= 1.0 else np.inf  # below the ideal 1 only by cancellation
 
 
-@numba.njit(signature("float64", P2, "int64", "int64", "int64", "int64", "int64"), cache=True)
+@kernel(signature("float64", P2, "int64", "int64", "int64", "int64", "int64"))
 def tet_quality(P, a, b, c, d, qm):
     """Quality of tet (a, b, c, d) by measure code ``qm``; -1 unless exactly positive."""
     if orient(P, a, b, c, d) <= 0:
@@ -257,13 +259,13 @@ def tet_quality(P, a, b, c, d, qm):
     return max(q, 1e-300)
 
 
-@numba.njit(cache=True)
+@kernel
 def is_sliver(P, a, b, c, d):
     """Radius ratio above the thesis's sliver threshold (10)."""
     return radius_ratio(P, a, b, c, d) > SLIVER_RR
 
 
-@numba.njit(cache=True)
+@kernel
 def circumcenter(P, a, b, c, d, out):
     """Circumcenter of tet (a, b, c, d) into ``out`` (3,); False if flat."""
     ax, ay, az = P[a, 0], P[a, 1], P[a, 2]
@@ -285,7 +287,7 @@ def circumcenter(P, a, b, c, d, out):
     return True
 
 
-@numba.njit(_PQ, cache=True)
+@kernel(_PQ)
 def tet_volume(P, a, b, c, d):
     """Float signed volume det[b-a, c-a, d-a] / 6."""
     ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]

@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.tet.improve._core import (
     C_NPTS, MAX_CAVITY, MAX_STAR, V_INTERIOR, gather_star, new_stamp, replace_cavity,
@@ -39,7 +40,7 @@ from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 MAX_TREE = 192
 
 
-@numba.njit(cache=True)
+@kernel
 def _stop_quality(P, T, u, i, m, qm):
     """Quality of tet u with its vertex i replaced by m (the new tet on face i)."""
     v0 = m if i == 0 else T[u, 0]
@@ -49,7 +50,7 @@ def _stop_quality(P, T, u, i, m, qm):
     return tet_quality(P, v0, v1, v2, v3, qm)
 
 
-@numba.njit(cache=True)
+@kernel
 def best_cavity(P, T, N, MARK, cnt, t, m, qm, depth, node_t, chosen, grow_below=np.inf):
     """Shewchuk's cavity program for the new vertex m (coordinates in P[m]) from tet t.
 
@@ -152,7 +153,7 @@ def best_cavity(P, T, N, MARK, cnt, t, m, qm, depth, node_t, chosen, grow_below=
     return nc
 
 
-@numba.njit(cache=True)
+@kernel
 def _star_tets(T, N, MARK, cnt, cav, nc, m, new):
     """The star of m over the cavity ``cav[:nc]``: one tet per boundary face of the
     cavity (the cavity tet with its vertex opposite that face replaced by m)."""
@@ -174,7 +175,7 @@ def _star_tets(T, N, MARK, cnt, cav, nc, m, new):
     return nnew
 
 
-@numba.njit(cache=True)
+@kernel
 def cavity_star(P, T, N, MARK, cnt, t, m, qm, depth, grow_below, node_t, cav, new, newq):
     """Best cavity for m from t and its star: returns (nc, nnew, worst new
     quality); nc = 0 if there is no valid one (new tets in ``new``, ``newq``)."""
@@ -194,8 +195,8 @@ def cavity_star(P, T, N, MARK, cnt, t, m, qm, depth, grow_below, node_t, cav, ne
     return nc, nnew, best
 
 
-@numba.njit(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, "int64", I1, "int64", "int64", "int64", "float64",
-                      I1, P2, "int64", I1, F1), cache=True)
+@kernel(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, "int64", I1, "int64", "int64", "int64", "float64",
+                      I1, P2, "int64", I1, F1))
 def _relax_neighbours(P, T, N, VT, VF, Q, MARK, cnt, m, star, ns, qm, max_iter, floor, mv, mvpos, nmv,
                       nbstar, qbuf):
     """Smooth the free vertices of m's star (other than m): the new vertex
@@ -245,7 +246,7 @@ def _relax_neighbours(P, T, N, VT, VF, Q, MARK, cnt, m, star, ns, qm, max_iter, 
     return nmv
 
 
-@numba.njit(cache=True)
+@kernel
 def insert_at(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, x, y, z, qm, depth, max_iter, star, qbuf, slots,
               min_start=0.3, grow_below=np.inf, passes=2, relax=0, relax_from=0.0):
     """Insert a vertex m at (x, y, z) near tet t with the best cavity, smooth it,
@@ -346,7 +347,7 @@ def insert_at(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, x, y, z, qm, depth, max_it
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def _face_apex(P, T, t, i, out):
     """The apex of the regular tet on the face of t opposite vertex i, on t's side."""
     a = T[t, (i + 1) % 4]
@@ -373,7 +374,7 @@ def _face_apex(P, T, t, i, out):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def cavity_insertion_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, depth, max_iter,
                            grow_below, passes, tries, relax, relax_from):
     """For each tet below ``threshold``: score the candidate positions of a new

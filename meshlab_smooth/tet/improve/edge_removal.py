@@ -19,8 +19,9 @@ checked with the exact ``orient3d``.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.tet.improve._core import edge_ring, replace_cavity
 from meshlab_smooth.tet.improve._kernels import F1, I1, I2, P2, is_sliver, signature, tet_quality
@@ -29,7 +30,7 @@ from meshlab_smooth.tet.improve._kernels import F1, I1, I2, P2, is_sliver, signa
 MAX_RING = 32
 
 
-@numba.njit(signature("float64", P2, "int64", "int64", I1, "int64", "int64", P2, I2), cache=True)
+@kernel(signature("float64", P2, "int64", "int64", I1, "int64", "int64", P2, I2))
 def ring_triangulation(P, a, b, ring_v, n, qm, B, K):
     """Best triangulation of the ring polygon ``ring_v[:n]`` around edge (a, b).
 
@@ -61,7 +62,7 @@ def ring_triangulation(P, a, b, ring_v, n, qm, B, K):
     return B[0, n - 1]
 
 
-@numba.njit(signature("int64", I2, "int64", I2), cache=True)
+@kernel(signature("int64", I2, "int64", I2))
 def triangles_from_table(K, n, tris):
     """Triangles (i, k, j) of the DP solution into ``tris`` (n - 2, 3); returns count."""
     stack = np.empty((n, 2), dtype=np.int64)
@@ -89,8 +90,8 @@ def triangles_from_table(K, n, tris):
     return nt
 
 
-@numba.njit(signature("int64", P2, I2, I2, I1, F1, I1, I1, I1, "int64", "int64", I1, I1, "int64", I2, "int64",
-                      "int64", F1, I1, "int64", "float64"), cache=True)
+@kernel(signature("int64", P2, I2, I2, I1, F1, I1, I1, I1, "int64", "int64", I1, I1, "int64", I2, "int64",
+                      "int64", F1, I1, "int64", "float64"))
 def apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, n, tris, nt, qm,
                          newq, slots_out, criterion, oldmin):
     """Replace the ring tets by the tets of triangles ``tris[:nt]`` joined to a and b.
@@ -141,7 +142,7 @@ def apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, 
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def try_edge_removal(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, max_ring,
                      ring_v, ring_t, B, K, tris, newq, slots_out):
     """Remove interior edge (a, b) (tet t0 contains it) if that raises the worst
@@ -168,7 +169,7 @@ def removal_buffers(max_ring: int = MAX_RING):
             np.empty((max_ring, 3), np.int64), np.empty(2 * max_ring + 8), np.empty(2 * max_ring + 8, np.int64))
 
 
-@numba.njit(cache=True)
+@kernel
 def edge_removal_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, max_ring, threshold):
     """Try removing each of the six edges of every tet in ``tets`` whose quality is
     below ``threshold`` (worst edges first is the caller's order). Returns

@@ -27,11 +27,12 @@ Every new tet is positive by the exact ``orient3d``; boundary faces never change
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
+
 from meshlab_smooth.tet.improve._core import (
-    edge_ring, even_pair, local_index, neighbor_index, replace_cavity,
+    edge_ring, even_pair, neighbor_index, replace_cavity,
 )
 from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, insphere, is_sliver, orient, signature, tet_quality
 from meshlab_smooth.tet.improve.edge_removal import apply_ring_triangles, ring_triangulation, triangles_from_table
@@ -41,7 +42,7 @@ CRIT_VALID = 1    # naive Delaunay
 CRIT_GUARDED = 2  # Delaunay, never more slivers
 
 
-@numba.njit(cache=True)
+@kernel
 def _count_slivers(P, T, tets, n):
     c = 0
     for k in range(n):
@@ -54,7 +55,7 @@ def _count_slivers(P, T, tets, n):
 _MESH = (P2, I2, I2, I1, F1, I1, I1, I1)  # P, T, N, VT, Q, FREE, MARK, cnt
 
 
-@numba.njit(signature("int64", *_MESH, "int64", "int64", "int64", "int64", I1), cache=True)
+@kernel(signature("int64", *_MESH, "int64", "int64", "int64", "int64", I1))
 def try_flip23(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, criterion, slots_out):
     """2-3 flip of the face of tet t opposite local vertex i.
 
@@ -108,7 +109,7 @@ def try_flip23(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, criterion, slots_out):
     return -1 if r == 2 else 0
 
 
-@numba.njit(signature("int64", *_MESH, "int64", "int64", "int64", "int64", "int64", "int64", I1), cache=True)
+@kernel(signature("int64", *_MESH, "int64", "int64", "int64", "int64", "int64", "int64", I1))
 def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need_v, slots_out):
     """3-2 or 4-4 flip: remove edge (a, b) whose closed ring has 3 or 4 tets.
 
@@ -158,8 +159,7 @@ def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need
                                 qm, newq, slots_out, criterion, oldmin)
 
 
-@numba.njit(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, "int64", "int64", "int64", "int64", "int64", I1),
-           cache=True)
+@kernel(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, "int64", "int64", "int64", "int64", "int64", I1))
 def try_flip22(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, slots_out):
     """2-2 flip of boundary edge (a, b): its two boundary faces (a, b, r0) and
     (a, b, r2) must be exactly coplanar, its two tets share an interior vertex r1,
@@ -203,7 +203,7 @@ def try_flip22(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, slo
     return -1 if r == 2 else 0
 
 
-@numba.njit(cache=True)
+@kernel
 def delaunay_flip_queue(P, T, N, VT, VF, Q, FREE, MARK, cnt, start, nstart, qm, criterion,
                         boundary_flips, max_flips):
     """Lawson flipping from the tets ``start[:nstart]`` until every face reached is
@@ -275,7 +275,7 @@ def delaunay_flip_queue(P, T, N, VT, VF, Q, FREE, MARK, cnt, start, nstart, qm, 
     return flips, False
 
 
-@numba.njit(cache=True)
+@kernel
 def quality_flip_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, boundary_flips):
     """For each tet below ``threshold``: try 2-3 flips of its faces, then 3-2 / 4-4
     flips of its edges (and 2-2 of its boundary edges in slide mode), keeping the

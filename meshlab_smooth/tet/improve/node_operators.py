@@ -21,13 +21,13 @@ Boundary faces are never split or merged, so boundary triangles stay unchanged.
 
 from __future__ import annotations
 
-import math
 
-import numba
 import numpy as np
 
+from meshlab_smooth.jit import kernel
+
 from meshlab_smooth.tet.improve._core import (
-    C_NPTS, MAX_STAR, V_FIXED, V_INTERIOR, edge_ring, even_pair, gather_star, neighbor_index, replace_cavity,
+    C_NPTS, MAX_STAR, V_INTERIOR, edge_ring, even_pair, gather_star, neighbor_index, replace_cavity,
 )
 from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
@@ -39,8 +39,8 @@ _EDGE_I = (0, 0, 0, 1, 1, 2)
 _EDGE_J = (1, 2, 3, 2, 3, 3)
 
 
-@numba.njit(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, I1, "int64", I2, "int64", "int64", "int64",
-                      "int64", I1, F1, I1), cache=True)
+@kernel(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, I1, "int64", I2, "int64", "int64", "int64",
+                      "int64", I1, F1, I1))
 def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew, m, qm, max_iter,
                       star, qbuf, slots):
     """Replace old by new (all containing the new vertex m), place m by
@@ -84,7 +84,7 @@ def _commit_insertion(P, T, N, VT, VF, Q, FREE, MARK, cnt, old, nold, new, nnew,
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def _new_point(P, VT, VF, cnt, x, y, z):
     if cnt[C_NPTS] >= P.shape[0]:
         return -1
@@ -96,7 +96,7 @@ def _new_point(P, VT, VF, cnt, x, y, z):
     return m
 
 
-@numba.njit(cache=True)
+@kernel
 def split_tet(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, qm, max_iter, star, qbuf, slots):
     """NI / 1-4 flip of tet t. Returns new tets, 0 if not better, -1 if full."""
     a, b, c, d = T[t, 0], T[t, 1], T[t, 2], T[t, 3]
@@ -118,7 +118,7 @@ def split_tet(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, qm, max_iter, star, qbuf, 
     return r
 
 
-@numba.njit(cache=True)
+@kernel
 def split_face(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, i, qm, max_iter, star, qbuf, slots):
     """NF: split the interior face of t opposite local vertex i (2 tets -> 6)."""
     u = N[t, i]
@@ -152,7 +152,7 @@ def split_face(P, T, N, VT, VF, Q, FREE, MARK, cnt, t, i, qm, max_iter, star, qb
     return r
 
 
-@numba.njit(cache=True)
+@kernel
 def split_edge(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, max_iter, star, qbuf, slots):
     """NE: split interior edge (a, b) (tet t0 contains it): n tets -> 2n."""
     ring_v = np.empty(66, dtype=np.int64)
@@ -177,7 +177,7 @@ def split_edge(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, max_iter, star
     return r
 
 
-@numba.njit(cache=True)
+@kernel
 def contract_edge(P, T, N, VT, VF, Q, FREE, MARK, cnt, b, a, qm, star, slots):
     """Merge interior vertex b into its neighbour a (a stays where it is).
 
@@ -223,12 +223,12 @@ def contract_edge(P, T, N, VT, VF, Q, FREE, MARK, cnt, b, a, qm, star, slots):
     return -1 if r == 2 else 0
 
 
-@numba.njit(cache=True)
+@kernel
 def _edge_len2(P, a, b):
     return (P[a, 0] - P[b, 0]) ** 2 + (P[a, 1] - P[b, 1]) ** 2 + (P[a, 2] - P[b, 2]) ** 2
 
 
-@numba.njit(cache=True)
+@kernel
 def _face_area2(P, a, b, c):
     ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
     wx, wy, wz = P[c, 0] - P[a, 0], P[c, 1] - P[a, 1], P[c, 2] - P[a, 2]
@@ -236,7 +236,7 @@ def _face_area2(P, a, b, c):
     return nx * nx + ny * ny + nz * nz
 
 
-@numba.njit(cache=True)
+@kernel
 def insertion_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, edge_choice,
                     use_ne, use_nf, use_ni, max_iter):
     """For each tet below ``threshold`` try NE (edges by decreasing length, the
@@ -299,7 +299,7 @@ def insertion_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, ed
     return done, False
 
 
-@numba.njit(cache=True)
+@kernel
 def contraction_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold):
     """For each tet below ``threshold`` try contracting its edges, shortest first,
     in both directions. Returns (contractions, full)."""

@@ -45,12 +45,13 @@ from __future__ import annotations
 import math
 import time
 
-import numba
 import numpy as np
+
+from meshlab_smooth.jit import kernel
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._core import (
-    MAX_STAR, V_FEATURE, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star,
+    MAX_STAR, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star,
 )
 from meshlab_smooth.tet.improve._kernels import (
     F1, I1, I2, P2, circumcenter, is_sliver, signature, tet_quality, tet_volume,
@@ -66,7 +67,7 @@ ACCEPT_VALID = 1    # no inverted tet (Algorithm 1 with flips, naive)
 ACCEPT_GUARDED = 2  # valid and no more slivers in the star
 
 
-@numba.njit(signature("float64", P2, I2, I1, "int64", "int64", F1), cache=True)
+@kernel(signature("float64", P2, I2, I1, "int64", "int64", F1))
 def _star_min(P, T, star, ns, qm, qbuf):
     worst = np.inf
     for k in range(ns):
@@ -78,7 +79,7 @@ def _star_min(P, T, star, ns, qm, qbuf):
     return worst
 
 
-@numba.njit(cache=True)
+@kernel
 def _star_slivers(P, T, star, ns):
     c = 0
     for k in range(ns):
@@ -88,7 +89,7 @@ def _star_slivers(P, T, star, ns):
     return c
 
 
-@numba.njit(cache=True)
+@kernel
 def slide_frame(P, T, N, VF, v, star, ns, frame):
     """How vertex v may move: returns 0 fixed, 3 free (interior), 2 in the plane
     with unit normal ``frame[0]``, 1 along the line with unit direction
@@ -141,7 +142,7 @@ def slide_frame(P, T, N, VF, v, star, ns, frame):
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def _constrain(P, v, x, kind, frame):
     """Project the displacement x - P[v] onto the allowed plane / line."""
     dx = x[0] - P[v, 0]
@@ -160,7 +161,7 @@ def _constrain(P, v, x, kind, frame):
     x[2] = P[v, 2] + dz
 
 
-@numba.njit(cache=True)
+@kernel
 def smoothing_target(P, T, v, star, ns, method, x):
     """Target position of vertex v by ``method`` into x; False if undefined."""
     x[:] = 0.0
@@ -292,7 +293,7 @@ def smoothing_target(P, T, v, star, ns, method, x):
     return False
 
 
-@numba.njit(cache=True)
+@kernel
 def try_move(P, T, Q, v, x, star, ns, qm, accept, qbuf):
     """Move v to x if ``accept`` allows; updates Q of the star. Returns True if moved."""
     oldmin = np.inf
@@ -317,7 +318,7 @@ def try_move(P, T, Q, v, x, star, ns, qm, accept, qbuf):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def _grad(P, T, t, v, qm, q0, h, g):
     """Forward-difference gradient of the quality of tet t w.r.t. vertex v."""
     for d in range(3):
@@ -327,7 +328,7 @@ def _grad(P, T, t, v, qm, q0, h, g):
         P[v, d] = old
 
 
-@numba.njit(signature("boolean", P2, I2, F1, "int64", I1, "int64", "int64", "int64", P2, "int64", F1), cache=True)
+@kernel(signature("boolean", P2, I2, F1, "int64", I1, "int64", "int64", "int64", P2, "int64", F1))
 def optimize_vertex(P, T, Q, v, star, ns, qm, kind, frame, max_iter, qbuf):
     """Raise the worst quality of v's star by nonsmooth steepest ascent.
 
@@ -439,7 +440,7 @@ def optimize_vertex(P, T, Q, v, star, ns, qm, kind, frame, max_iter, qbuf):
     return moved
 
 
-@numba.njit(cache=True)
+@kernel
 def smooth_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, verts, method, qm, accept, flip,
                  boundary_flips, max_iter):
     """One pass of ``method`` over ``verts``. With ``flip`` each moved vertex's star

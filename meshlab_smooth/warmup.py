@@ -1,0 +1,134 @@
+"""Compile the numba kernels ahead, on every core: ``meshlab-smooth warmup``.
+
+The kernels are compiled the first time they run and cached on disk (numba's
+``cache=True``: next to the sources, or in ``NUMBA_CACHE_DIR``), so only the
+first run after an install pays for the compilation: about half a minute for
+the surface smoothers, in one process.
+
+* :func:`warmup` compiles the groups asked for (default: all) on ``jobs``
+  processes at once and returns the seconds each took;
+* :func:`prepare` is what a first smoothing filter calls: when the smoothing
+  kernels are not cached yet, it says so, once ("compiling kernels, first run
+  only").
+
+Each group runs the real code on a small mesh the package makes itself, so the
+kernels are compiled for exactly the argument types the filters use.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+#: the groups, in the order ``warmup`` lists them
+GROUPS = ("surface-setup", "surface-flips", "surface-methods", "sequential", "planar", "tet", "delaunay")
+
+_NOTICE_GIVEN = False
+
+
+def _tiny_surface():
+    from .samples.generators import bumpy_torus_isosurface
+
+    return bumpy_torus_isosurface(voxel_size=0.45)
+
+
+def _compile_group(name: str) -> float:
+    """Run group ``name`` (see :data:`GROUPS`); return its seconds."""
+    t0 = time.perf_counter()
+    from .smoothing import smooth_surface
+
+    if name == "surface-setup":
+        # topology, targets, projection, the per-vertex checks, the distance guard's sampling
+        s = _tiny_surface()
+        smooth_surface(s, method="odt", iterations=2, delaunay_flips=False, polish=False)
+        smooth_surface(s, method="odt", iterations=1, delaunay_flips=False, polish=False,
+                       max_distance=1e-3 * s.bounding_box_diagonal)
+        from .quality.summary import triangle_quality_summary
+
+        triangle_quality_summary(s)
+    elif name == "surface-flips":
+        # no sweeps: straight to the polish, which compiles the flips (and their guard)
+        s = _tiny_surface()
+        smooth_surface(s, method="odt", iterations=0, polish=True,
+                       max_distance=1e-3 * s.bounding_box_diagonal)
+        from .flips.surface_flip import flip_to_delaunay
+
+        flip_to_delaunay(s, max_distance=1e-3 * s.bounding_box_diagonal)
+    elif name == "surface-methods":
+        from .smoothing.methods import METHODS
+
+        s = _tiny_surface()
+        for method in METHODS:
+            smooth_surface(s, method=method, iterations=1, delaunay_flips=False, polish=False)
+    elif name == "sequential":
+        smooth_surface(_tiny_surface(), method="odt", iterations=1, schedule="sequential", polish=False)
+    elif name == "planar":
+        from .samples.generators import square_delaunay
+
+        smooth_surface(square_delaunay(n_interior=30, n_per_side=4), method="odt", iterations=2)
+    elif name == "tet":
+        import trimesh
+
+        from .tet.generate import generate_tet_mesh
+        from .tet.improve import improve_tet_mesh
+
+        ball = trimesh.creation.icosphere(subdivisions=2)
+        improve_tet_mesh(generate_tet_mesh(ball.vertices, ball.faces), max_rounds=2, time_limit=30.0)
+    elif name == "delaunay":
+        from .delaunay import delaunay_2d, delaunay_3d
+
+        rng = np.random.default_rng(0)
+        delaunay_2d(rng.random((200, 2)))
+        delaunay_3d(rng.random((200, 3)))
+    else:
+        raise ValueError(f"unknown warmup group {name!r} (groups: {', '.join(GROUPS)})")
+    return time.perf_counter() - t0
+
+
+def warmup(groups=None, jobs: int | None = None) -> dict[str, float]:
+    """Compile the kernels of ``groups`` (default: all of :data:`GROUPS`) on ``jobs`` processes
+    (default: the number of cores); return the seconds of each group."""
+    names = list(GROUPS if groups is None else groups)
+    for n in names:
+        if n not in GROUPS:
+            from .errors import FilterError
+
+            raise FilterError(f"unknown warmup group {n!r} (groups: {', '.join(GROUPS)})")
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(names)))
+    if jobs == 1:
+        return {n: _compile_group(n) for n in names}
+    import multiprocessing
+
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return dict(zip(names, pool.map(_compile_group, names)))
+
+
+def smoothing_kernels_cached() -> bool:
+    """True when the kernels of a surface smoothing run are already in numba's disk cache."""
+    from .flips.surface_flip import lawson_nb
+    from .smoothing.polish import polish_nb
+    from .smoothing.projection import face_distance_nb, walk_to_surface_nb
+
+    for d in (lawson_nb, polish_nb, face_distance_nb, walk_to_surface_nb):
+        cache = getattr(d, "_cache", None)
+        try:
+            if not cache._cache_file._load_index():  # empty or stale index (the source changed)
+                return False
+        except Exception:  # numba internals moved: assume cached, say nothing
+            return True
+    return True
+
+
+def prepare(quiet: bool = False) -> None:
+    """Before a smoothing filter: if its kernels are not compiled yet, say so once (on stderr,
+    unless ``quiet``)."""
+    global _NOTICE_GIVEN
+    if _NOTICE_GIVEN or quiet or smoothing_kernels_cached():
+        return
+    _NOTICE_GIVEN = True
+    print("meshlab-smooth: compiling kernels, first run only (about half a minute; 'meshlab-smooth warmup' "
+          "does it ahead)", file=sys.stderr, flush=True)
