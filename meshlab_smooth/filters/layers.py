@@ -261,6 +261,22 @@ def write_selection(ms, vertex: np.ndarray | None = None, face: np.ndarray | Non
 
 
 # -- reading ---------------------------------------------------------------------------------
+def read_geometry(ms) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 3) float64 and faces (m, 3) int64 of the current layer, C-ordered, with the
+    faces checked to name existing vertices (``MeshInputError`` otherwise)."""
+    mesh = ms.current_mesh()
+    if not mesh.is_compact():
+        mesh.compact()
+    V = np.ascontiguousarray(mesh.vertex_matrix(), dtype=np.float64)
+    F = np.ascontiguousarray(mesh.face_matrix(), dtype=np.int64)
+    if F.size and (F.min() < 0 or F.max() >= V.shape[0]):
+        from ..mesh.pymeshlab_convert import from_pymeshlab
+
+        from_pymeshlab(mesh, name=mesh.label() or "current mesh", attributes=False)  # raises, naming the faces
+    return V, F
+
+
+
 def read_custom_attributes(mesh: pymeshlab.Mesh, names: set[tuple[str, str]]) -> dict[tuple[str, str], np.ndarray]:
     """The custom attributes ``(kind, name)`` of ``mesh`` that exist (see :data:`CUSTOM_KINDS`)."""
     getters = {

@@ -207,14 +207,15 @@ class MeshSet(pymeshlab.MeshSet):
         return save_project(self, file_name, protect=protect)
 
     # -- helpers for filters ---------------------------------------------------
-    def current_surface(self):
-        """A :class:`~meshlab_smooth.mesh.surface.SurfaceMesh` copy of the current layer
-        (its selections are the 'selection' attributes)."""
+    def current_surface(self, attributes: bool = True):
+        """A :class:`~meshlab_smooth.mesh.surface.SurfaceMesh` copy of the current layer (its
+        selections are the 'selection' attributes; ``attributes=False``: the geometry only)."""
         from ..mesh.pymeshlab_convert import from_pymeshlab
 
         if self.mesh_number() == 0:
             raise FilterError("the MeshSet has no mesh")
-        return from_pymeshlab(self.current_mesh(), name=self.current_mesh().label() or "current mesh")
+        return from_pymeshlab(self.current_mesh(), name=self.current_mesh().label() or "current mesh",
+                              attributes=attributes)
 
     def commit_surface(self, out: Any, before: Any, *, vertex_origin: np.ndarray | None = None,
                        face_origin: np.ndarray | None = None) -> int:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..quality.summary import triangle_quality_summary
+from ..quality.triangle import triangle_quality
 from . import layers
 from .params import Param
 from .registry import register_filter
@@ -27,12 +29,8 @@ _METRIC_PARAM = Param.enum(
 
 
 def _face_values(ms, metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    mesh = ms.current_mesh()
-    vertices = np.asarray(mesh.vertex_matrix(), dtype=np.float64)
-    faces = np.asarray(mesh.face_matrix(), dtype=np.int64)
-    from ..quality.triangle import triangle_quality
-
-    return vertices, faces, triangle_quality(vertices, faces, metric)
+    V, F = layers.read_geometry(ms)
+    return V, F, triangle_quality(V, F, metric)
 
 
 def _stats(values: np.ndarray) -> dict:
@@ -98,6 +96,4 @@ def compute_scalar_by_triangle_quality_per_vertex(ms, *, metric):
     category="quality",
 )
 def get_triangle_quality_measures(ms):
-    from ..quality.summary import triangle_quality_summary
-
-    return triangle_quality_summary(ms.current_surface())
+    return triangle_quality_summary(ms.current_surface(attributes=False))

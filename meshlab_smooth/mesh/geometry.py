@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.jit import kernel
+
 #: A face is degenerate (zero area) when twice its area is at most this
 #: fraction of its longest edge squared. For a needle this is a smallest angle
 #: of about 1e-14 rad, i.e. below the rounding error of the cross product.
@@ -34,6 +36,25 @@ def box_diagonal(lo, hi) -> float:
         return float(np.sqrt(np.sum((ext / big) ** 2)) * big)
 
 
+@kernel
+def _extent_nb(V):  # pragma: no cover - compiled
+    """Bounding box corners and the largest absolute coordinate of ``V`` (n, d), in one pass."""
+    d = V.shape[1]
+    lo = V[0].copy()
+    hi = V[0].copy()
+    big = 0.0
+    for i in range(V.shape[0]):
+        for j in range(d):
+            x = V[i, j]
+            if x < lo[j]:
+                lo[j] = x
+            if x > hi[j]:
+                hi[j] = x
+            if abs(x) > big:
+                big = abs(x)
+    return lo, hi, big
+
+
 def unit_scale(V: np.ndarray) -> float:
     """A power of two ``s`` that brings the bounding-box diagonal of ``V`` into [0.5, 1).
 
@@ -44,13 +65,13 @@ def unit_scale(V: np.ndarray) -> float:
     Returns 1.0 for fewer than two distinct points or non-finite coordinates.
     """
     V = np.asarray(V, dtype=np.float64)
-    if V.shape[0] < 2:
+    if V.shape[0] < 2 or V.ndim != 2:
         return 1.0
-    diag = box_diagonal(V.min(axis=0), V.max(axis=0))
+    lo, hi, big = _extent_nb(np.ascontiguousarray(V))
+    diag = box_diagonal(lo, hi)
     if not np.isfinite(diag) or diag <= 0.0:
         return 1.0
     s = float(np.ldexp(1.0, -int(np.frexp(diag)[1])))
-    big = float(np.max(np.abs(V)))
     if big * s > 1e150:  # a tiny mesh far from the origin: keep the coordinates representable
         s = float(np.ldexp(1.0, -int(np.frexp(big)[1])))
     return s

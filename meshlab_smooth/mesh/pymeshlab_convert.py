@@ -39,7 +39,7 @@ STANDARD_WRITERS = {
 }
 
 
-def from_pymeshlab(mesh, name: str = "mesh") -> SurfaceMesh:
+def from_pymeshlab(mesh, name: str = "mesh", attributes: bool = True) -> SurfaceMesh:
     """Copy a ``pymeshlab.Mesh`` into a new :class:`SurfaceMesh`.
 
     Parameters
@@ -50,6 +50,9 @@ def from_pymeshlab(mesh, name: str = "mesh") -> SurfaceMesh:
         (deleted elements) is compacted first, which modifies ``mesh`` in place.
     name : str, default "mesh"
         How the mesh is called in error messages.
+    attributes : bool, default True
+        Copy colours, quality, texture coordinates and selections too (False: the
+        geometry only, for measures).
 
     Raises :class:`MeshInputError` when a face refers to a vertex that does not
     exist (pymeshlab's OFF reader, for one, keeps such faces), so that no kernel
@@ -67,6 +70,8 @@ def from_pymeshlab(mesh, name: str = "mesh") -> SurfaceMesh:
                 f"{name}: {bad.size} faces refer to vertices that do not exist (the mesh has {n} vertices; "
                 f"first face {int(bad[0])} = {F[bad[0]].tolist()}); the file is corrupt")
     va, fa = {}, {}
+    if not attributes:
+        return SurfaceMesh(V, F)
     if n and mesh.has_vertex_color():
         va["color"] = np.array(mesh.vertex_color_matrix(), dtype=np.float64, copy=True)
     if n and mesh.has_vertex_scalar():

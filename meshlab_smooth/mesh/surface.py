@@ -30,13 +30,13 @@ from __future__ import annotations
 from functools import cached_property
 from typing import NamedTuple
 
+import numba
 import numpy as np
-
-from meshlab_smooth.jit import kernel
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as _cc
 
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.jit import kernel
 from meshlab_smooth.mesh import geometry as _geo
 
 
@@ -135,6 +135,107 @@ def _walk_loops(src, dst, n):  # pragma: no cover - compiled
     return flat[:nflat], starts[: nloops + 1]
 
 
+@kernel
+def _vertex_faces_csr(F, n):  # pragma: no cover - compiled
+    """Incident faces of every vertex (each face once per vertex, ascending), by counting sort."""
+    m = F.shape[0]
+    ptr = np.zeros(n + 1, np.int64)
+    for f in range(m):
+        for k in range(3):
+            v = F[f, k]
+            if (k == 0 or v != F[f, 0]) and (k < 2 or v != F[f, 1]):
+                ptr[v + 1] += 1
+    for v in range(n):
+        ptr[v + 1] += ptr[v]
+    fill = ptr[:-1].copy()
+    idx = np.empty(ptr[n], np.int64)
+    for f in range(m):
+        for k in range(3):
+            v = F[f, k]
+            if (k == 0 or v != F[f, 0]) and (k < 2 or v != F[f, 1]):
+                idx[fill[v]] = f
+                fill[v] += 1
+    return ptr, idx
+
+
+@kernel(parallel=True)
+def _local_fans_nb(F, ptr, idx, fan_of, nm_edges):  # pragma: no cover - compiled
+    """Around every vertex v, alone (so in parallel): its faces' fans (faces linked through the
+    edges incident to v; all faces of an edge are linked) and the edges (v, w), w > v, of more
+    than two faces. ``fan_of[j]`` gets the fan of the face ``idx[j]`` at v, numbered 0, 1, ...;
+    ``nm_edges[v]`` the count of those edges."""
+    n = ptr.shape[0] - 1
+    for v in numba.prange(n):
+        lo, hi = ptr[v], ptr[v + 1]
+        k = hi - lo
+        if k == 0:
+            continue
+        parent = np.arange(k)
+        # the two other corners of every incident face
+        other = np.empty((k, 2), np.int64)
+        for j in range(k):
+            f = idx[lo + j]
+            t = 0
+            for c in range(3):
+                if F[f, c] != v and t < 2:
+                    other[j, t] = F[f, c]
+                    t += 1
+            if t < 2:  # a face repeating v: link nothing through its missing corner
+                other[j, 1] = -1
+                if t == 0:
+                    other[j, 0] = -1
+        count = 0
+        for j in range(k):
+            for t in range(2):
+                w = other[j, t]
+                if w < 0:
+                    continue
+                # faces j2 > j sharing edge (v, w): link them; count the edge's faces once
+                first = True
+                for j0 in range(j):
+                    if other[j0, 0] == w or other[j0, 1] == w:
+                        first = False
+                        break
+                faces = 1
+                for j2 in range(j + 1, k):
+                    if other[j2, 0] == w or other[j2, 1] == w:
+                        faces += 1
+                        a = j
+                        while parent[a] != a:
+                            a = parent[a]
+                        b = j2
+                        while parent[b] != b:
+                            b = parent[b]
+                        if a != b:
+                            parent[max(a, b)] = min(a, b)
+                if first and faces > 2 and w > v:
+                    count += 1
+        nm_edges[v] = count
+        # number the fans 0, 1, ... by their smallest face position
+        label = np.full(k, -1, np.int64)
+        nf = 0
+        for j in range(k):
+            a = j
+            while parent[a] != a:
+                a = parent[a]
+            if label[a] < 0:
+                label[a] = nf
+                nf += 1
+            fan_of[lo + j] = label[a]
+
+
+def local_fans(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per vertex of faces ``F`` (m, 3) over ``n`` vertices: the CSR of incident faces (ptr, idx),
+    the fan (0, 1, ...) of each incident face at the vertex, and the number of edges (v, w), w > v,
+    shared by more than two faces. One pass in parallel over the vertices, no global sort."""
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    ptr, idx = _vertex_faces_csr(F, int(n))
+    fan_of = np.zeros(idx.size, np.int64)
+    nm_edges = np.zeros(int(n), np.int64)
+    _local_fans_nb(F, ptr, idx, fan_of, nm_edges)
+    return ptr, idx, fan_of, nm_edges
+
+
 #: Names of the cached (topology-only) properties, cleared by topology_changed().
 _TOPOLOGY_CACHE = (
     "_edge_data",
@@ -151,6 +252,7 @@ _TOPOLOGY_CACHE = (
     "boundary_loops",
     "nonmanifold_edges",
     "nonmanifold_vertices",
+    "_fans",
     "corner_fans",
     "inconsistent_edges",
     "is_manifold",
@@ -417,52 +519,43 @@ class SurfaceMesh:
         return _readonly(np.flatnonzero(self.edge_face_count > 2))
 
     @cached_property
+    def _fans(self):
+        return local_fans(self._faces, self.n_vertices)
+
+    @cached_property
     def corner_fans(self) -> np.ndarray:
         """(m, 3) fan label of every corner: corners of a vertex have the same label when their
         faces are connected around the vertex through edges incident to it (labels are global,
         so each label belongs to one vertex; non-manifold edges connect all their faces)."""
-        n, m = self.n_vertices, self.n_faces
+        m = self.n_faces
         if m == 0:
             return _readonly(np.zeros((0, 3), dtype=np.int64))
-        vf = self.vertex_faces
-        corner_v = np.repeat(np.arange(n), np.diff(vf.indptr))
-        corner_f = vf.indices
-        ncorner = corner_f.size
-        ckeys = corner_v * np.int64(m) + corner_f  # sorted, as vertex_faces is
-        # consecutive faces of an edge are linked, at both endpoints
-        indptr, ef = self.edge_faces
-        cnt = self.edge_face_count
-        pos = np.arange(ef.size)
-        edge_of_pos = np.repeat(np.arange(len(cnt)), cnt)
-        link = pos[:-1][edge_of_pos[:-1] == edge_of_pos[1:]] if ef.size > 1 else np.zeros(0, np.int64)
-        fa, fb = ef[link], ef[link + 1]
-        ea = edge_of_pos[link]
-        rows, cols = [], []
-        for end in (0, 1):
-            v = self.edges[ea, end]
-            ok = (v >= 0) & (v < n) & (fa != fb)
-            ka = np.searchsorted(ckeys, v[ok] * m + fa[ok])
-            kb = np.searchsorted(ckeys, v[ok] * m + fb[ok])
-            rows.append(ka)
-            cols.append(kb)
-        rows = np.concatenate(rows)
-        cols = np.concatenate(cols)
-        g = coo_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(ncorner, ncorner)).tocsr()
-        _, labels = _cc(g, directed=False)
+        ptr, idx, fan_of, _ = self._fans
+        # a global label: the vertex's first slot in the CSR plus the local fan number
+        v_of = np.repeat(np.arange(self.n_vertices), np.diff(ptr))
+        glob = ptr[v_of] + fan_of
+        key_sorted = v_of * np.int64(m) + idx  # ascending (CSR rows hold ascending faces)
         F = self._faces
-        at = np.searchsorted(ckeys, F.reshape(-1) * np.int64(m) + np.repeat(np.arange(m), 3))
-        return _readonly(labels[at].reshape(m, 3).astype(np.int64))
+        at = np.searchsorted(key_sorted, F.reshape(-1) * np.int64(m) + np.repeat(np.arange(m), 3))
+        return _readonly(glob[at].reshape(m, 3).astype(np.int64))
 
     @cached_property
     def nonmanifold_vertices(self) -> np.ndarray:
         """Ids of vertices whose incident faces form more than one fan (see :attr:`corner_fans`;
         a vertex on a "book" edge alone is not reported here, see :attr:`nonmanifold_edges`)."""
-        n, m = self.n_vertices, self.n_faces
-        if m == 0:
+        if self.n_faces == 0:
             return _readonly(np.zeros(0, dtype=np.int64))
-        fans = np.unique(self._faces.reshape(-1) * np.int64(3 * m) + self.corner_fans.reshape(-1)) // (3 * m)
-        nfans = np.bincount(fans, minlength=n)
-        return _readonly(np.flatnonzero(nfans > 1))
+        ptr, _, fan_of, _ = self._fans
+        nfans = np.zeros(self.n_vertices, dtype=np.int64)
+        has = np.diff(ptr) > 0
+        np.maximum.at(nfans, np.repeat(np.arange(self.n_vertices), np.diff(ptr)), fan_of + 1)
+        return _readonly(np.flatnonzero(has & (nfans > 1)))
+
+    @property
+    def n_nonmanifold_edges(self) -> int:
+        """Number of edges shared by more than two faces (as ``nonmanifold_edges.size``, without
+        building the edge list)."""
+        return int(self._fans[3].sum()) if self.n_faces else 0
 
     @cached_property
     def inconsistent_edges(self) -> np.ndarray:

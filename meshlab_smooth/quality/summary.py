@@ -16,7 +16,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.mesh.surface import SurfaceMesh
-from meshlab_smooth.quality.triangle import METRICS, all_triangle_metrics, degenerate_faces
+from meshlab_smooth.quality.triangle import METRICS, metrics_and_degenerate
 
 #: thresholds of the count entries
 MIN_ANGLE_THRESHOLDS = (10, 20, 30)
@@ -73,13 +73,13 @@ def triangle_quality_summary(surface_or_V_F) -> dict:
     s = _as_surface(surface_or_V_F)
     if s.n_faces and (s.faces.min() < 0 or s.faces.max() >= s.n_vertices):
         raise MeshInputError("triangle quality summary: face indices out of range")
-    values = all_triangle_metrics(s.vertices, s.faces)
-    deg = int(np.count_nonzero(degenerate_faces(s.vertices, s.faces)))
+    values, degenerate = metrics_and_degenerate(s.vertices, s.faces)
+    deg = int(np.count_nonzero(degenerate))
     out = {
         "vertices": s.n_vertices,
         "faces": s.n_faces,
         "degenerate_faces": deg,
-        "nonmanifold_edges": int(s.nonmanifold_edges.size),
+        "nonmanifold_edges": s.n_nonmanifold_edges,
         "nonmanifold_vertices": int(s.nonmanifold_vertices.size),
         "metrics": {name: _stats(values[name]) for name in METRICS},
     }

@@ -47,6 +47,20 @@ _DEG_TOL = _geo.DEGENERATE_REL_TOL
 ROWS = ("min_angle", "max_angle", "aspect_ratio", "radius_ratio", "edge_ratio", "scaled_jacobian", "area")
 
 
+@kernel
+def _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, k):  # pragma: no cover - compiled
+    """The angle at corner ``k``, between edge k and the reversed edge k - 1 (atan2: accurate for
+    tiny and for nearly flat angles)."""
+    if k == 0:
+        ox, oy, oz, ix, iy, iz = e0x, e0y, e0z, -e2x, -e2y, -e2z
+    elif k == 1:
+        ox, oy, oz, ix, iy, iz = e1x, e1y, e1z, -e0x, -e0y, -e0z
+    else:
+        ox, oy, oz, ix, iy, iz = e2x, e2y, e2z, -e1x, -e1y, -e1z
+    qx, qy, qz = oy * iz - oz * iy, oz * ix - ox * iz, ox * iy - oy * ix
+    return math.atan2(math.sqrt(qx * qx + qy * qy + qz * qz), ox * ix + oy * iy + oz * iz)
+
+
 @kernel(parallel=True)
 def _metrics_nb(V, F, scale, wanted, out, degenerate):  # pragma: no cover - compiled
     """The metrics ``wanted`` (7,) bool of every face in one pass (rows of ``out`` in :data:`ROWS`
@@ -84,23 +98,12 @@ def _metrics_nb(V, F, scale, wanted, out, degenerate):  # pragma: no cover - com
             out[5, f] = 0.0
             continue
         if angles:
-            # the angle at corner i is between edge i and the reversed edge i - 1 (atan2: accurate
-            # for tiny and for nearly flat angles)
-            amin = np.inf
-            amax = -np.inf
-            for k in range(3):
-                if k == 0:
-                    ox, oy, oz, ix, iy, iz = e0x, e0y, e0z, -e2x, -e2y, -e2z
-                elif k == 1:
-                    ox, oy, oz, ix, iy, iz = e1x, e1y, e1z, -e0x, -e0y, -e0z
-                else:
-                    ox, oy, oz, ix, iy, iz = e2x, e2y, e2z, -e1x, -e1y, -e1z
-                qx, qy, qz = oy * iz - oz * iy, oz * ix - ox * iz, ox * iy - oy * ix
-                ang = math.atan2(math.sqrt(qx * qx + qy * qy + qz * qz), ox * ix + oy * iy + oz * iz)
-                amin = min(amin, ang)
-                amax = max(amax, ang)
-            out[0, f] = amin * _DEGREES
-            out[1, f] = amax * _DEGREES
+            # the smallest angle is opposite the shortest edge, the largest opposite the longest;
+            # edge i is opposite corner i + 2
+            kmin = 0 if (l0 <= l1 and l0 <= l2) else (1 if l1 <= l2 else 2)
+            kmax = 0 if (l0 >= l1 and l0 >= l2) else (1 if l1 >= l2 else 2)
+            out[0, f] = _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, (kmin + 2) % 3) * _DEGREES
+            out[1, f] = _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, (kmax + 2) % 3) * _DEGREES
         if wanted[2]:
             out[2, f] = lmax * per / (2.0 * _SQRT3 * ta)
         if wanted[3]:
