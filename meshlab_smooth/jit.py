@@ -7,14 +7,11 @@ install compiles (see :mod:`meshlab_smooth.warmup`).
 
 from __future__ import annotations
 
-import os
-
 import numba
 
-if "NUMBA_THREADING_LAYER" not in os.environ:
-    # parallel kernels: OpenMP, else numba's own workqueue; not TBB, whose detection warns
-    # when an older TBB is installed
-    numba.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+# No kernel runs in parallel (prange loops run in order): the threading layers numba finds without
+# TBB are not safe both with fork() (OpenMP: forked children crash) and with threads (workqueue:
+# concurrent kernels abort), and the package's users do both (multiprocessing, Dask).
 
 
 def kernel(*args, **options):

@@ -64,9 +64,14 @@ def test_boundary_ply_carries_adjacent_tet_quality(ball, tmp_path):
     assert np.allclose(m.face_scalar_array(), q["min_dihedral"][ball.boundary_face_tets])
     assert np.allclose(m.vertex_matrix(), v)
     assert np.array_equal(m.face_matrix(), f)
-    # the worst face is painted red, the best blue
+    # colours: MeshLab's quality ramp over the metric's fixed span (min dihedral 0..70.5 deg), so the
+    # worst face is the reddest and the best the bluest, and a 0-degree face would be pure red
+    from meshlab_smooth.quality.colors import quality_colors
+
     qual, col = m.face_scalar_array(), m.face_color_matrix()
-    assert col[np.argmin(qual), 0] > 0.9 and col[np.argmax(qual), 2] > 0.9
+    np.testing.assert_allclose(col, quality_colors(qual, "min_dihedral"), atol=1 / 255 + 1e-9)
+    assert col[np.argmin(qual), 0] >= col[np.argmax(qual), 0] and col[np.argmax(qual), 2] >= col[np.argmin(qual), 2]
+    np.testing.assert_allclose(quality_colors(np.array([0.0, 70.5]), "min_dihedral")[:, :3], [[1, 0, 0], [0, 0, 1]])
 
 
 def test_worst_tets_ply_shrunk_with_quality(ball, tmp_path):

@@ -25,7 +25,10 @@ def _add_arguments(p) -> None:
     p.add_argument("--improve", action="store_true",
                    help="run apply_tet_mesh_improvement (smoothing, flips, node operators) before measuring")
     p.add_argument("--ply", metavar="PREFIX",
-                   help="write PREFIX_boundary.ply and PREFIX_worst.ply for MeshLab (tet quality as face quality)")
+                   help="write PREFIX_boundary.ply and PREFIX_worst.ply for MeshLab (tet quality as face quality "
+                   "and face colour)")
+    p.add_argument("--mlp", metavar="PREFIX",
+                   help="write those two PLYs and PREFIX.mlp, a MeshLab project with both as layers")
     p.add_argument("--histogram", metavar="FILE.png", help="save min-dihedral and radius-ratio histograms")
     p.add_argument("--save-script", metavar="OUT.mlx", help="write the filters applied as a MeshLab script")
     p.add_argument("--json", action="store_true", help="print the quality summary as JSON")
@@ -48,7 +51,9 @@ def run_tet(args) -> int:
             check_writable_file(path, exts)
     if args.output:
         check_writable_file(args.output)
-    ms = MeshSet(verbose=not args.quiet)
+    if args.mlp:
+        check_writable_file(f"{args.mlp}.mlp", (".mlp",))
+    ms = MeshSet(verbose=not args.quiet, quiet=args.quiet)
     if Path(args.input).suffix.lower() in VOLUME_SUFFIXES:
         ms.load_tetrahedral_mesh(file_name=args.input)
     else:
@@ -64,8 +69,11 @@ def run_tet(args) -> int:
         after = quality_summary(ms.current_tet_mesh())
     if args.output:
         ms.save_tetrahedral_mesh(file_name=args.output)
-    if args.ply:
-        ms.save_tet_quality_ply(file_name=f"{args.ply}_boundary.ply", worst_file_name=f"{args.ply}_worst.ply")
+    plys = None
+    prefix = args.ply or args.mlp
+    if prefix:
+        plys = ms.save_tet_quality_ply(file_name=f"{prefix}_boundary.ply", worst_file_name=f"{prefix}_worst.ply",
+                                       project_file_name=f"{args.mlp}.mlp" if args.mlp else "")
     if args.histogram:
         from ..tet.plots import plot_quality_histograms
 
@@ -81,8 +89,10 @@ def run_tet(args) -> int:
         print(json.dumps(to_json_safe(before if after is None else {"before": before, "after": after}), indent=2))
     elif not args.quiet:
         print(format_quality_summary(before, after))
-        for path in (args.output, args.ply and f"{args.ply}_boundary.ply", args.ply and f"{args.ply}_worst.ply",
-                     args.histogram, args.save_script):
+        for path in (args.output, plys and plys["file_name"], plys and plys["worst_tets"] and plys["worst_file_name"],
+                     plys and plys.get("project_file_name"), args.histogram, args.save_script):
             if path:
                 print(f"saved {path}")
+        if plys:
+            print(f"PLY {plys['colors']}")
     return 0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..quality.colors import describe, span
 from ..quality.summary import triangle_quality_summary
 from ..quality.triangle import triangle_quality
 from . import layers
@@ -48,15 +49,37 @@ def _stats(values: np.ndarray) -> dict:
     display_name="Per Face Quality: Verdict Triangle Metric",
     description="Compute a Verdict triangle quality metric for every face and store it as the "
     "per-face quality (MeshLab's face scalar). Zero-area faces get the worst value (angle 0 or "
-    "180, ratios inf). Returns min, max and mean.",
+    "180, ratios inf). With colorize (default), also colour the faces over the metric's fixed span "
+    "with MeshLab's quality ramp (red = bad, green half way, blue = good: min angle 0..60 deg, radius ratio "
+    "10..1, ...), as MeshLab's own quality filters followed by Colorize by face quality do, so a saved "
+    "file shows the quality when opened. "
+    "Returns min, max, mean and the colour span.",
     category="quality",
-    params=[_METRIC_PARAM],
+    params=[_METRIC_PARAM,
+            Param.bool("colorize", True, "Colorize faces",
+                       "Also set the face colours from the quality (red = bad, blue = good, over the metric's "
+                       "fixed span).")],
 )
-def compute_scalar_by_triangle_quality_per_face(ms, *, metric):
+def compute_scalar_by_triangle_quality_per_face(ms, *, metric, colorize):
     _, _, values = _face_values(ms, metric)
     # in place: the layer keeps everything else (inf stays inf: the top of the colour ramp)
+    mesh = ms.current_mesh()
+    old_quality = np.array(mesh.face_scalar_array()) if colorize and mesh.has_face_scalar() else None
     layers.write_face_quality(ms, values)
-    return _stats(values)
+    if colorize:
+        # MeshLab's own ramp from the face quality: red at the bad end of the span, blue at the good
+        bad, good = span(metric, values)
+        try:
+            ms.native("compute_color_from_scalar_per_face", minval=float(bad), maxval=float(good), perc=0.0,
+                      zerosym=False)
+        except BaseException:
+            if old_quality is not None:  # all or nothing, without copying the layer up front
+                layers.write_face_quality(ms, old_quality)
+            raise
+    out = _stats(values)
+    if colorize:
+        out["colors"] = describe(metric, values)
+    return out
 
 
 @register_filter(

@@ -11,11 +11,15 @@ measures include the solid angle of "On Measuring the Quality of 3-D Triangulati
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import FilterError
+from ..io.project import PROJECT_EXTENSION, write_project_file
+from ..io.surface import check_writable_file
+from ..quality.colors import describe
 from . import layers
 from .params import Param
 from ..tet.quality import METRICS as TET_METRICS
@@ -205,7 +209,9 @@ def load_tetrahedral_mesh(ms, *, file_name, orient):
     description="Write two PLY files for MeshLab: the boundary surface with each face's quality "
     "set to its tet's metric, and the worst tets as separate triangles shrunk toward their "
     "centroids (so interior slivers can be seen) with the same face quality. Faces are also "
-    "coloured red (worst) to blue (best). Does not change the MeshSet.",
+    "coloured over the metric's fixed span with MeshLab's quality ramp (red = bad, blue = good: radius "
+    "ratio 10..1, min dihedral 0..70.5 deg), with no vertex colour, so MeshLab shows the quality when it opens them; with a "
+    "project file name, also a MeshLab project with both as layers. Does not change the MeshSet.",
     category="tet",
     params=[
         Param.save_file("file_name", None, "Boundary PLY", "PLY of the boundary surface."),
@@ -215,9 +221,11 @@ def load_tetrahedral_mesh(ms, *, file_name, orient):
         Param.int("worst_count", 100, "Worst tets", "How many of the worst tets to write.", minimum=1),
         Param.float("shrink", 0.7, "Shrink factor",
                     "Scale of each worst tet about its centroid, in (0, 1].", minimum=0.01, maximum=1.0),
+        Param.save_file("project_file_name", "", "MeshLab project",
+                        "Also a MeshLab project (.mlp) with the two PLYs as layers; empty: none."),
     ],
 )
-def save_tet_quality_ply(ms, *, file_name, worst_file_name, metric, worst_count, shrink):
+def save_tet_quality_ply(ms, *, file_name, worst_file_name, metric, worst_count, shrink, project_file_name):
     from ..tet.export import write_boundary_quality_ply, write_worst_tets_ply
     from ..tet.quality import tet_quality
 
@@ -226,7 +234,19 @@ def save_tet_quality_ply(ms, *, file_name, worst_file_name, metric, worst_count,
     worst = Path(worst_file_name) if worst_file_name.strip() else path.with_name(path.stem + "_worst.ply")
     if worst == path:
         raise FilterError("save_tet_quality_ply: worst_file_name must differ from file_name")
+    project = Path(project_file_name) if project_file_name.strip() else None
+    if project is not None:
+        check_writable_file(project, (PROJECT_EXTENSION,))
     q = tet_quality(tet, metrics=[metric])
     write_boundary_quality_ply(path, tet, metric, q)
     n = write_worst_tets_ply(worst, tet, metric, q, count=worst_count, shrink=shrink)
-    return {"file_name": str(path), "worst_file_name": str(worst), "worst_tets": n}
+    out = {"file_name": str(path), "worst_file_name": str(worst), "worst_tets": n,
+           "colors": describe(metric, q[metric])}
+    if project is not None:
+        layers_ = [{"label": "boundary", "filename": os.path.relpath(path.resolve(), project.resolve().parent)}]
+        if n:
+            layers_.append({"label": f"worst {n} tets",
+                            "filename": os.path.relpath(worst.resolve(), project.resolve().parent)})
+        write_project_file(project, layers_)
+        out["project_file_name"] = str(project)
+    return out

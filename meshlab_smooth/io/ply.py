@@ -27,7 +27,7 @@ def _u8(rgba: np.ndarray) -> np.ndarray:
 
 
 def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] | None = None,
-                    texture_index: np.ndarray | None = None) -> None:
+                    texture_index: np.ndarray | None = None, comments: list[str] | None = None) -> None:
     """Write ``surface`` (SurfaceMesh) and its standard attributes (see
     :mod:`meshlab_smooth.mesh.pymeshlab_convert`) as binary little-endian PLY.
 
@@ -42,6 +42,8 @@ def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] |
         Texture file names, in texture-index order (written as ``comment TextureFile``).
     texture_index : (m,) int array or None, default None
         Texture of every face (default 0) when there are wedge texture coordinates.
+    comments : list of str or None, default None
+        Lines written as ``comment`` in the header (say what the colours mean).
     """
     va, fa = surface.vertex_attributes, surface.face_attributes
     n, m = surface.n_vertices, surface.n_faces
@@ -98,6 +100,7 @@ def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] |
     if "scalar" in fa:
         face["quality"] = fa["scalar"]
     header = ["ply", "format binary_little_endian 1.0", "comment written by meshlab_smooth"]
+    header += [f"comment {line}" for line in comments or []]
     header += [f"comment TextureFile {name}" for name in texture_names or []]
     header += [f"element vertex {n}"] + [f"property {p}" for p in vprops]
     header += [f"element face {m}"] + [f"property {p}" for p in fprops] + ["end_header"]

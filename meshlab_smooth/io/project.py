@@ -108,6 +108,28 @@ def load_project(ms: pymeshlab.MeshSet, path: str | os.PathLike) -> list[int]:
     return ids
 
 
+def write_project_file(path: str | os.PathLike, layers: list[dict]) -> Path:
+    """Write the ``.mlp`` XML naming ``layers``: dicts with label, filename (relative to the
+    project), and optionally visible (default True) and matrix (4x4, default identity)."""
+    p = Path(path)
+    root = ET.Element("MeshLabProject")
+    group = ET.SubElement(root, "MeshGroup")
+    for layer in layers:
+        elem = ET.SubElement(group, "MLMesh", {"label": layer["label"], "filename": layer["filename"],
+                                               "visible": "1" if layer.get("visible", True) else "0"})
+        M = np.asarray(layer.get("matrix", np.eye(4)), dtype=np.float64)
+        ET.SubElement(elem, "MLMatrix44").text = "\n" + "\n".join(
+            " ".join(repr(float(x)) for x in row) + " " for row in M) + "\n"
+    ET.SubElement(root, "RasterGroup")
+    ET.indent(root, space=" ")
+    text = "<!DOCTYPE MeshLabDocument>\n" + ET.tostring(root, encoding="unicode") + "\n"
+    try:
+        p.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise MeshInputError(f"{p}: cannot write the project: {exc.strerror or exc}") from None
+    return p
+
+
 def _safe(label: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", label).strip("._") or "layer"
 
@@ -148,27 +170,17 @@ def save_project(ms, path: str | os.PathLike, protect: set[Path] | None = None) 
         if (p.parent / name).resolve() in protected:
             raise MeshInputError(f"{p}: saving layer file '{name}' would overwrite an input")
     current = ms.current_mesh_id()
-    root = ET.Element("MeshLabProject")
-    group = ET.SubElement(root, "MeshGroup")
+    entries = []
     try:
         for lid, label, name in zip(ids, labels, names):
             ms.set_current_mesh(lid)
             save_mesh(ms, p.parent / name)
             mesh = ms.current_mesh()
-            elem = ET.SubElement(group, "MLMesh", {"label": label, "filename": name,
-                                                   "visible": "1" if mesh.is_visible() else "0"})
-            M = np.array(mesh.transform_matrix(), dtype=np.float64)
-            ET.SubElement(elem, "MLMatrix44").text = "\n" + "\n".join(
-                " ".join(repr(float(x)) for x in row) + " " for row in M) + "\n"
+            entries.append({"label": label, "filename": name, "visible": bool(mesh.is_visible()),
+                            "matrix": np.array(mesh.transform_matrix(), dtype=np.float64)})
     finally:
         ms.set_current_mesh(current)
-    ET.SubElement(root, "RasterGroup")
-    ET.indent(root, space=" ")
-    text = "<!DOCTYPE MeshLabDocument>\n" + ET.tostring(root, encoding="unicode") + "\n"
-    try:
-        p.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise MeshInputError(f"{p}: cannot write the project: {exc.strerror or exc}") from None
+    write_project_file(p, entries)
     notes = []
     if ms.raster_number():
         notes.append(f"{ms.raster_number()} rasters are not saved (pymeshlab cannot read them out)")

@@ -258,9 +258,30 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
     return layer
 
 
+#: formats whose exporter takes the save_vertex_color flag
+_VERTEX_COLOR_FORMATS = frozenset({"ply", "obj", "off", "ctm", "wrl", "x3d"})
+
+
+def _uniform_vertex_color(mesh: pymeshlab.Mesh) -> bool:
+    """True when the layer has face colours and one and the same colour on every vertex (as
+    pymeshlab's Mesh constructor gives): MeshLab shows vertex colours first, so such a file
+    would open plain white."""
+    if not (mesh.has_vertex_color() and mesh.has_face_color() and mesh.vertex_number()):
+        return False
+    C = mesh.vertex_color_array()
+    return bool(np.all(C == C[0]))
+
+
 def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, **exporter_params) -> Path:
-    """Save the current layer of ``ms`` to ``path`` (format from the extension)."""
+    """Save the current layer of ``ms`` to ``path`` (format from the extension).
+
+    A vertex colour that is the same on every vertex is left out of the file when the layer has
+    face colours (unless ``save_vertex_color`` is given), so that MeshLab shows the face colours
+    (e.g. the quality colours of ``compute_scalar_by_triangle_quality_per_face``)."""
     p = check_writable(path)
+    if (_extension(p) in _VERTEX_COLOR_FORMATS and "save_vertex_color" not in exporter_params
+            and _uniform_vertex_color(ms.current_mesh())):
+        exporter_params["save_vertex_color"] = False
     try:
         with FILE_IO_LOCK:
             pymeshlab.MeshSet.save_current_mesh(ms, str(p), **exporter_params)

@@ -30,7 +30,6 @@ from __future__ import annotations
 from functools import cached_property
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as _cc
@@ -158,14 +157,14 @@ def _vertex_faces_csr(F, n):  # pragma: no cover - compiled
     return ptr, idx
 
 
-@kernel(parallel=True)
+@kernel
 def _local_fans_nb(F, ptr, idx, fan_of, nm_edges):  # pragma: no cover - compiled
-    """Around every vertex v, alone (so in parallel): its faces' fans (faces linked through the
+    """Around every vertex v, alone: its faces' fans (faces linked through the
     edges incident to v; all faces of an edge are linked) and the edges (v, w), w > v, of more
     than two faces. ``fan_of[j]`` gets the fan of the face ``idx[j]`` at v, numbered 0, 1, ...;
     ``nm_edges[v]`` the count of those edges."""
     n = ptr.shape[0] - 1
-    for v in numba.prange(n):
+    for v in range(n):
         lo, hi = ptr[v], ptr[v + 1]
         k = hi - lo
         if k == 0:
@@ -227,7 +226,7 @@ def _local_fans_nb(F, ptr, idx, fan_of, nm_edges):  # pragma: no cover - compile
 def local_fans(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per vertex of faces ``F`` (m, 3) over ``n`` vertices: the CSR of incident faces (ptr, idx),
     the fan (0, 1, ...) of each incident face at the vertex, and the number of edges (v, w), w > v,
-    shared by more than two faces. One pass in parallel over the vertices, no global sort."""
+    shared by more than two faces. One pass over the vertices, no global sort."""
     F = np.ascontiguousarray(F, dtype=np.int64)
     ptr, idx = _vertex_faces_csr(F, int(n))
     fan_of = np.zeros(idx.size, np.int64)

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from meshlab_smooth.errors import FilterError, MeshInputError
@@ -48,25 +47,24 @@ ROWS = ("min_angle", "max_angle", "aspect_ratio", "radius_ratio", "edge_ratio", 
 
 
 @kernel
-def _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, k):  # pragma: no cover - compiled
-    """The angle at corner ``k``, between edge k and the reversed edge k - 1 (atan2: accurate for
-    tiny and for nearly flat angles)."""
+def _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, ta, k):  # pragma: no cover - compiled
+    """The angle at corner ``k``, between edge k and the reversed edge k - 1: atan2(2A, dot), as
+    |e_k x e_k-1| is twice the area at every corner (atan2: accurate for tiny and nearly flat angles)."""
     if k == 0:
-        ox, oy, oz, ix, iy, iz = e0x, e0y, e0z, -e2x, -e2y, -e2z
+        d = -(e0x * e2x + e0y * e2y + e0z * e2z)
     elif k == 1:
-        ox, oy, oz, ix, iy, iz = e1x, e1y, e1z, -e0x, -e0y, -e0z
+        d = -(e1x * e0x + e1y * e0y + e1z * e0z)
     else:
-        ox, oy, oz, ix, iy, iz = e2x, e2y, e2z, -e1x, -e1y, -e1z
-    qx, qy, qz = oy * iz - oz * iy, oz * ix - ox * iz, ox * iy - oy * ix
-    return math.atan2(math.sqrt(qx * qx + qy * qy + qz * qz), ox * ix + oy * iy + oz * iz)
+        d = -(e2x * e1x + e2y * e1y + e2z * e1z)
+    return math.atan2(ta, d)
 
 
-@kernel(parallel=True)
+@kernel
 def _metrics_nb(V, F, scale, wanted, out, degenerate):  # pragma: no cover - compiled
     """The metrics ``wanted`` (7,) bool of every face in one pass (rows of ``out`` in :data:`ROWS`
     order; rows not wanted are left as they are)."""
     angles = wanted[0] or wanted[1]
-    for f in numba.prange(F.shape[0]):
+    for f in range(F.shape[0]):
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
         p0x, p0y, p0z = V[a, 0] * scale, V[a, 1] * scale, V[a, 2] * scale
         p1x, p1y, p1z = V[b, 0] * scale, V[b, 1] * scale, V[b, 2] * scale
@@ -102,8 +100,8 @@ def _metrics_nb(V, F, scale, wanted, out, degenerate):  # pragma: no cover - com
             # edge i is opposite corner i + 2
             kmin = 0 if (l0 <= l1 and l0 <= l2) else (1 if l1 <= l2 else 2)
             kmax = 0 if (l0 >= l1 and l0 >= l2) else (1 if l1 >= l2 else 2)
-            out[0, f] = _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, (kmin + 2) % 3) * _DEGREES
-            out[1, f] = _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, (kmax + 2) % 3) * _DEGREES
+            out[0, f] = _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, ta, (kmin + 2) % 3) * _DEGREES
+            out[1, f] = _corner_angle(e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, ta, (kmax + 2) % 3) * _DEGREES
         if wanted[2]:
             out[2, f] = lmax * per / (2.0 * _SQRT3 * ta)
         if wanted[3]:

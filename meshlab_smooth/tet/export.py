@@ -6,8 +6,10 @@
   of Mesh Smoothing Methods with Flipping in 2D and 3D", sec. 3.2) inspected its
   meshes in ParaView.
 * :func:`write_boundary_quality_ply`: the boundary surface as PLY, each face
-  carrying the quality of the tet it bounds as MeshLab *face quality* (and a
-  red-is-worst face colour), written with pymeshlab so MeshLab reads it back.
+  carrying the quality of the tet it bounds as MeshLab *face quality* and as a
+  face colour (:mod:`meshlab_smooth.quality.colors`: red = bad, blue = good, over
+  the metric's fixed span), with no vertex colour, so that MeshLab shows the
+  quality as soon as it opens the file.
 * :func:`write_worst_tets_ply`: the worst tets as separate triangles, each tet
   shrunk toward its centroid so interior slivers are visible one by one in MeshLab.
 
@@ -23,7 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.io.surface import FILE_IO_LOCK
+from meshlab_smooth.io.ply import write_layer_ply
+from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.quality.colors import describe, quality_colors
 from meshlab_smooth.tet.mesh import LOCAL_FACES, TetMesh
 from meshlab_smooth.tet.quality import METRICS, tet_quality
 
@@ -88,35 +92,26 @@ def write_quality_volume(
     return write_tet_mesh(path, mesh, cell_data=data, file_format=file_format, overwrite_input=overwrite_input)
 
 
-def _save_ply(path: Path, vertices, faces, face_quality, metric: str, colorize: bool) -> None:
-    import pymeshlab
-
+def _save_ply(path: Path, vertices, faces, face_quality, metric: str, colorize: bool) -> str:
+    """Write the triangles with ``face_quality`` as MeshLab face quality and, with ``colorize``,
+    the quality colours (:mod:`meshlab_smooth.quality.colors`) as face colours and no vertex
+    colours, so that MeshLab shows the quality as soon as it opens the file; returns the line
+    saying the colours."""
     if path.suffix.lower() != ".ply":
         raise MeshInputError(f"{path}: quality surfaces are written as .ply")
     if not path.parent.is_dir():
         raise MeshInputError(f"{path}: the folder {path.parent} does not exist")
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(
-        pymeshlab.Mesh(
-            vertex_matrix=np.asarray(vertices, dtype=np.float64),
-            face_matrix=np.asarray(faces, dtype=np.int32),
-            f_scalar_array=np.asarray(face_quality, dtype=np.float64),
-        )
-    )
+    fa = {"scalar": np.asarray(face_quality, dtype=np.float64)}
+    note = f"face quality: tet {metric}"
     if colorize:
-        lo, hi = np.percentile(face_quality, [1, 99])
-        if hi <= lo:
-            hi = lo + 1.0
-        # MeshLab's ramp paints minval red: put the worst end there
-        worst, best = (hi, lo) if metric in HIGHER_IS_WORSE else (lo, hi)
-        ms.compute_color_from_scalar_per_face(minval=float(worst), maxval=float(best))
+        fa["color"] = quality_colors(fa["scalar"], metric)
+        note = describe(metric, fa["scalar"])
     try:
-        with FILE_IO_LOCK:  # MeshLab's exporters change the working directory
-            ms.save_current_mesh(
-                str(path), save_face_quality=True, save_face_color=colorize, binary=True
-            )
-    except pymeshlab.PyMeshLabException as exc:
-        raise MeshInputError(f"{path}: cannot write PLY: {exc}") from exc
+        write_layer_ply(path, SurfaceMesh(vertices, faces, face_attributes=fa),
+                        comments=[f"face quality = tet {metric}", note])
+    except OSError as exc:
+        raise MeshInputError(f"{path}: cannot write PLY: {exc.strerror or exc}") from None
+    return note
 
 
 def write_boundary_quality_ply(
@@ -142,7 +137,7 @@ def write_boundary_quality_ply(
     inf_value : float, default 1e6
         Written instead of inf.
     colorize : bool, default True
-        Also store face colours (red = worst, blue = best, 1st-99th percentile range).
+        Also store face colours (:mod:`meshlab_smooth.quality.colors`).
     """
     path = Path(path)
     values = _finite(_metric(mesh, metric, quality), inf_value)
