@@ -272,3 +272,17 @@ def test_broken_project_files_are_named(tmp_path):
     (tmp_path / "bad.mlp").write_text("<MeshLabProject><MeshGroup>")
     with pytest.raises(mls.MeshInputError, match="bad.mlp: not a valid MeshLab project"):
         ms.load_project(str(tmp_path / "bad.mlp"))
+
+
+@pytest.mark.shared
+def test_the_cleanup_script_repairs_and_smooths_the_non_manifold_gear(shared_meshes):
+    # MeshLab's repairs (non-manifold edges and vertices, orientation) then our smoother: no step fails
+    ms = mls.MeshSet()
+    ms.load_new_mesh(str(shared_meshes / "bad" / "cycloidal_nonmanifold.ply"))
+    before = ms.get_triangle_quality_measures()
+    ms.load_filter_script(str(Path(__file__).resolve().parents[1] / "filters" / "surface_cleanup.mlx"))
+    ms.apply_filter_script()
+    after = ms.get_triangle_quality_measures()
+    # what MeshLab's re-orientation cannot orient (a few faces) the smoother holds
+    assert after["faces"] > 40000 and after["nonmanifold_edges"] == 0
+    assert after["metrics"]["min_angle"]["p50"] > before["metrics"]["min_angle"]["p50"]

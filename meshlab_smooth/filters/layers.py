@@ -172,22 +172,25 @@ def _temp_names(ms, k: int) -> list[str]:
     return [f"{TEMP_PREFIX}{ms._temp_counter}_{j}" for j in range(k)]
 
 
-def _add_vertex_columns(ms, columns: np.ndarray) -> list[str]:
+def _add_columns(ms, columns: np.ndarray, per: str) -> list[str]:
+    """Store the columns of ``columns`` (per "vertex" or per "face") as temporary custom scalar
+    attributes of the current layer; return their names."""
     mesh = ms.current_mesh()
-    columns = np.asarray(columns, dtype=np.float64).reshape(mesh.vertex_number(), -1)
+    count = mesh.vertex_number() if per == "vertex" else mesh.face_number()
+    add = mesh.add_vertex_custom_scalar_attribute if per == "vertex" else mesh.add_face_custom_scalar_attribute
+    columns = np.asarray(columns, dtype=np.float64).reshape(count, -1)
     names = _temp_names(ms, columns.shape[1])
     for j, name in enumerate(names):
-        mesh.add_vertex_custom_scalar_attribute(np.ascontiguousarray(columns[:, j]), name)
+        add(np.ascontiguousarray(columns[:, j]), name)
     return names
+
+
+def _add_vertex_columns(ms, columns: np.ndarray) -> list[str]:
+    return _add_columns(ms, columns, "vertex")
 
 
 def _add_face_columns(ms, columns: np.ndarray) -> list[str]:
-    mesh = ms.current_mesh()
-    columns = np.asarray(columns, dtype=np.float64).reshape(mesh.face_number(), -1)
-    names = _temp_names(ms, columns.shape[1])
-    for j, name in enumerate(names):
-        mesh.add_face_custom_scalar_attribute(np.ascontiguousarray(columns[:, j]), name)
-    return names
+    return _add_columns(ms, columns, "face")
 
 
 def write_vertex_positions(ms, V: np.ndarray) -> None:

@@ -26,6 +26,15 @@ def _u8(rgba: np.ndarray) -> np.ndarray:
     return np.round(np.clip(c, 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
+#: attributes vertices and faces have alike: (name, PLY field, numpy dtype (and shape), PLY
+#: properties, conversion of the attribute's values)
+_COMMON = (
+    ("color", "rgba", ("u1", (4,)), ["uchar red", "uchar green", "uchar blue", "uchar alpha"], lambda c: _u8(c)),
+    ("scalar", "quality", ("<f8",), ["double quality"], lambda q: q),
+    ("selection", "flags", ("<i4",), ["int flags"], lambda sel: np.where(sel, SELECTED_FLAG, 0)),
+)
+
+
 def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] | None = None,
                     texture_index: np.ndarray | None = None, comments: list[str] | None = None) -> None:
     """Write ``surface`` (SurfaceMesh) and its standard attributes (see
@@ -49,56 +58,31 @@ def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] |
     n, m = surface.n_vertices, surface.n_faces
     vfields = [("x", "<f8"), ("y", "<f8"), ("z", "<f8")]
     vprops = ["double x", "double y", "double z"]
-    if "color" in va:
-        vfields += [("rgba", "u1", (4,))]
-        vprops += ["uchar red", "uchar green", "uchar blue", "uchar alpha"]
-    if "scalar" in va:
-        vfields += [("quality", "<f8")]
-        vprops += ["double quality"]
+    vvalues = {"x": surface.vertices[:, 0], "y": surface.vertices[:, 1], "z": surface.vertices[:, 2]}
     if "texcoord" in va:
-        vfields += [("uv", "<f4", (2,))]
+        vfields.append(("uv", "<f4", (2,)))
         vprops += ["float texture_u", "float texture_v"]
-    if "selection" in va:
-        vfields += [("flags", "<i4")]
-        vprops += ["int flags"]
-    vert = np.zeros(n, dtype=vfields)
-    vert["x"], vert["y"], vert["z"] = surface.vertices.T
-    if "color" in va:
-        vert["rgba"] = _u8(va["color"])
-    if "scalar" in va:
-        vert["quality"] = va["scalar"]
-    if "texcoord" in va:
-        vert["uv"] = va["texcoord"]
-    if "selection" in va:
-        vert["flags"] = np.where(va["selection"], SELECTED_FLAG, 0)
+        vvalues["uv"] = va["texcoord"]
     ffields = [("nv", "u1"), ("v", "<i4", (3,))]
     fprops = ["list uchar int vertex_indices"]
-    wedges = "wedge_texcoord" in fa
-    if wedges:
+    fvalues = {"nv": 3, "v": surface.faces}
+    if "wedge_texcoord" in fa:
         ffields += [("nt", "u1"), ("uv", "<f4", (6,)), ("texnumber", "<i4")]
         fprops += ["list uchar float texcoord", "int texnumber"]
-    if "selection" in fa:
-        ffields += [("flags", "<i4")]
-        fprops += ["int flags"]
-    if "color" in fa:
-        ffields += [("rgba", "u1", (4,))]
-        fprops += ["uchar red", "uchar green", "uchar blue", "uchar alpha"]
-    if "scalar" in fa:
-        ffields += [("quality", "<f8")]
-        fprops += ["double quality"]
+        fvalues.update(nt=6, uv=np.asarray(fa["wedge_texcoord"]).reshape(m, 6),
+                       texnumber=0 if texture_index is None else texture_index)
+    for attrs, fields, props, values in ((va, vfields, vprops, vvalues), (fa, ffields, fprops, fvalues)):
+        for name, field, dtype, ply_props, convert in _COMMON:
+            if name in attrs:
+                fields.append((field, *dtype))
+                props += ply_props
+                values[field] = convert(attrs[name])
+    vert = np.zeros(n, dtype=vfields)
+    for field, value in vvalues.items():
+        vert[field] = value
     face = np.zeros(m, dtype=ffields)
-    face["nv"] = 3
-    face["v"] = surface.faces
-    if wedges:
-        face["nt"] = 6
-        face["uv"] = np.asarray(fa["wedge_texcoord"]).reshape(m, 6)
-        face["texnumber"] = 0 if texture_index is None else texture_index
-    if "selection" in fa:
-        face["flags"] = np.where(fa["selection"], SELECTED_FLAG, 0)
-    if "color" in fa:
-        face["rgba"] = _u8(fa["color"])
-    if "scalar" in fa:
-        face["quality"] = fa["scalar"]
+    for field, value in fvalues.items():
+        face[field] = value
     header = ["ply", "format binary_little_endian 1.0", "comment written by meshlab_smooth"]
     header += [f"comment {line}" for line in comments or []]
     header += [f"comment TextureFile {name}" for name in texture_names or []]
