@@ -1,6 +1,6 @@
 """MeshLab's importers and exporters change the process's working directory while they work
 (pymeshlab opens the bare file name after a chdir): loads and saves from several threads
-(threaded Dask workers) go one at a time, behind ``io.surface.FILE_IO_LOCK``."""
+(threaded Dask workers) go one at a time, behind ``io.surface.MESHLAB_LOCK``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import threading
 import pymeshlab
 
 import meshlab_smooth as mls
-from meshlab_smooth.io.surface import FILE_IO_LOCK
+from meshlab_smooth.io.surface import MESHLAB_LOCK
 from meshlab_smooth.mesh.io import save_surface as write_surface
 from meshlab_smooth.samples.generators import jittered_patch, square_delaunay
 
@@ -48,7 +48,7 @@ def test_loads_and_saves_wait_for_the_file_lock(tmp_path):
         ms.save_current_mesh(str(tmp_path / "a" / "out.ply"))
         done.set()
 
-    with FILE_IO_LOCK:
+    with MESHLAB_LOCK:
         t = threading.Thread(target=work)
         t.start()
         assert not done.wait(0.5)  # blocked while another thread does file I/O

@@ -48,7 +48,7 @@ import numpy as np
 import pymeshlab
 
 from ..io.ply import write_layer_ply
-from ..io.surface import FILE_IO_LOCK, layer_ids
+from ..io.surface import MESHLAB_LOCK, layer_ids
 
 
 #: prefix of the temporary custom attributes of in-place writes
@@ -340,7 +340,7 @@ def build_layer(surface, *, textures: dict | None = None, custom: dict | None = 
             names.append(rel)
         path = os.path.join(tmp, "layer.ply")
         write_layer_ply(path, surface, names)
-        with FILE_IO_LOCK:  # MeshLab's importers change the working directory
+        with MESHLAB_LOCK:  # MeshLab's importers change the working directory
             scratch.load_new_mesh(path)
     if custom:
         add_custom_attributes(scratch.current_mesh(), custom)

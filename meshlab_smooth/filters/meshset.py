@@ -26,6 +26,7 @@ import pymeshlab
 
 from .. import warmup
 from ..errors import FilterError, FilterScriptError, MeshLabSmoothError
+from ..io.surface import MESHLAB_LOCK
 from . import layers, native
 from .registry import FilterSpec, closest_filter_names, get_filter, on_register
 from .script import ScriptStep, our_filter_element, read_filter_script, write_filter_script
@@ -81,7 +82,8 @@ class MeshSet(pymeshlab.MeshSet):
             hint = f"; did you mean {', '.join(close)}?" if close else ""
             raise FilterError(f"unknown filter '{filter_name}'{hint}")
         try:
-            result = super().apply_filter(filter_name, **kwargs)
+            with MESHLAB_LOCK:
+                result = super().apply_filter(filter_name, **kwargs)
         except pymeshlab.PyMeshLabException as exc:
             raise FilterError(f"filter '{filter_name}' failed: {str(exc).strip()}") from None
         except (RuntimeError, TypeError, ValueError) as exc:

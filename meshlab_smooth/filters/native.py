@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import pymeshlab
 
+from ..io.surface import MESHLAB_LOCK
+
 from ..errors import FilterScriptError
 
 
@@ -88,12 +90,13 @@ def native_parameter_defaults(filter_name: str) -> dict[str, Any] | None:
     pymeshlab lists defaults only with a mesh loaded, so we ask a scratch MeshSet
     holding a unit cube (the same mesh pymeshlab's own documentation uses).
     """
-    ms = pymeshlab.MeshSet()
-    ms.create_cube()
-    try:
-        return dict(ms.filter_parameter_values(filter_name))
-    except Exception:  # filters needing several meshes, rasters, ...
-        return None
+    with MESHLAB_LOCK:  # MeshLab's filters share state between threads
+        ms = pymeshlab.MeshSet()
+        ms.create_cube()
+        try:
+            return dict(ms.filter_parameter_values(filter_name))
+        except Exception:  # filters needing several meshes, rasters, ...
+            return None
 
 
 def native_parameter_names(filter_name: str) -> frozenset[str] | None:

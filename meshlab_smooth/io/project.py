@@ -34,7 +34,7 @@ import numpy as np
 import pymeshlab
 
 from ..errors import MeshInputError
-from .surface import FILE_IO_LOCK, WRITE_EXTENSIONS, check_layer, check_loaded_layer, check_writable_file, layer_ids, save_mesh
+from .surface import MESHLAB_LOCK, WRITE_EXTENSIONS, check_layer, check_loaded_layer, check_writable_file, layer_ids, save_mesh
 
 PROJECT_EXTENSION = "mlp"
 
@@ -90,7 +90,7 @@ def load_project(ms: pymeshlab.MeshSet, path: str | os.PathLike) -> list[int]:
             raise MeshInputError(f"{p}: layer '{e['label']}': {exc}") from None
     before = set(layer_ids(ms))
     try:
-        with FILE_IO_LOCK:  # MeshLab's importers change the working directory
+        with MESHLAB_LOCK:  # MeshLab's importers change the working directory
             pymeshlab.MeshSet.load_project(ms, str(p))
     except pymeshlab.PyMeshLabException as exc:
         raise MeshInputError(f"{p}: cannot read the project ({' '.join(str(exc).split())})") from None

@@ -166,10 +166,12 @@ def scan_nonfinite(p: Path) -> int | None:
     return None
 
 
-#: MeshLab's importers and exporters change the process's working directory to the file's
-#: folder and open the bare file name, so two threads loading from different folders at once
-#: (threaded Dask workers) made one fail with "Can't open file": file I/O goes one at a time.
-FILE_IO_LOCK = threading.Lock()
+#: MeshLab's code must not run in two threads at once: its importers and exporters change the
+#: process's working directory to the file's folder and open the bare file name (two threads
+#: loading from different folders made one fail with "Can't open file"), and its filters share
+#: plugin state (two threaded Dask workers filtering at once crashed the process). Every load,
+#: save and native filter goes through this lock; re-entrant, as our filters call native ones.
+MESHLAB_LOCK = threading.RLock()
 
 
 def check_stl(p: Path) -> None:
@@ -242,7 +244,7 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
     """
     p, face_lines = check_layer(path)
     try:
-        with FILE_IO_LOCK:
+        with MESHLAB_LOCK:
             pymeshlab.MeshSet.load_new_mesh(ms, str(p), **importer_params)
     except pymeshlab.PyMeshLabException as exc:
         detail = " ".join(str(exc).split())
@@ -283,7 +285,7 @@ def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, **exporter_params)
             and _uniform_vertex_color(ms.current_mesh())):
         exporter_params["save_vertex_color"] = False
     try:
-        with FILE_IO_LOCK:
+        with MESHLAB_LOCK:
             pymeshlab.MeshSet.save_current_mesh(ms, str(p), **exporter_params)
     except pymeshlab.PyMeshLabException as exc:
         raise MeshInputError(f"{p}: cannot write the mesh ({' '.join(str(exc).split())})") from None

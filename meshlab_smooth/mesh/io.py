@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.io.surface import FILE_IO_LOCK, check_readable, check_writable, scan_nonfinite
+from meshlab_smooth.io.surface import MESHLAB_LOCK, check_readable, check_writable, scan_nonfinite
 from meshlab_smooth.mesh.cleanup import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from meshlab_smooth.mesh.surface import SurfaceMesh
@@ -48,7 +48,7 @@ def _load_pymeshlab(p: Path) -> SurfaceMesh:
     import pymeshlab
 
     ms = pymeshlab.MeshSet()
-    with FILE_IO_LOCK:  # MeshLab's importers change the working directory
+    with MESHLAB_LOCK:  # MeshLab's importers change the working directory
         ms.load_new_mesh(str(p))
     return from_pymeshlab(ms.current_mesh())  # copies: the MeshSet dies here
 
@@ -144,7 +144,7 @@ def save_surface(surface: SurfaceMesh, path: str | os.PathLike, overwrite: bool 
     ms = pymeshlab.MeshSet()
     ms.add_mesh(to_pymeshlab(surface))
     try:
-        with FILE_IO_LOCK:
+        with MESHLAB_LOCK:
             ms.save_current_mesh(str(p), **flags)
     except Exception as exc:
         raise MeshInputError(f"{p}: writing failed: {_first_detail(exc)}") from None

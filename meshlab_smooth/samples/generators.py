@@ -8,6 +8,7 @@ import numpy as np
 import pymeshlab
 from scipy.spatial import Delaunay
 
+from ..io.surface import MESHLAB_LOCK
 from ..mesh.surface import SurfaceMesh
 
 
@@ -26,15 +27,16 @@ def bumpy_torus_isosurface(voxel_size: float = 0.05, bumps: float = 0.08) -> Sur
     # torus of radii 1 and 0.4 with 6x3 bumps on the tube
     expr = (f"(sqrt(x*x+y*y)-1)*(sqrt(x*x+y*y)-1)+z*z-"
             f"(0.4+{bumps}*sin(6*atan2(y,x))*cos(3*atan2(z,sqrt(x*x+y*y)-1)))^2")
-    ms = pymeshlab.MeshSet()
-    # the box leaves more than a voxel of margin around the surface (|z| <= 0.48,
-    # radius <= 1.48), or marching cubes leaves holes where it touches the box
-    ms.create_implicit_surface(voxelsize=voxel_size, minx=-1.8, miny=-1.8, minz=-0.8,
-                               maxx=1.8, maxy=1.8, maxz=0.8, expr=expr)
-    ms.meshing_remove_duplicate_vertices()
-    ms.meshing_remove_null_faces()
-    ms.meshing_remove_unreferenced_vertices()
-    m = ms.current_mesh()
+    with MESHLAB_LOCK:  # MeshLab's filters share state between threads
+        ms = pymeshlab.MeshSet()
+        # the box leaves more than a voxel of margin around the surface (|z| <= 0.48,
+        # radius <= 1.48), or marching cubes leaves holes where it touches the box
+        ms.create_implicit_surface(voxelsize=voxel_size, minx=-1.8, miny=-1.8, minz=-0.8,
+                                   maxx=1.8, maxy=1.8, maxz=0.8, expr=expr)
+        ms.meshing_remove_duplicate_vertices()
+        ms.meshing_remove_null_faces()
+        ms.meshing_remove_unreferenced_vertices()
+        m = ms.current_mesh()
     return SurfaceMesh(np.array(m.vertex_matrix()), np.array(m.face_matrix(), dtype=np.int64))
 
 
@@ -120,6 +122,7 @@ def write_samples(folder: str | Path) -> list[Path]:
         ms = pymeshlab.MeshSet()
         ms.add_mesh(to_pymeshlab(make()), name)
         path = folder / name
-        ms.save_current_mesh(str(path), binary=True, save_vertex_normal=False)
+        with MESHLAB_LOCK:
+            ms.save_current_mesh(str(path), binary=True, save_vertex_normal=False)
         paths.append(path)
     return paths
