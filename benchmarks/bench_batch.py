@@ -28,7 +28,7 @@ import pymeshlab
 
 from meshlab_smooth import MeshSet
 from meshlab_smooth.batch import run_batch
-from meshlab_smooth.mesh.pymeshlab_convert import to_pymeshlab
+from meshlab_smooth.surface.convert import to_pymeshlab
 from meshlab_smooth.samples import bumpy_torus_isosurface, jittered_patch
 
 RESULTS = Path(__file__).resolve().parent / "results" / "batch.json"

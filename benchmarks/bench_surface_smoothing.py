@@ -96,7 +96,7 @@ def load_input(name: str):
         return jittered_sphere(8)
     import pymeshlab
 
-    from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab
+    from meshlab_smooth.surface.convert import from_pymeshlab
 
     ms = pymeshlab.MeshSet()
     ms.load_new_mesh(str(SHARED / name))
@@ -112,7 +112,7 @@ def jittered_sphere(subdiv: int, jitter: float = 0.3, seed: int = 0):
     """pymeshlab's icosphere, every vertex moved tangentially by up to ``jitter`` edge lengths."""
     import pymeshlab
 
-    from meshlab_smooth.mesh.surface import SurfaceMesh
+    from meshlab_smooth.surface.mesh import SurfaceMesh
 
     ms = pymeshlab.MeshSet()
     ms.create_sphere(subdiv=subdiv)
@@ -134,7 +134,7 @@ def hausdorff(reference, result) -> tuple[float, float]:
     """One-sided Hausdorff (max, mean) from ``result`` to ``reference``, as fractions of the diagonal."""
     import pymeshlab
 
-    from meshlab_smooth.mesh.pymeshlab_convert import to_pymeshlab
+    from meshlab_smooth.surface.convert import to_pymeshlab
 
     diag = reference.bounding_box_diagonal
     ms = pymeshlab.MeshSet()
@@ -149,8 +149,8 @@ def feature_hausdorff(reference, result, angle: float = 60.0) -> float | None:
     """Largest distance from points on the input's sharp edges to the result surface (/ diagonal)."""
     from scipy.spatial import cKDTree
 
-    from meshlab_smooth.smoothing.constraints import edge_dihedral_angles
-    from meshlab_smooth.smoothing.projection import InputSurface
+    from meshlab_smooth.surface.features import edge_dihedral_angles
+    from meshlab_smooth.surface.projection import InputSurface
 
     sharp = (edge_dihedral_angles(reference) > angle) & (reference.edge_face_count == 2)
     if not sharp.any():
@@ -201,7 +201,7 @@ def run_ours(surface, method, flips, **kw):
 def run_pymeshlab(surface, filter_name, **kw):
     import pymeshlab
 
-    from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab, to_pymeshlab
+    from meshlab_smooth.surface.convert import from_pymeshlab, to_pymeshlab
 
     ms = pymeshlab.MeshSet()
     ms.add_mesh(to_pymeshlab(surface))
@@ -215,7 +215,7 @@ def run_pymeshlab(surface, filter_name, **kw):
 def run_trimesh(surface):
     import trimesh.smoothing
 
-    from meshlab_smooth.mesh.pymeshlab_convert import from_trimesh, to_trimesh
+    from meshlab_smooth.surface.convert import from_trimesh, to_trimesh
 
     tm = to_trimesh(surface)
     t0 = time.perf_counter()
@@ -276,7 +276,7 @@ def bench_mesh(name, methods, quick, log):
 # ------------------------------------------------------------------ speed case
 def speed_child(kind: str, path: str) -> None:
     """Run one speed case in this process (input read from ``path``) and print one JSON line."""
-    from meshlab_smooth.mesh.surface import SurfaceMesh
+    from meshlab_smooth.surface.mesh import SurfaceMesh
 
     data = np.load(path)
     surface = SurfaceMesh(data["V"], data["F"])

@@ -111,7 +111,7 @@ def smoothing_kernels_cached() -> bool:
     """True when the kernels of a surface smoothing run are already in numba's disk cache."""
     from .flips.surface_flip import lawson_nb
     from .smoothing.polish import polish_nb
-    from .smoothing.projection import face_distance_nb, walk_to_surface_nb
+    from meshlab_smooth.surface.projection import face_distance_nb, walk_to_surface_nb
 
     for d in (lawson_nb, polish_nb, face_distance_nb, walk_to_surface_nb):
         cache = getattr(d, "_cache", None)

@@ -88,7 +88,7 @@ def test_nonmanifold_edges_are_reported():
 
 
 def test_inconsistent_winding_is_detected():
-    from meshlab_smooth.mesh.surface import SurfaceMesh
+    from meshlab_smooth.surface.mesh import SurfaceMesh
 
     s = SurfaceMesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], float),
                     np.array([[0, 1, 2], [1, 2, 3]]))  # shared edge 1-2 used in the same direction twice

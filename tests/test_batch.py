@@ -18,7 +18,7 @@ import pytest
 from meshlab_smooth import MeshInputError, MeshLabSmoothError, MeshSet
 from meshlab_smooth.batch import collect_inputs, run_batch
 from meshlab_smooth.cli.main import main
-from meshlab_smooth.mesh.pymeshlab_convert import to_pymeshlab
+from meshlab_smooth.surface.convert import to_pymeshlab
 from meshlab_smooth.samples import bumpy_torus_isosurface, jittered_patch, square_delaunay
 
 GOOD = ("torus.ply", "sub/square.obj", "sub/deeper/patch.ply")

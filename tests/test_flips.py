@@ -9,7 +9,7 @@ from scipy.spatial import Delaunay
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.flips.surface_flip import FlipState, flip_to_delaunay, is_delaunay, locally_delaunay_planar
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.predicates.kernels import incircle_nb
 from meshlab_smooth.quality.triangle import min_angle
 from meshlab_smooth.samples.generators import bumpy_torus_isosurface, square_delaunay
@@ -174,7 +174,7 @@ def test_surface_flips_keep_topology_and_orientation_on_a_marching_cubes_torus()
 
 def test_max_distance_bounds_the_change_of_the_surface():
     import pymeshlab
-    from meshlab_smooth.mesh.pymeshlab_convert import to_pymeshlab
+    from meshlab_smooth.surface.convert import to_pymeshlab
 
     s = bumpy_torus_isosurface(voxel_size=0.1)
     lim = 2e-4 * s.bounding_box_diagonal

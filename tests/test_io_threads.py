@@ -11,7 +11,7 @@ import pymeshlab
 
 import meshlab_smooth as mls
 from meshlab_smooth.io.surface import MESHLAB_LOCK
-from meshlab_smooth.mesh.io import save_surface as write_surface
+from meshlab_smooth.io.surface import save_surface as write_surface
 from meshlab_smooth.samples.generators import jittered_patch, square_delaunay
 
 

@@ -11,13 +11,12 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.mesh import (
+from meshlab_smooth.io.surface import load_surface, save_surface
+from meshlab_smooth.surface import (
     SurfaceMesh,
     from_pymeshlab,
     from_trimesh,
-    load_surface,
     merge_close_vertices,
-    save_surface,
     to_pymeshlab,
     to_trimesh,
 )

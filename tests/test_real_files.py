@@ -72,7 +72,7 @@ def test_faces_naming_missing_vertices(tmp_path, name, text, message):
 def test_a_layer_with_bad_faces_is_refused_before_any_kernel_reads_it():
     # pymeshlab's OFF reader can keep such a face (reading past its vertices, which also corrupts
     # its own memory, so it is not loaded here): our conversion of any layer refuses it
-    from meshlab_smooth.mesh.pymeshlab_convert import from_pymeshlab
+    from meshlab_smooth.surface.convert import from_pymeshlab
 
     class Layer:  # what such a layer answers
         def is_compact(self):

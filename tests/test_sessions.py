@@ -77,7 +77,7 @@ def _uv_error(before, after, k=12):
 
 
 def _seams(surface) -> set:
-    from meshlab_smooth.mesh.texture import seam_halfedges
+    from meshlab_smooth.surface.texture import seam_halfedges
 
     he = seam_halfedges(surface, surface.face_attributes["wedge_texcoord"])
     f, i = np.nonzero(he)
@@ -127,7 +127,7 @@ def test_flips_on_a_textured_layer_keep_the_texture_valid(tmp_path):
     assert _seams(after) == _seams(before)
     err = _uv_error(before, after)
     stale = after.copy()
-    from meshlab_smooth.mesh.texture import carry_wedge_texcoords, seam_halfedges
+    from meshlab_smooth.surface.texture import carry_wedge_texcoords, seam_halfedges
 
     stale.face_attributes["wedge_texcoord"] = carry_wedge_texcoords(
         before, after, seam_halfedges(before, before.face_attributes["wedge_texcoord"]))

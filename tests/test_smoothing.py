@@ -9,11 +9,11 @@ from scipy.spatial import Delaunay, cKDTree
 
 from meshlab_smooth.errors import FilterError, MeshInputError
 from meshlab_smooth.flips.surface_flip import locally_delaunay_planar, robust_face_normals
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import min_angle
 from meshlab_smooth.samples.generators import jittered_patch, square_delaunay
 from meshlab_smooth.smoothing import METHODS, smooth_surface
-from meshlab_smooth.smoothing.projection import InputSurface
+from meshlab_smooth.surface.projection import InputSurface
 
 
 def _sphere(subdiv: int = 2, jitter: float = 0.25, seed: int = 0) -> SurfaceMesh:

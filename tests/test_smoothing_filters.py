@@ -9,7 +9,7 @@ import pytest
 import meshlab_smooth as mls
 from meshlab_smooth import FilterError, MeshInputError
 from meshlab_smooth.filters.registry import get_filter, native_filter_names
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import min_angle
 from meshlab_smooth.samples.generators import jittered_patch, square_delaunay
 

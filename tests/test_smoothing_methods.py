@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings, strategies as st
 
-from meshlab_smooth.flips.adjacency import build_adjacency, star_nb
+from meshlab_smooth.surface.topology import build_adjacency, star_nb
 from meshlab_smooth.samples.generators import jittered_patch, square_delaunay
 from meshlab_smooth.smoothing.methods import METHODS, TARGETS
 from meshlab_smooth.smoothing.sequential import CODES, target_nb
-from meshlab_smooth.smoothing.stars import circumcenters, vertex_normals
+from meshlab_smooth.surface.stars import circumcenters, vertex_normals
 
 
 def _star_mesh(ring: np.ndarray, center) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +96,7 @@ def test_aspect_ratio_moves_only_vertices_with_uneven_edges():
 
 
 def _surface(V, F):
-    from meshlab_smooth.mesh.surface import SurfaceMesh
+    from meshlab_smooth.surface.mesh import SurfaceMesh
 
     return SurfaceMesh(V, F)
 

@@ -38,8 +38,8 @@ def test_shared_bad_meshes(shared_meshes):
     # 242 non-manifold edges: their faces are held, the rest is smoothed
     r = ms.apply_coord_odt_smoothing(iterations=1)
     assert r["held_vertices"] > 0 and r["flips"] > 0
-    from meshlab_smooth.mesh.manifold import held_vertices
-    from meshlab_smooth.mesh.surface import SurfaceMesh
+    from meshlab_smooth.surface.manifold import held_vertices
+    from meshlab_smooth.surface.mesh import SurfaceMesh
 
     held = held_vertices(SurfaceMesh(V0, _arrays(mls_load(shared_meshes / "bad" / "cycloidal_nonmanifold.ply"))[1]))
     assert held.sum() == r["held_vertices"]

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from meshlab_smooth.errors import FilterError, MeshInputError
-from meshlab_smooth.mesh.io import save_surface
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.io.surface import save_surface
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.samples import jittered_patch, square_delaunay
 from meshlab_smooth.study import run_study
 from meshlab_smooth.study.grading import grading_metrics, vertex_mean_edge_length
@@ -153,7 +153,7 @@ def test_labels_follow_the_stated_rule(study):
 
 def test_numbers_are_computed_from_the_smoothed_meshes(study, files):
     """Independent recomputation: the input row and one triangle and one tet run."""
-    from meshlab_smooth.mesh.io import load_surface
+    from meshlab_smooth.io.surface import load_surface
     from meshlab_smooth.io.volume import read_tet_mesh
     from meshlab_smooth.quality.summary import triangle_quality_summary
     from meshlab_smooth.smoothing.framework import smooth_surface
@@ -213,7 +213,7 @@ def test_same_seed_same_numbers(study, files, tmp_path):
 
 
 def test_perturbed_input_changes_the_numbers(study, files, tmp_path):
-    from meshlab_smooth.mesh.io import load_surface
+    from meshlab_smooth.io.surface import load_surface
 
     s = load_surface(files["planar"])
     V = s.vertices.copy()

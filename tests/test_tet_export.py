@@ -8,7 +8,7 @@ import trimesh
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.io.volume import read_tet_mesh
-from meshlab_smooth.tet.export import (
+from meshlab_smooth.io.inspection import (
     INF_VALUE,
     worst_tets,
     write_boundary_quality_ply,

@@ -9,7 +9,8 @@ import pytest
 import trimesh
 
 from meshlab_smooth.errors import FilterError, MeshInputError
-from meshlab_smooth.mesh import SurfaceMesh, load_surface
+from meshlab_smooth.surface import SurfaceMesh
+from meshlab_smooth.io.surface import load_surface
 from meshlab_smooth.quality import (
     METRICS,
     all_triangle_metrics,

@@ -273,7 +273,7 @@ def read_geometry(ms) -> tuple[np.ndarray, np.ndarray]:
     V = np.ascontiguousarray(mesh.vertex_matrix(), dtype=np.float64)
     F = np.ascontiguousarray(mesh.face_matrix(), dtype=np.int64)
     if F.size and (F.min() < 0 or F.max() >= V.shape[0]):
-        from ..mesh.pymeshlab_convert import from_pymeshlab
+        from meshlab_smooth.surface.convert import from_pymeshlab
 
         from_pymeshlab(mesh, name=mesh.label() or "current mesh", attributes=False)  # raises, naming the faces
     return V, F

@@ -172,7 +172,7 @@ class MeshSet(pymeshlab.MeshSet):
         self._custom_names.setdefault(lid, set()).add((kind, name))
 
     def _diagonal(self) -> float:
-        from ..mesh.geometry import box_diagonal
+        from meshlab_smooth.surface.geometry import box_diagonal
 
         box = self.current_mesh().bounding_box()  # its diagonal() overflows near 1e300
         return box_diagonal(box.min(), box.max())
@@ -210,9 +210,9 @@ class MeshSet(pymeshlab.MeshSet):
 
     # -- helpers for filters ---------------------------------------------------
     def current_surface(self, attributes: bool = True):
-        """A :class:`~meshlab_smooth.mesh.surface.SurfaceMesh` copy of the current layer (its
+        """A :class:`~meshlab_smooth.surface.mesh.SurfaceMesh` copy of the current layer (its
         selections are the 'selection' attributes; ``attributes=False``: the geometry only)."""
-        from ..mesh.pymeshlab_convert import from_pymeshlab
+        from meshlab_smooth.surface.convert import from_pymeshlab
 
         if self.mesh_number() == 0:
             raise FilterError("the MeshSet has no mesh")
@@ -230,7 +230,7 @@ class MeshSet(pymeshlab.MeshSet):
         ``vertex_origin`` (the input vertex of every output vertex; default the same index) and
         per face through ``face_origin`` (default the same slot: flips keep slots).
         """
-        from ..mesh.pymeshlab_convert import standard_attribute_changes
+        from meshlab_smooth.surface.convert import standard_attribute_changes
 
         mesh = self.current_mesh()
         with self.changing_current_layer():
@@ -261,7 +261,7 @@ class MeshSet(pymeshlab.MeshSet):
 
     def add_surface(self, surface: Any, name: str = "", set_as_current: bool = True) -> int:
         """Add a SurfaceMesh (or pymeshlab.Mesh) as a new layer; return its id."""
-        from ..mesh.pymeshlab_convert import to_pymeshlab
+        from meshlab_smooth.surface.convert import to_pymeshlab
 
         mesh = surface if isinstance(surface, pymeshlab.Mesh) else to_pymeshlab(surface)
         previous = self.current_mesh_id() if self.mesh_number() else None

@@ -200,7 +200,7 @@ apply_coord_tangential_laplacian_smoothing = _smoothing_filter(
 )
 def meshing_edge_flip_by_delaunay(ms, *, dihedral_angle, feature_angle, max_distance, selected):
     from ..flips.surface_flip import flip_to_delaunay
-    from ..mesh.manifold import held_vertices
+    from meshlab_smooth.surface.manifold import held_vertices
     from ..smoothing.framework import check_input
 
     surface = ms.current_surface()

@@ -161,7 +161,7 @@ def compute_tet_quality(ms, *, metric):
 )
 def save_tetrahedral_mesh(ms, *, file_name, file_format, save_quality, overwrite_input):
     from ..io.volume import write_tet_mesh
-    from ..tet.export import write_quality_volume
+    from meshlab_smooth.io.inspection import write_quality_volume
 
     tet = ms.current_tet_mesh()
     fmt = file_format.strip() or None
@@ -226,7 +226,7 @@ def load_tetrahedral_mesh(ms, *, file_name, orient):
     ],
 )
 def save_tet_quality_ply(ms, *, file_name, worst_file_name, metric, worst_count, shrink, project_file_name):
-    from ..tet.export import write_boundary_quality_ply, write_worst_tets_ply
+    from meshlab_smooth.io.inspection import write_boundary_quality_ply, write_worst_tets_ply
     from ..tet.quality import tet_quality
 
     tet = ms.current_tet_mesh()

@@ -27,7 +27,7 @@ not Delaunay and the flip is safe:
   of the surface the flip makes. With a distance guard (the input surface and
   a limit, as the smoother passes it), the two new triangles must also stay
   within the limit of the input surface at every sample point
-  (:func:`meshlab_smooth.smoothing.projection.face_far_nb`).
+  (:func:`meshlab_smooth.surface.projection.face_far_nb`).
 
 In both cases the edge must not be a boundary or locked (feature) edge, and
 ``c-d`` must not already be an edge (which would make the mesh non-manifold).
@@ -46,11 +46,15 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
-from meshlab_smooth.flips.adjacency import Topology, has_edge_nb
-from meshlab_smooth.flips.nbgeom import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
 from meshlab_smooth.predicates.kernels import incircle_lazy_nb, incircle_nb, orient2d_lazy_nb
-from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_surface_nb
+from meshlab_smooth.surface.features import halfedge_dihedral_angles, pinned_halfedges
+from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, unit_scale
+from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
+from meshlab_smooth.surface.projection import InputSurface, face_far_nb, walk_to_surface_nb
+from meshlab_smooth.surface.stars import FaceGeometry
+from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
+from meshlab_smooth.surface.topology import Topology, has_edge_nb
+from meshlab_smooth.surface.vectors import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
 
 #: default largest angle (degrees) between the normals of the two triangles of a flipped edge
 DEFAULT_DIHEDRAL_ANGLE = 20.0
@@ -58,8 +62,6 @@ DEFAULT_DIHEDRAL_ANGLE = 20.0
 DEFAULT_MAX_NORMAL_ANGLE = 60.0
 #: tolerance (radians) on alpha + beta > pi for curved surfaces
 DEFAULT_ANGLE_TOL = 1e-9
-#: twice the area of a non-degenerate triangle exceeds this times its longest edge squared
-DEGENERATE_TOL = 1e-12
 
 
 @kernel
@@ -76,7 +78,7 @@ def _unit_tri_normal(P, a, b, c):  # pragma: no cover - compiled
     """Unit normal of ``(a, b, c)`` and whether it is non-degenerate."""
     cr = tri_cross(P, a, b, c)
     n = norm(cr)
-    if n <= DEGENERATE_TOL * tri_max_edge_sq(P, a, b, c) or n == 0.0:
+    if n <= NEAR_DEGENERATE_REL_TOL * tri_max_edge_sq(P, a, b, c) or n == 0.0:
         return (0.0, 0.0, 0.0), False
     return (cr[0] / n, cr[1] / n, cr[2] / n), True
 
@@ -154,7 +156,7 @@ def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, 
         w = cross(ab, cd)
         wl = norm(w)
         lcd = norm(cd)
-        if wl <= DEGENERATE_TOL * norm(ab) * lcd or wl == 0.0:
+        if wl <= NEAR_DEGENERATE_REL_TOL * norm(ab) * lcd or wl == 0.0:
             return -1  # parallel diagonals: not a convex quad
         gap = abs(dot(sub(V, c, a), w)) / wl
         if gap > gap_ratio * lcd:
@@ -346,8 +348,6 @@ def robust_face_normals(V: np.ndarray, F: np.ndarray, geom=None) -> np.ndarray:
     geom : FaceGeometry or None, default None
         Precomputed face geometry of ``V, F``.
     """
-    from meshlab_smooth.smoothing.stars import FaceGeometry
-
     g = FaceGeometry(V, F) if geom is None else geom
     return _robust_normals_nb(np.ascontiguousarray(F, dtype=np.int64), g.vertex_normals(), g.normal)
 
@@ -396,9 +396,9 @@ class FlipState:
         Reference normal of every face (default: :func:`robust_face_normals` of the surface).
     guard : tuple or None, default None
         Distance guard ``(V0, F0, vptr, vidx, feet, limit, max_steps)`` from
-        :meth:`meshlab_smooth.smoothing.projection.InputSurface.guard`: new triangles must stay
+        :meth:`meshlab_smooth.surface.projection.InputSurface.guard`: new triangles must stay
         within ``limit`` of that input surface (None: no guard).
-    topology : :class:`meshlab_smooth.flips.adjacency.Topology` or None, default None
+    topology : :class:`meshlab_smooth.surface.topology.Topology` or None, default None
         The mesh's adjacency if already computed (it is copied).
     name : str, default "mesh"
         How the mesh is called in error messages.
@@ -509,7 +509,7 @@ def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle
     ----------
     surface : SurfaceMesh
         Input; not modified. Non-manifold spots and orientation flips are left as they
-        are, with no flip in the faces around them (:mod:`meshlab_smooth.mesh.manifold`).
+        are, with no flip in the faces around them (:mod:`meshlab_smooth.surface.manifold`).
     planar : bool or None, default None
         Exact planar Delaunay (True), surface criterion (False), or decide from the geometry (None).
     feature_angle : float or None, default None
@@ -534,11 +534,6 @@ def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle
     attributes) and new faces (face attributes follow the face slots, texture
     coordinates are carried).
     """
-    from meshlab_smooth.mesh.geometry import unit_scale
-    from meshlab_smooth.mesh.manifold import manifold_part, merge_back, needs_part
-    from meshlab_smooth.mesh.texture import carry_texture, seam_halfedges
-    from meshlab_smooth.smoothing.constraints import halfedge_dihedral_angles, pinned_halfedges
-
     surface.validate(name=name)
     scale = unit_scale(surface.vertices)
     if scale != 1.0:
@@ -568,8 +563,6 @@ def flip_to_delaunay(surface, *, planar=None, feature_angle=None, dihedral_angle
             locked |= seams
     guard = None
     if max_distance is not None:
-        from meshlab_smooth.smoothing.projection import InputSurface
-
         inp = InputSurface(work.vertices, work.faces)
         guard = inp.guard(inp.initial_feet(), float(max_distance))
     state = FlipState(work, planar=planar, locked=locked, dihedral_angle=dihedral_angle,

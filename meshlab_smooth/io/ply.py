@@ -38,7 +38,7 @@ _COMMON = (
 def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] | None = None,
                     texture_index: np.ndarray | None = None, comments: list[str] | None = None) -> None:
     """Write ``surface`` (SurfaceMesh) and its standard attributes (see
-    :mod:`meshlab_smooth.mesh.pymeshlab_convert`) as binary little-endian PLY.
+    :mod:`meshlab_smooth.surface.convert`) as binary little-endian PLY.
 
     Parameters
     ----------

@@ -20,8 +20,12 @@ from pathlib import Path
 
 import numpy as np
 import pymeshlab
+import trimesh
 
 from ..errors import MeshInputError
+from ..surface.convert import from_pymeshlab, from_trimesh, to_pymeshlab
+from ..surface.merge import DEFAULT_MERGE_REL_TOL, merge_close_vertices
+from ..surface.mesh import SurfaceMesh
 
 #: extensions pymeshlab reads (MeshLab's importers); lower case, no dot
 READ_EXTENSIONS = frozenset(
@@ -234,21 +238,32 @@ def layer_ids(ms: pymeshlab.MeshSet) -> list[int]:
     return ids
 
 
+def _first_detail(exc: Exception) -> str:
+    """The "Error details:" line of a pymeshlab exception, else its whole text on one line."""
+    for line in str(exc).splitlines():
+        if line.lower().startswith("error details:"):
+            return line.split(":", 1)[1].strip()
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
 def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: bool = True,
               **importer_params) -> int:
     """Load the mesh file ``path`` as a new layer of ``ms``; return the layer id.
 
-    Raises MeshInputError for a missing file, unknown extension, corrupt file,
-    NaN/inf coordinates, an empty mesh, faces naming missing vertices, or
-    (``require_faces``) a point cloud.
+    pymeshlab reads it (every MeshLab importer); a file it cannot read but trimesh can
+    (some glTF and 3MF variants) comes in through trimesh. Raises MeshInputError for a
+    missing file, unknown extension, corrupt file, NaN/inf coordinates, an empty mesh,
+    faces naming missing vertices, or (``require_faces``) a point cloud.
     """
     p, face_lines = check_layer(path)
     try:
         with MESHLAB_LOCK:
             pymeshlab.MeshSet.load_new_mesh(ms, str(p), **importer_params)
     except pymeshlab.PyMeshLabException as exc:
-        detail = " ".join(str(exc).split())
-        raise MeshInputError(f"{p}: cannot read this mesh file ({detail})") from None
+        fallback = _trimesh_mesh(p)
+        if fallback is None:
+            raise MeshInputError(f"{p}: cannot read this mesh file ({' '.join(str(exc).split())})") from None
+        ms.add_mesh(fallback, p.name)
     layer = ms.current_mesh_id()
     problem = check_loaded_layer(ms.current_mesh(), require_faces)
     if problem is None and face_lines is not None and ms.current_mesh().face_number() < face_lines:
@@ -258,6 +273,95 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
         pymeshlab.MeshSet.delete_current_mesh(ms)
         raise MeshInputError(f"{p}: {problem}")
     return layer
+
+
+def _trimesh_mesh(p: Path) -> pymeshlab.Mesh | None:
+    """The file read by trimesh as a pymeshlab Mesh, or None if trimesh cannot read it either."""
+    try:
+        tm = trimesh.load(str(p), force="mesh", process=False)
+        surface = from_trimesh(tm)
+    except Exception:  # noqa: BLE001 - any reader failure means "cannot read"
+        return None
+    return to_pymeshlab(surface) if surface.n_faces else None
+
+
+def load_surface(path: str | os.PathLike, merge_vertices: bool | None = None,
+                 merge_rel_tol: float = DEFAULT_MERGE_REL_TOL) -> SurfaceMesh:
+    """Read a triangle surface mesh file into a :class:`SurfaceMesh` (with its attributes).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Mesh file, read exactly as :func:`load_mesh` reads it (same checks, same errors).
+    merge_vertices : bool or None, default None
+        Merge vertices closer than ``merge_rel_tol * bbox diagonal``
+        (:func:`meshlab_smooth.surface.merge.merge_close_vertices`). None merges
+        for STL only, whose triangles do not share vertices.
+    merge_rel_tol : float, default 1e-8
+        Merge distance relative to the bounding box diagonal.
+    """
+    ms = pymeshlab.MeshSet()
+    load_mesh(ms, path, require_faces=False)
+    p = Path(path)
+    surface = from_pymeshlab(ms.current_mesh(), name=str(p))  # copies: the MeshSet dies here
+    if surface.n_faces == 0:
+        raise MeshInputError(
+            f"{p}: empty mesh ({surface.n_vertices} vertices, {surface.n_faces} faces); a surface needs triangles")
+    if merge_vertices or (merge_vertices is None and _extension(p) == "stl"):
+        surface = merge_close_vertices(surface, merge_rel_tol)
+    return surface
+
+
+#: exporter flags each format accepts (found by trying pymeshlab 2023.12); others get defaults
+_SAVE_FLAGS = {
+    "ply": {"save_vertex_color", "save_vertex_quality", "save_face_color", "save_face_quality",
+            "save_wedge_texcoord", "save_vertex_coord"},
+    "obj": {"save_vertex_color", "save_face_color", "save_wedge_texcoord", "save_vertex_coord"},
+    "off": {"save_vertex_color", "save_face_color", "save_vertex_coord"},
+    "stl": {"save_face_color"},
+    "ctm": {"save_vertex_color", "save_vertex_quality"},
+}
+
+
+def save_surface(surface: SurfaceMesh, path: str | os.PathLike, overwrite: bool = True) -> Path:
+    """Write ``surface`` to ``path`` through pymeshlab (format from the extension).
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Mesh to write; attributes go with it where the format supports them.
+    path : str or PathLike
+        Output file.
+    overwrite : bool, default True
+        If False, an existing file raises :class:`MeshInputError`. (Callers
+        enforce "never overwrite the input".)
+
+    Returns the path written. Raises :class:`MeshInputError` if the folder does
+    not exist or is not writable, the path is a directory, the extension is not
+    writable, or pymeshlab fails.
+    """
+    p = check_writable(path)
+    if p.exists() and not overwrite:
+        raise MeshInputError(f"{p}: file exists and overwrite=False")
+    va, fa = surface.vertex_attributes, surface.face_attributes
+    wanted = {
+        # pymeshlab.Mesh always carries vertex colour and quality: write them only if we have them
+        "save_vertex_color": "color" in va,
+        "save_vertex_quality": "scalar" in va,
+        "save_face_color": "color" in fa,
+        "save_face_quality": "scalar" in fa,
+        "save_wedge_texcoord": "wedge_texcoord" in fa,
+        "save_vertex_coord": "texcoord" in va,
+    }
+    flags = {k: v for k, v in wanted.items() if k in _SAVE_FLAGS.get(_extension(p), ())}
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(to_pymeshlab(surface))
+    try:
+        with MESHLAB_LOCK:
+            ms.save_current_mesh(str(p), **flags)
+    except Exception as exc:  # noqa: BLE001 - pymeshlab raises its own exception types
+        raise MeshInputError(f"{p}: writing failed: {_first_detail(exc)}") from None
+    return p
 
 
 #: formats whose exporter takes the save_vertex_color flag

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import min_angle, radius_ratio
 
 #: default display ranges (lo, hi); values above hi go to the overflow bar

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import METRICS, metrics_and_degenerate
 
 #: thresholds of the count entries

@@ -18,7 +18,7 @@ area               A                                                --
 =================  ===============================================  =====
 
 The scaled Jacobian is unsigned (surfaces in 3D have no reference normal).
-A zero-area face (see :func:`meshlab_smooth.mesh.geometry.degenerate_face_mask`)
+A zero-area face (see :func:`meshlab_smooth.surface.geometry.degenerate_face_mask`)
 gets the worst value of every metric: min angle 0, max angle 180, every ratio
 (aspect, radius and edge ratio) inf, scaled Jacobian 0, area 0; never NaN and
 never a floating point warning.
@@ -37,7 +37,7 @@ import numpy as np
 
 from meshlab_smooth.errors import FilterError, MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.mesh import geometry as _geo
+from meshlab_smooth.surface import geometry as _geo
 
 _SQRT3 = math.sqrt(3.0)
 _DEGREES = 180.0 / math.pi

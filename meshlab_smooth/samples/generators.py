@@ -9,7 +9,7 @@ import pymeshlab
 from scipy.spatial import Delaunay
 
 from ..io.surface import MESHLAB_LOCK
-from ..mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 
 def bumpy_torus_isosurface(voxel_size: float = 0.05, bumps: float = 0.08) -> SurfaceMesh:
@@ -113,7 +113,7 @@ SAMPLES = {
 
 def write_samples(folder: str | Path) -> list[Path]:
     """Write every sample mesh into ``folder``; return the paths."""
-    from ..mesh.pymeshlab_convert import to_pymeshlab
+    from meshlab_smooth.surface.convert import to_pymeshlab
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

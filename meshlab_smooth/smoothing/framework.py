@@ -14,11 +14,11 @@ study of mesh smoothing methods with flipping in 2D and 3D", ch. 3.1):
 Beyond the thesis (which smooths interior vertices of planar meshes only):
 
 * on a curved surface a vertex moves in its tangent plane and is then projected
-  onto the **input** surface (:mod:`meshlab_smooth.smoothing.projection`), so
+  onto the **input** surface (:mod:`meshlab_smooth.surface.projection`), so
   the shape cannot drift; planar meshes are handled exactly in their plane;
 * boundary vertices are fixed or slide along their boundary curve, vertices on
   feature edges (dihedral angle over ``feature_angle``) slide along the feature
-  curve, corners stay (:mod:`meshlab_smooth.smoothing.constraints`); sliding
+  curve, corners stay (:mod:`meshlab_smooth.surface.features`); sliding
   vertices always obey the no-worse rule, as their faces cannot be repaired by
   flips across the curve;
 * a move is also refused if it takes a sampled point of the star (face
@@ -41,8 +41,8 @@ Input requirements: finite coordinates and no zero-area faces; otherwise
 :class:`MeshInputError` says what is wrong and where (run the shipped cleanup
 script ``filters/surface_cleanup.mlx`` to repair duplicate vertices and null
 faces first). Non-manifold spots and orientation flips are held as they are
-(:mod:`meshlab_smooth.mesh.manifold`), and texture seams stay where they are
-(:mod:`meshlab_smooth.mesh.texture`).
+(:mod:`meshlab_smooth.surface.manifold`), and texture seams stay where they are
+(:mod:`meshlab_smooth.surface.texture`).
 """
 
 from __future__ import annotations
@@ -52,30 +52,29 @@ import time
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.errors import FilterError, MeshInputError
-from meshlab_smooth.flips.adjacency import Topology
 from meshlab_smooth.flips.surface_flip import (DEFAULT_DIHEDRAL_ANGLE, DEFAULT_MAX_NORMAL_ANGLE, FlipState,
                                                robust_face_normals)
-from meshlab_smooth.mesh.geometry import unit_scale
-from meshlab_smooth.mesh.manifold import manifold_part, merge_back, needs_part
-from meshlab_smooth.mesh.surface import SurfaceMesh
-from meshlab_smooth.mesh.texture import carry_texture, seam_halfedges
-from meshlab_smooth.smoothing.constraints import FIXED, FREE, SLIDE, BOUNDARY_MODES, vertex_constraints
+from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
-from meshlab_smooth.smoothing.projection import InputSurface
-from meshlab_smooth.smoothing.stars import FaceGeometry, cross3, dot3, norm3
+from meshlab_smooth.smoothing.polish import polish_worst
+from meshlab_smooth.smoothing.sequential import run_sequential
+from meshlab_smooth.surface.features import BOUNDARY_MODES, FIXED, FREE, SLIDE, vertex_constraints
+from meshlab_smooth.surface.geometry import (DEGENERATE_REL_TOL, dot3, move_breaks_face, norm3,
+                                             sin_min_angle, unit_scale)
+from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
+from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.surface.projection import InputSurface
+from meshlab_smooth.surface.stars import FaceGeometry
+from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
+from meshlab_smooth.surface.topology import Topology
 
 SCHEDULES = ("vectorized", "sequential")
-
-#: twice a face's area must exceed this times its longest edge squared
-_DEGENERATE = 1e-12
 
 
 def check_input(surface: SurfaceMesh, name: str = "mesh"):
     """Raise :class:`MeshInputError` unless ``surface`` can be smoothed (see module docstring);
-    return its :class:`~meshlab_smooth.flips.adjacency.Topology` (None when nothing is manifold).
+    return its :class:`~meshlab_smooth.surface.topology.Topology` (None when nothing is manifold).
 
     Parameters
     ----------
@@ -85,7 +84,7 @@ def check_input(surface: SurfaceMesh, name: str = "mesh"):
         How the mesh is called in the message.
 
     Non-manifold spots and orientation flips are not errors: the check runs on the
-    manifold part (:func:`meshlab_smooth.mesh.manifold.manifold_part`) and returns its topology.
+    manifold part (:func:`meshlab_smooth.surface.manifold.manifold_part`) and returns its topology.
     """
     surface.validate(require_manifold=False, name=name)
     if needs_part(surface):
@@ -100,9 +99,7 @@ def _checked(surface: SurfaceMesh, V: np.ndarray, name: str):
     returns ``(topology, FaceGeometry of V)``."""
     surface.validate(require_manifold=False, name=name)
     topology = Topology(surface.faces, surface.n_vertices).check(name)
-    from meshlab_smooth.mesh.geometry import DEGENERATE_REL_TOL
-
-    # the zero-area test of meshlab_smooth.mesh.geometry.degenerate_face_mask, on shared arrays
+    # the zero-area test of meshlab_smooth.surface.geometry.degenerate_face_mask, on shared arrays
     g = FaceGeometry(V, topology.F)
     lmax2 = np.maximum(np.maximum(g.sq[0], g.sq[1]), g.sq[2])
     deg = np.flatnonzero(g.twice_area <= DEGENERATE_REL_TOL * lmax2)
@@ -112,19 +109,6 @@ def _checked(surface: SurfaceMesh, V: np.ndarray, name: str):
             f"{name}: {deg.size} zero-area faces (first face ids: {ids}); remove them first "
             "(MeshLab: meshing_remove_null_faces, or the shipped filters/surface_cleanup.mlx)")
     return topology, g
-
-
-def _sin_min_angle(P: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """sin of the smallest angle of every face (monotone in the angle, which is <= 60 degrees)."""
-    p0, p1, p2 = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
-    e0, e1, e2 = p1 - p0, p2 - p1, p0 - p2
-    l0, l1, l2 = norm3(e0), norm3(e1), norm3(e2)
-    ta = norm3(cross3(e0, -e2))
-    lmin = np.minimum(np.minimum(l0, l1), l2)
-    prod = l0 * l1 * l2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(prod > 0, ta * lmin / prod, 0.0)  # 2A / (L_mid L_max)
-    return np.clip(s, 0.0, 1.0)
 
 
 class _Run:
@@ -238,9 +222,9 @@ class _Run:
             # update only the faces that changed and the stars that contain them
             rfaces = _faces_of(idx[smart], F, n)
             Fr = F[rfaces]
-            old_star = _star_min(_sin_min_angle(V, Fr), Fr, n)
+            old_star = _star_min(sin_min_angle(V, Fr), Fr, n)
             q_new = np.ones(F.shape[0])
-            q_new[rfaces] = _sin_min_angle(P, Fr)
+            q_new[rfaces] = sin_min_angle(P, Fr)
             new_star = _star_min(q_new[rfaces], Fr, n)
             is_rule_face = np.zeros(F.shape[0], dtype=bool)
             is_rule_face[rfaces] = True
@@ -273,7 +257,7 @@ class _Run:
                 if _round > 0:
                     upd = faces[is_rule_face[faces]]
                     if upd.size:
-                        q_new[upd] = _sin_min_angle(P, F[upd])
+                        q_new[upd] = sin_min_angle(P, F[upd])
                         hit = np.zeros(n, dtype=bool)
                         hit[F[upd].reshape(-1)] = True
                         hit &= rule
@@ -335,19 +319,11 @@ def _faces_bad_nb(P, V, F, faces, RN, cos_ref):  # pragma: no cover - compiled
         wx, wy, wz = P[c, 0] - P[a, 0], P[c, 1] - P[a, 1], P[c, 2] - P[a, 2]
         ex, ey, ez = P[c, 0] - P[b, 0], P[c, 1] - P[b, 1], P[c, 2] - P[b, 2]
         cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
         l2 = max(ux * ux + uy * uy + uz * uz, wx * wx + wy * wy + wz * wz, ex * ex + ey * ey + ez * ez)
-        if ta <= _DEGENERATE * l2:
-            out[t] = True
-            continue
         ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
         wx, wy, wz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
         ox, oy, oz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-        if cx * ox + cy * oy + cz * oz <= 0.0:
-            out[t] = True
-            continue
-        if cx * RN[f, 0] + cy * RN[f, 1] + cz * RN[f, 2] < cos_ref * ta:
-            out[t] = True
+        out[t] = move_breaks_face(cx, cy, cz, l2, ox, oy, oz, RN[f, 0], RN[f, 1], RN[f, 2], cos_ref)
     return out
 
 
@@ -382,7 +358,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     surface : SurfaceMesh
         Input without zero-area faces; not modified. Where it is not manifold or not
         consistently oriented, the faces there are left as they are and their vertices held
-        (:mod:`meshlab_smooth.mesh.manifold`; ``stats["held_vertices"]`` counts them).
+        (:mod:`meshlab_smooth.surface.manifold`; ``stats["held_vertices"]`` counts them).
     method : str, default "odt"
         One of :data:`meshlab_smooth.smoothing.methods.METHODS`.
     iterations : int, default 50
@@ -423,7 +399,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         Vertices held fixed, with no flip in the faces around them.
     texture_seams : bool, default True
         With per-wedge texture coordinates, seam vertices stay and seam edges never flip, so
-        that the texture stays valid (:mod:`meshlab_smooth.mesh.texture`); False ignores seams
+        that the texture stays valid (:mod:`meshlab_smooth.surface.texture`); False ignores seams
         (the coordinates are still carried and re-sampled).
     name : str, default "mesh"
         How the mesh is called in error messages.
@@ -493,14 +469,10 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         "held_vertices": int(part.held_input.sum()) if part is not None else int(np.sum(pinned)) if pinned is not None else 0,
     }
     if schedule == "sequential":
-        from meshlab_smooth.smoothing.sequential import run_sequential
-
         run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats)
     else:
         _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats)
     if polish:
-        from meshlab_smooth.smoothing.polish import polish_worst
-
         stats["polish"] = polish_worst(run, delaunay_flips=delaunay_flips)
     out = work.copy()
     out.vertices = run.output_vertices(work)

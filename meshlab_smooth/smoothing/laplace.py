@@ -18,7 +18,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 
-from meshlab_smooth.smoothing.stars import FaceGeometry, mean_or_keep, scatter_add
+from meshlab_smooth.surface.stars import FaceGeometry, mean_or_keep, scatter_add
 
 
 def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:

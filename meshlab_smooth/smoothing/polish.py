@@ -29,10 +29,11 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
-from meshlab_smooth.flips.adjacency import star_nb
-from meshlab_smooth.smoothing.vertex_ops import (FIXED, SLIDE, chord_nb, flip_around_nb, place_nb, star_close_nb,
-                                                 star_normal_nb, star_quality_nb, star_valid_nb)
+from meshlab_smooth.surface.geometry import sin_min_angle
+from meshlab_smooth.surface.topology import star_nb
+from meshlab_smooth.smoothing.vertex_ops import (chord_nb, flip_around_nb, place_nb, star_close_nb, star_normal_nb,
+                                                 star_quality_nb, star_valid_nb)
+from meshlab_smooth.surface.features import FIXED, SLIDE
 
 #: faces with a smallest angle under this many degrees have their vertices polished
 DEFAULT_POLISH_ANGLE = 40.0
@@ -174,8 +175,6 @@ def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, dela
 
     Returns ``{"sweeps", "moved", "flips"}``.
     """
-    from meshlab_smooth.smoothing.framework import _sin_min_angle
-
     st = run.state
     inp = run.input
     n = run.V.shape[0]
@@ -185,7 +184,7 @@ def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, dela
     total_flips = 0
     done = 0
     for _ in range(sweeps):
-        q = _sin_min_angle(run.V, st.F)
+        q = sin_min_angle(run.V, st.F)
         bad = np.flatnonzero(q < limit)
         if bad.size == 0:
             break

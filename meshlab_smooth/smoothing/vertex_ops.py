@@ -19,14 +19,12 @@ import math
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.flips.surface_flip import lawson_nb
-from meshlab_smooth.smoothing.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
-from meshlab_smooth.smoothing.stars import cross_nb, edge_vectors_nb
-
-FREE, SLIDE, FIXED = 0, 1, 2
-_DEGENERATE = 1e-12
+from meshlab_smooth.jit import kernel
+from meshlab_smooth.surface.features import SLIDE
+from meshlab_smooth.surface.geometry import move_breaks_face, sin_min_angle_nb
+from meshlab_smooth.surface.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
+from meshlab_smooth.surface.stars import cross_nb, edge_vectors_nb
 
 
 @kernel
@@ -83,9 +81,7 @@ def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
     l2 = math.sqrt(wx * wx + wy * wy + wz * wz)
     ta = math.sqrt(cx * cx + cy * cy + cz * cz)
     lmax = max(l0, l1, l2)
-    prod = l0 * l1 * l2
-    s = ta * min(l0, l1, l2) / prod if prod > 0.0 else 0.0
-    return cx, cy, cz, lmax * lmax, min(s, 1.0)
+    return cx, cy, cz, lmax * lmax, sin_min_angle_nb(ta, l0, l1, l2)
 
 
 @kernel
@@ -104,13 +100,8 @@ def star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref):  # pragma: no 
     for t in range(count):
         f = star[t]
         cx, cy, cz, l2, _ = _face_with(V, F, f, v, x0, x1, x2)
-        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
-        if ta <= _DEGENERATE * l2:
-            return False
         ox, oy, oz, _, _ = _face_with(V, F, f, v, V[v, 0], V[v, 1], V[v, 2])
-        if cx * ox + cy * oy + cz * oz <= 0.0:
-            return False
-        if (cx * RN[f, 0] + cy * RN[f, 1] + cz * RN[f, 2]) < cos_ref * ta:
+        if move_breaks_face(cx, cy, cz, l2, ox, oy, oz, RN[f, 0], RN[f, 1], RN[f, 2], cos_ref):
             return False
     return True
 
@@ -146,7 +137,7 @@ def place_nb(v, x0, x1, x2, kind, project, V0, F0, vptr, vidx, S, sptr, sidx, th
 def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, feet, max_distance,
                   max_steps):  # pragma: no cover - compiled
     """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
-    of the input (:func:`meshlab_smooth.smoothing.projection.face_far_nb`); always True if ``max_distance`` <= 0."""
+    of the input (:func:`meshlab_smooth.surface.projection.face_far_nb`); always True if ``max_distance`` <= 0."""
     if max_distance <= 0.0:
         return True
     P = np.empty((3, 3))

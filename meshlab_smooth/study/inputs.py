@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.tet.mesh import TetMesh
 
 KINDS = ("planar", "surface", "tet")
@@ -168,7 +168,7 @@ def load_input(item, *, tets: bool = False, max_volume: float | None = None, vol
         from meshlab_smooth.io.volume import read_tet_mesh
 
         return StudyInput(name, "tet", read_tet_mesh(path), source=str(path))
-    from meshlab_smooth.mesh.io import load_surface
+    from meshlab_smooth.io.surface import load_surface
 
     surface = load_surface(path)
     if tets:

@@ -1,7 +1,7 @@
 """Tetrahedral meshes: the :class:`TetMesh` core, TetGen generation, quality, export.
 
 See :mod:`meshlab_smooth.tet.mesh`, :mod:`~meshlab_smooth.tet.generate`,
-:mod:`~meshlab_smooth.tet.quality`, :mod:`~meshlab_smooth.tet.export`,
+:mod:`~meshlab_smooth.tet.quality`, :mod:`~meshlab_smooth.io.inspection`,
 :mod:`~meshlab_smooth.tet.plots`; files are read and written by
 :mod:`meshlab_smooth.io.volume`.
 """
@@ -18,7 +18,7 @@ from .quality import (
     tet_quality,
 )
 from .generate import check_closed_surface, generate_tet_mesh, tetgen_switches
-from .export import write_boundary_quality_ply, write_quality_volume, write_worst_tets_ply, worst_tets
+from meshlab_smooth.io.inspection import write_boundary_quality_ply, write_quality_volume, write_worst_tets_ply, worst_tets
 from .plots import plot_quality_histograms
 
 __all__ = [

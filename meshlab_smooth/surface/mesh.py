@@ -36,7 +36,7 @@ from scipy.sparse.csgraph import connected_components as _cc
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.mesh import geometry as _geo
+from meshlab_smooth.surface import geometry as _geo
 
 
 class CSR(NamedTuple):
@@ -759,7 +759,7 @@ class SurfaceMesh:
 
         Keys: vertices, faces, edges, nonfinite_vertices, out_of_range_faces,
         repeated_index_faces, degenerate_faces (zero area, see
-        :func:`meshlab_smooth.mesh.geometry.degenerate_face_mask`),
+        :func:`meshlab_smooth.surface.geometry.degenerate_face_mask`),
         duplicate_faces (same vertex set), duplicate_vertices (exactly coincident
         positions beyond the first), unreferenced_vertices, nonmanifold_edges,
         nonmanifold_vertices, boundary_edges, boundary_loops, components,

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 
 def _rgba(c: np.ndarray) -> np.ndarray:

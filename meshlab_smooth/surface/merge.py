@@ -15,7 +15,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 #: default merge distance, as a fraction of the bounding box diagonal
 DEFAULT_MERGE_REL_TOL = 1e-8

@@ -24,7 +24,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 
 def seam_halfedges(surface: SurfaceMesh, wedges: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.io.ply import write_layer_ply
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.colors import describe, quality_colors
 from meshlab_smooth.tet.mesh import LOCAL_FACES, TetMesh
 from meshlab_smooth.tet.quality import METRICS, tet_quality

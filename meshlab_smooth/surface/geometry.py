@@ -15,6 +15,8 @@ used to plot its quality distributions.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from meshlab_smooth.jit import kernel
@@ -23,6 +25,67 @@ from meshlab_smooth.jit import kernel
 #: fraction of its longest edge squared. For a needle this is a smallest angle
 #: of about 1e-14 rad, i.e. below the rounding error of the cross product.
 DEGENERATE_REL_TOL = 1e-14
+#: A vertex move or a flip may not leave a triangle flatter than this (twice its area over
+#: its longest edge squared, a smallest angle of about 1e-12 rad): a margin above
+#: :data:`DEGENERATE_REL_TOL`, so that what the smoothers make is never refused as input.
+NEAR_DEGENERATE_REL_TOL = 1e-12
+
+
+def cross3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of two (k, 3) arrays."""
+    out = np.empty_like(u)
+    u0, u1, u2 = u[:, 0], u[:, 1], u[:, 2]
+    w0, w1, w2 = w[:, 0], w[:, 1], w[:, 2]
+    np.subtract(u1 * w2, u2 * w1, out=out[:, 0])
+    np.subtract(u2 * w0, u0 * w2, out=out[:, 1])
+    np.subtract(u0 * w1, u1 * w0, out=out[:, 2])
+    return out
+
+
+def dot3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of two (k, 3) arrays."""
+    return u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1] + u[:, 2] * w[:, 2]
+
+
+def norm3(u: np.ndarray) -> np.ndarray:
+    """Row-wise Euclidean norm of a (k, 3) array."""
+    return np.sqrt(dot3(u, u))
+
+
+@kernel
+def sin_min_angle_nb(ta, l0, l1, l2):  # pragma: no cover - compiled
+    """sin of the smallest angle of a triangle with twice the area ``ta`` and edges ``l0, l1, l2``:
+    2A / (L_mid L_max) (monotone in the angle, which is at most 60 degrees); 0 for a zero edge."""
+    prod = l0 * l1 * l2
+    return min(ta * min(l0, l1, l2) / prod if prod > 0.0 else 0.0, 1.0)
+
+
+def sin_min_angle(P: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """:func:`sin_min_angle_nb` of every face ``F`` (m, 3) in positions ``P``, vectorized."""
+    p0, p1, p2 = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+    e0, e1, e2 = p1 - p0, p2 - p1, p0 - p2
+    l0, l1, l2 = norm3(e0), norm3(e1), norm3(e2)
+    ta = norm3(cross3(e0, -e2))
+    lmin = np.minimum(np.minimum(l0, l1), l2)
+    prod = l0 * l1 * l2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(prod > 0, ta * lmin / prod, 0.0)  # 2A / (L_mid L_max)
+    return np.clip(s, 0.0, 1.0)
+
+
+@kernel
+def move_breaks_face(cx, cy, cz, l2, ox, oy, oz, rx, ry, rz, cos_ref):  # pragma: no cover - compiled
+    """True if a face whose corners moved is now unusable: its cross product ``c`` (twice the
+    area times the normal) and longest edge squared ``l2`` make it nearly degenerate
+    (:data:`NEAR_DEGENERATE_REL_TOL`), it turned by 90 degrees or more from its cross product
+    ``o`` before the move (inverted), or its normal is more than ``acos(cos_ref)`` off the unit
+    reference normal ``r`` (folded against the input)."""
+    ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if ta <= NEAR_DEGENERATE_REL_TOL * l2:
+        return True
+    if cx * ox + cy * oy + cz * oz <= 0.0:
+        return True
+    return cx * rx + cy * ry + cz * rz < cos_ref * ta
 
 
 def box_diagonal(lo, hi) -> float:

@@ -4,7 +4,7 @@ The state of a mesh under flips is four arrays, all updated in place by
 :func:`meshlab_smooth.flips.surface_flip.flip_edge_nb`:
 
 * ``F`` (m, 3) int64 faces; half-edge ``(f, i)`` goes from ``F[f, i]`` to
-  ``F[f, (i + 1) % 3]`` (the convention of :class:`~meshlab_smooth.mesh.SurfaceMesh`),
+  ``F[f, (i + 1) % 3]`` (the convention of :class:`~meshlab_smooth.surface.SurfaceMesh`),
 * ``N`` (m, 3) int64 face across half-edge ``(f, i)``, -1 on the boundary,
 * ``vf`` (n,) int64 one face incident to every vertex (-1 if unreferenced),
 * ``locked`` (m, 3) bool: half-edge ``(f, i)`` lies on an edge that must never

@@ -35,6 +35,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from meshlab_smooth.errors import FilterError
+from meshlab_smooth.surface.geometry import dot3, sin_min_angle
+from meshlab_smooth.surface.stars import FaceGeometry
+from meshlab_smooth.surface.topology import Topology
 
 FREE, SLIDE, FIXED = 0, 1, 2
 #: degrees; edges of triangles with a smaller smallest angle are never features (their normal is noise)
@@ -60,8 +63,6 @@ def halfedge_dihedral_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray, geom=N
     geom : FaceGeometry or None, default None
         Precomputed face geometry of ``V, F``.
     """
-    from meshlab_smooth.smoothing.stars import FaceGeometry, dot3
-
     if geom is None:
         geom = FaceGeometry(V, F)
     nrm, ok = geom.normal, geom.ok
@@ -111,8 +112,6 @@ def feature_halfedges(V: np.ndarray, F: np.ndarray, N: np.ndarray, feature_angle
     m = F.shape[0]
     if feature_angle is None or feature_angle >= 180.0:
         return np.zeros((m, 3), dtype=bool)
-    from meshlab_smooth.smoothing.stars import FaceGeometry, dot3
-
     if geom is None:
         geom = FaceGeometry(V, F)
     nrm, ok = geom.normal, geom.ok
@@ -127,11 +126,9 @@ def feature_halfedges(V: np.ndarray, F: np.ndarray, N: np.ndarray, feature_angle
         return sharp
     # trust only faces that are not needles and agree with some neighbour (module docstring)
     cand = np.unique(np.concatenate([np.flatnonzero(sharp.any(axis=1)), g[sharp]]))
-    from meshlab_smooth.smoothing.framework import _sin_min_angle
-
     trusted = np.zeros(m, dtype=bool)
     agree = (valid[cand] & (cosd[cand] > np.cos(np.radians(AGREE_ANGLE)))).any(axis=1)
-    trusted[cand] = agree & (_sin_min_angle(V, F[cand]) >= np.sin(np.radians(NOISE_ANGLE)))
+    trusted[cand] = agree & (sin_min_angle(V, F[cand]) >= np.sin(np.radians(NOISE_ANGLE)))
     sharp &= trusted[:, None] & trusted[g]
     f, i = np.nonzero(sharp & (N > np.arange(m)[:, None]))
     if f.size == 0 or min_feature_edges <= 1:
@@ -254,7 +251,7 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
     locked : (m, 3) bool array or None, default None
         Half-edges never flipped (both sides of each edge given); their vertices are fixed
         (texture seams).
-    topology : :class:`meshlab_smooth.flips.adjacency.Topology` or None, default None
+    topology : :class:`meshlab_smooth.surface.topology.Topology` or None, default None
         The mesh's half-edge adjacency, if already computed.
     geom : FaceGeometry or None, default None
         Precomputed face geometry of the surface.
@@ -262,8 +259,6 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
     if boundary not in BOUNDARY_MODES:
         raise FilterError(f"boundary mode must be one of {', '.join(BOUNDARY_MODES)}, got {boundary!r}")
     if topology is None:
-        from meshlab_smooth.flips.adjacency import Topology
-
         topology = Topology(surface.faces, surface.n_vertices)
     V, F, N = surface.vertices, topology.F, topology.N
     n, m = V.shape[0], F.shape[0]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from meshlab_smooth.mesh.surface import SurfaceMesh
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 
 @dataclass

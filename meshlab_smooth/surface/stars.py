@@ -21,27 +21,7 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
-
-def cross3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of two (k, 3) arrays."""
-    out = np.empty_like(u)
-    u0, u1, u2 = u[:, 0], u[:, 1], u[:, 2]
-    w0, w1, w2 = w[:, 0], w[:, 1], w[:, 2]
-    np.subtract(u1 * w2, u2 * w1, out=out[:, 0])
-    np.subtract(u2 * w0, u0 * w2, out=out[:, 1])
-    np.subtract(u0 * w1, u1 * w0, out=out[:, 2])
-    return out
-
-
-def dot3(u: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Row-wise dot product of two (k, 3) arrays."""
-    return u[:, 0] * w[:, 0] + u[:, 1] * w[:, 1] + u[:, 2] * w[:, 2]
-
-
-def norm3(u: np.ndarray) -> np.ndarray:
-    """Row-wise Euclidean norm of a (k, 3) array."""
-    return np.sqrt(dot3(u, u))
+from meshlab_smooth.surface.geometry import cross3, norm3
 
 
 def corners(F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
