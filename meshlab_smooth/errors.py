@@ -5,6 +5,12 @@ prints its message on one line and exits with code 2, never a traceback.
 """
 
 
+def first_ids(ids, k: int = 5) -> str:
+    """The first ``k`` ids of an array, for a message: ``"3, 7, 12, ..."``."""
+    ids = [int(i) for i in getattr(ids, "ravel", lambda: ids)()]
+    return ", ".join(str(i) for i in ids[:k]) + (", ..." if len(ids) > k else "")
+
+
 class MeshLabSmoothError(Exception):
     """Base class of every error this package raises on purpose."""
 

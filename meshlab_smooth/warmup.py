@@ -24,6 +24,19 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from meshlab_smooth.surface.projection import face_distance_nb, walk_to_surface_nb
+
+from .delaunay import delaunay_2d, delaunay_3d
+from .errors import FilterError
+from .flips.surface_flip import flip_to_delaunay, lawson_nb
+from .quality.summary import triangle_quality_summary
+from .samples.generators import bumpy_torus_isosurface, square_delaunay
+from .smoothing import smooth_surface
+from .smoothing.methods import METHODS
+from .smoothing.polish import polish_nb
+from .tet.generate import generate_tet_mesh
+from .tet.improve import improve_tet_mesh
+
 #: the groups, in the order ``warmup`` lists them
 GROUPS = ("surface-setup", "surface-flips", "surface-methods", "sequential", "planar", "tet", "delaunay")
 
@@ -31,15 +44,12 @@ _NOTICE_GIVEN = False
 
 
 def _tiny_surface():
-    from .samples.generators import bumpy_torus_isosurface
-
     return bumpy_torus_isosurface(voxel_size=0.45)
 
 
 def _compile_group(name: str) -> float:
     """Run group ``name`` (see :data:`GROUPS`); return its seconds."""
     t0 = time.perf_counter()
-    from .smoothing import smooth_surface
 
     if name == "surface-setup":
         # topology, targets, projection, the per-vertex checks, the distance guard's sampling
@@ -47,7 +57,6 @@ def _compile_group(name: str) -> float:
         smooth_surface(s, method="odt", iterations=2, delaunay_flips=False, polish=False)
         smooth_surface(s, method="odt", iterations=1, delaunay_flips=False, polish=False,
                        max_distance=1e-3 * s.bounding_box_diagonal)
-        from .quality.summary import triangle_quality_summary
 
         triangle_quality_summary(s)
     elif name == "surface-flips":
@@ -55,32 +64,23 @@ def _compile_group(name: str) -> float:
         s = _tiny_surface()
         smooth_surface(s, method="odt", iterations=0, polish=True,
                        max_distance=1e-3 * s.bounding_box_diagonal)
-        from .flips.surface_flip import flip_to_delaunay
 
         flip_to_delaunay(s, max_distance=1e-3 * s.bounding_box_diagonal)
     elif name == "surface-methods":
-        from .smoothing.methods import METHODS
-
         s = _tiny_surface()
         for method in METHODS:
             smooth_surface(s, method=method, iterations=1, delaunay_flips=False, polish=False)
     elif name == "sequential":
         smooth_surface(_tiny_surface(), method="odt", iterations=1, schedule="sequential", polish=False)
     elif name == "planar":
-        from .samples.generators import square_delaunay
-
         smooth_surface(square_delaunay(n_interior=30, n_per_side=4), method="odt", iterations=2)
     elif name == "tet":
         import trimesh
 
-        from .tet.generate import generate_tet_mesh
-        from .tet.improve import improve_tet_mesh
 
         ball = trimesh.creation.icosphere(subdivisions=2)
         improve_tet_mesh(generate_tet_mesh(ball.vertices, ball.faces), max_rounds=2, time_limit=30.0)
     elif name == "delaunay":
-        from .delaunay import delaunay_2d, delaunay_3d
-
         rng = np.random.default_rng(0)
         delaunay_2d(rng.random((200, 2)))
         delaunay_3d(rng.random((200, 3)))
@@ -95,8 +95,6 @@ def warmup(groups=None, jobs: int | None = None) -> dict[str, float]:
     names = list(GROUPS if groups is None else groups)
     for n in names:
         if n not in GROUPS:
-            from .errors import FilterError
-
             raise FilterError(f"unknown warmup group {n!r} (groups: {', '.join(GROUPS)})")
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(names)))
     if jobs == 1:
@@ -109,9 +107,6 @@ def warmup(groups=None, jobs: int | None = None) -> dict[str, float]:
 
 def smoothing_kernels_cached() -> bool:
     """True when the kernels of a surface smoothing run are already in numba's disk cache."""
-    from .flips.surface_flip import lawson_nb
-    from .smoothing.polish import polish_nb
-    from meshlab_smooth.surface.projection import face_distance_nb, walk_to_surface_nb
 
     for d in (lawson_nb, polish_nb, face_distance_nb, walk_to_surface_nb):
         cache = getattr(d, "_cache", None)

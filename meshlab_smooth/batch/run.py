@@ -19,17 +19,23 @@ from pathlib import Path, PurePath
 from typing import Any, Sequence
 
 from ..errors import MeshInputError, MeshLabSmoothError
+from ..filters.script import parse_filter_script, read_filter_script
 from ..io.surface import WRITE_EXTENSIONS
 from .atomic import remove_stale_temp_dirs, remove_temp_dir
 from .engines import connect_dask, run_dask, run_inline, run_local
 from .inputs import InputFile, collect_inputs
-from .report import SUMMARY_CSV, SUMMARY_JSON, BatchReport, MeshResult, previous_results, write_summaries
+from .report import (
+    SUMMARY_CSV,
+    SUMMARY_JSON,
+    BatchReport,
+    MeshResult,
+    previous_results,
+    write_summaries,
+)
 from .worker import MeshTask
 
 
 def _read_script(script: str | os.PathLike) -> tuple[Path, str]:
-    from ..filters.script import parse_filter_script, read_filter_script
-
     path = Path(script)
     read_filter_script(path)  # existence, XML, filters and parameters, with its messages
     text = path.read_text(encoding="utf-8")

@@ -21,6 +21,11 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..errors import MeshLabSmoothError
+from ..filters.meshset import MeshSet
+from ..filters.script import parse_filter_script
+from ..io.project import is_project
+from ..quality.summary import triangle_quality_summary
+from .atomic import save_atomically
 
 
 @dataclass(frozen=True)
@@ -43,8 +48,6 @@ def one_line(exc: BaseException) -> str:
 
 @lru_cache(maxsize=4)
 def _steps(script_text: str, script_name: str):
-    from ..filters.script import parse_filter_script
-
     return parse_filter_script(script_text, source=script_name)
 
 
@@ -62,10 +65,6 @@ def process_one(task: MeshTask, script_text: str, script_name: str) -> dict:
 
     Returns a dict with the fields of :class:`~meshlab_smooth.batch.report.MeshResult`.
     """
-    from ..filters.meshset import MeshSet
-    from ..io.project import is_project
-    from ..quality.summary import triangle_quality_summary
-    from .atomic import save_atomically
 
     start = time.perf_counter()
     result = {"input": task.source, "output": task.output, "status": "failed", "error": "",

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..batch import run_batch
 from .main import PROG, subcommand
 
 _HELP = ("Run a MeshLab filter script (.mlx) on many meshes, in local worker processes or on a "
@@ -37,8 +38,6 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 @subcommand("batch", _HELP)(_add_arguments)
 def run(args: argparse.Namespace) -> int:
-    from ..batch import run_batch
-
     report = run_batch(args.inputs, args.script, args.out, workers=args.workers, scheduler=args.scheduler,
                        force=args.force, progress=not args.quiet, pattern=args.pattern, out_format=args.format)
     if not args.quiet:

@@ -18,6 +18,19 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from ..errors import MeshLabSmoothError
+from ..filters.catalog import filter_parameter_list_text
+from ..filters.meshset import MeshSet
+from ..filters.registry import get_filter, native_filter_names, our_filters
+from ..filters.script import read_filter_script
+from ..io.project import PROJECT_EXTENSION, is_project, project_layers
+from ..io.surface import check_writable, check_writable_file
+from ..quality.histogram import save_quality_histograms
+from ..quality.summary import (
+    compare_summaries,
+    format_summary,
+    to_json_safe,
+    triangle_quality_summary,
+)
 
 PROG = "meshlab-smooth"
 
@@ -65,11 +78,6 @@ def _server_parser() -> argparse.ArgumentParser:
 
 def _run_server(argv: Sequence[str]) -> int:
     args = _server_parser().parse_args(argv)
-    from ..filters.meshset import MeshSet
-    from ..filters.script import read_filter_script
-    from ..io.project import PROJECT_EXTENSION, is_project, project_layers
-    from ..io.surface import check_writable, check_writable_file
-    from ..quality.summary import compare_summaries, triangle_quality_summary
 
     steps = read_filter_script(args.script) if args.script else []
     project_out = bool(args.output) and is_project(args.output)
@@ -94,8 +102,6 @@ def _run_server(argv: Sequence[str]) -> int:
     if args.save_script:
         ms.save_filter_script(args.save_script)
     if args.json:
-        from ..quality.summary import to_json_safe
-
         print(json.dumps({"before": to_json_safe(before), "after": to_json_safe(after)}, indent=2))
     elif not args.quiet:
         print(compare_summaries(before, after, metrics=("min_angle", "max_angle", "radius_ratio")))
@@ -117,9 +123,6 @@ def _quality(argv: Sequence[str]) -> int:
     p.add_argument("--histogram", metavar="FILE.png",
                    help="save min-angle and radius-ratio histograms (side by side for two meshes)")
     args = p.parse_args(argv)
-    from ..filters.meshset import MeshSet
-    from ..io.surface import check_writable_file
-    from ..quality.summary import compare_summaries, format_summary, to_json_safe, triangle_quality_summary
 
     if args.histogram:
         check_writable_file(args.histogram, (".png",))
@@ -130,8 +133,6 @@ def _quality(argv: Sequence[str]) -> int:
         surfaces.append(ms.current_surface())
     summaries = [triangle_quality_summary(s) for s in surfaces]
     if args.histogram:
-        from ..quality.histogram import save_quality_histograms
-
         save_quality_histograms(args.histogram, surfaces[0], surfaces[1] if args.after else None)
     if args.json:
         data = summaries[0] if not args.after else {"before": summaries[0], "after": summaries[1]}
@@ -150,8 +151,6 @@ def _filters(argv: Sequence[str]) -> int:
     p.add_argument("name", nargs="?", help="filter name")
     p.add_argument("--native", action="store_true", help="also list pymeshlab's native filters")
     args = p.parse_args(argv)
-    from ..filters.catalog import filter_parameter_list_text
-    from ..filters.registry import get_filter, our_filters, native_filter_names
 
     if args.name:
         spec = get_filter(args.name)

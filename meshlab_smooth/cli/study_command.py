@@ -11,6 +11,7 @@ import argparse
 import shlex
 import sys
 
+from ..study import run_study
 from .main import subcommand
 
 _HELP = ("Compare every smoothing method with and without flipping (tets: naive vs guarded flipping) on "
@@ -45,8 +46,6 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 @subcommand("study", _HELP)(_add_arguments)
 def run(args: argparse.Namespace) -> int:
-    from ..study import run_study
-
     # quote the command as typed when run from a shell; run_study rebuilds it otherwise
     command = None
     if sys.argv[1:2] == ["study"]:

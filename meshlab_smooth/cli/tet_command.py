@@ -10,6 +10,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ..errors import FilterError
+from ..filters.meshset import MeshSet
+from ..filters.registry import get_filter
+from ..io.surface import check_writable_file
+from ..quality.summary import to_json_safe
+from ..tet.plots import plot_quality_histograms
+from ..tet.quality import format_quality_summary, quality_summary
 from .main import subcommand
 
 
@@ -40,11 +47,6 @@ VOLUME_SUFFIXES = {".mesh", ".meshb", ".vtu", ".vtk", ".msh", ".node", ".ele", "
 
 @subcommand("tet", "Make (TetGen), improve, measure and export a tetrahedral mesh.")(_add_arguments)
 def run_tet(args) -> int:
-    from ..errors import FilterError
-    from ..filters.meshset import MeshSet
-    from ..filters.registry import get_filter
-    from ..io.surface import check_writable_file
-    from ..tet.quality import format_quality_summary, quality_summary
 
     for path, exts in ((args.histogram, (".png",)), (args.save_script, (".mlx",))):
         if path:
@@ -75,8 +77,6 @@ def run_tet(args) -> int:
         plys = ms.save_tet_quality_ply(file_name=f"{prefix}_boundary.ply", worst_file_name=f"{prefix}_worst.ply",
                                        project_file_name=f"{args.mlp}.mlp" if args.mlp else "")
     if args.histogram:
-        from ..tet.plots import plot_quality_histograms
-
         if after is None:
             plot_quality_histograms(input_tet, args.histogram, labels=["input"])
         else:
@@ -84,8 +84,6 @@ def run_tet(args) -> int:
     if args.save_script:
         ms.save_filter_script(args.save_script)
     if args.json:
-        from ..quality.summary import to_json_safe
-
         print(json.dumps(to_json_safe(before if after is None else {"before": before, "after": after}), indent=2))
     elif not args.quiet:
         print(format_quality_summary(before, after))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..warmup import GROUPS, warmup
 from .main import subcommand
 
 _HELP = ("Compile the package's numba kernels now (they are cached on disk, so this is needed once per "
@@ -14,8 +15,6 @@ _HELP = ("Compile the package's numba kernels now (they are cached on disk, so t
 
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
-    from ..warmup import GROUPS
-
     p.add_argument("groups", nargs="*", metavar="GROUP", help=f"groups to compile (default: all of {', '.join(GROUPS)})")
     p.add_argument("--jobs", type=int, metavar="N", help="processes at once (default: the number of cores)")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
@@ -24,8 +23,6 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 @subcommand("warmup", _HELP)(_add_arguments)
 def run(args: argparse.Namespace) -> int:
     import time
-
-    from ..warmup import warmup
 
     t0 = time.perf_counter()
     seconds = warmup(args.groups or None, jobs=args.jobs)

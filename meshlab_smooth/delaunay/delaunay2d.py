@@ -25,6 +25,7 @@ from ..errors import GeometryError
 from ..predicates import orient2d
 from ._input import as_points, prepare
 from .bowyer_watson_2d import triangulate_bw_2d
+from .constrained_2d import recover_segments
 from .core2d import extract_real
 from .lawson_2d import triangulate_lawson_2d
 from .results import Delaunay2DResult
@@ -89,8 +90,6 @@ def delaunay_2d(points, segments=None, method="bowyer_watson", tolerance=1e-8, o
         stats["flips"] = int(nflips)
     seg_out = np.empty((0, 2), dtype=np.int64)
     if segments is not None:
-        from .constrained_2d import recover_segments
-
         seg_internal, nflip_c = recover_segments(pts, rank, tri, nbr, nrows, segments, raw, ids, skipped, dup_of)
         if len(seg_internal):
             seg_out = np.unique(np.sort(ids[seg_internal], axis=1), axis=0)

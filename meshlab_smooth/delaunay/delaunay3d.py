@@ -23,6 +23,7 @@ from ..predicates import orient2d, orient3d
 from ._input import as_points, prepare
 from .bowyer_watson_3d import triangulate_bw_3d
 from .core3d import extract_real
+from .flip_insertion_3d import triangulate_flips_3d
 from .results import Delaunay3DResult
 
 METHODS_3D = ("bowyer_watson", "flips")
@@ -95,8 +96,6 @@ def delaunay_3d(points, method="bowyer_watson", tolerance=1e-8, order="brio", se
     if method == "bowyer_watson":
         tets, nbr, nrows = triangulate_bw_3d(pts, rank, first, rest, seed)
     else:
-        from .flip_insertion_3d import triangulate_flips_3d
-
         tets, nbr, nrows, counters = triangulate_flips_3d(pts, rank, first, rest, seed)
         stats.update(
             flips23=int(counters[0]), flips32=int(counters[1]), flips44=int(counters[2]),

@@ -20,7 +20,6 @@ structure (e.g. Shewchuk's Triangle).
 
 from __future__ import annotations
 
-
 from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import incircle_nb, orient2d_nb

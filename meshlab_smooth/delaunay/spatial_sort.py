@@ -21,6 +21,8 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 
+from ..errors import GeometryError
+
 
 @kernel
 def _hilbert_keys(q, bits):
@@ -132,6 +134,5 @@ def insertion_order(points, order="brio", seed=0):
         return hilbert_order(points)
     if order == "input":
         return np.arange(len(points))
-    from ..errors import GeometryError
 
     raise GeometryError(f"unknown insertion order {order!r}; use 'brio', 'hilbert' or 'input'")

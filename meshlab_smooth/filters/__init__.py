@@ -6,8 +6,8 @@ Importing this package registers every filter module listed in FILTER_MODULES.
 import importlib
 
 from .meshset import MeshSet
-from .registry import FilterSpec, get_filter, our_filters, register_filter
 from .params import Param
+from .registry import FilterSpec, get_filter, our_filters, register_filter
 
 #: Modules that register filters (one line each; keep the list sorted by topic).
 FILTER_MODULES = [

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..delaunay import delaunay_2d, delaunay_3d
 from ..errors import FilterError, GeometryError
+from ..tet.mesh import TetMesh
 from .params import Param
 from .registry import register_filter
 
@@ -100,8 +102,6 @@ def _boundary_edges(faces):
 def generate_delaunay_triangulation_2d(ms, *, plane, method, tolerance, planarity_tolerance, constrain_boundary):
     import pymeshlab
 
-    from ..delaunay import delaunay_2d
-
     mesh = ms.current_mesh()
     v = np.array(mesh.vertex_matrix(), dtype=np.float64)
     old_faces = np.array(mesh.face_matrix(), dtype=np.int64)
@@ -162,8 +162,6 @@ def generate_delaunay_triangulation_2d(ms, *, plane, method, tolerance, planarit
 def generate_delaunay_tetrahedralization(ms, *, method, tolerance):
     import pymeshlab
 
-    from ..delaunay import delaunay_3d
-    from ..tet.mesh import TetMesh
 
     source = ms.current_mesh_id()
     mesh = ms.current_mesh()

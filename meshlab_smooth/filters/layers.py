@@ -47,9 +47,10 @@ from dataclasses import dataclass
 import numpy as np
 import pymeshlab
 
+from meshlab_smooth.surface.convert import from_pymeshlab
+
 from ..io.ply import write_layer_ply
 from ..io.surface import MESHLAB_LOCK, layer_ids
-
 
 #: prefix of the temporary custom attributes of in-place writes
 TEMP_PREFIX = "mls_tmp"
@@ -273,8 +274,6 @@ def read_geometry(ms) -> tuple[np.ndarray, np.ndarray]:
     V = np.ascontiguousarray(mesh.vertex_matrix(), dtype=np.float64)
     F = np.ascontiguousarray(mesh.face_matrix(), dtype=np.int64)
     if F.size and (F.min() < 0 or F.max() >= V.shape[0]):
-        from meshlab_smooth.surface.convert import from_pymeshlab
-
         from_pymeshlab(mesh, name=mesh.label() or "current mesh", attributes=False)  # raises, naming the faces
     return V, F
 

@@ -24,12 +24,25 @@ from typing import Any
 import numpy as np
 import pymeshlab
 
+from meshlab_smooth.surface.convert import (
+    from_pymeshlab,
+    standard_attribute_changes,
+    to_pymeshlab,
+)
+from meshlab_smooth.surface.geometry import box_diagonal
+
 from .. import warmup
 from ..errors import FilterError, FilterScriptError, MeshLabSmoothError
-from ..io.surface import MESHLAB_LOCK
+from ..io.project import load_project, save_project
+from ..io.surface import MESHLAB_LOCK, load_mesh, save_mesh
 from . import layers, native
 from .registry import FilterSpec, closest_filter_names, get_filter, on_register
-from .script import ScriptStep, our_filter_element, read_filter_script, write_filter_script
+from .script import (
+    ScriptStep,
+    our_filter_element,
+    read_filter_script,
+    write_filter_script,
+)
 
 #: native filters that create a custom attribute: filter name -> kind (layers.CUSTOM_KINDS)
 _CUSTOM_ATTRIBUTE_FILTERS = {
@@ -172,8 +185,6 @@ class MeshSet(pymeshlab.MeshSet):
         self._custom_names.setdefault(lid, set()).add((kind, name))
 
     def _diagonal(self) -> float:
-        from meshlab_smooth.surface.geometry import box_diagonal
-
         box = self.current_mesh().bounding_box()  # its diagonal() overflows near 1e300
         return box_diagonal(box.min(), box.max())
 
@@ -181,21 +192,15 @@ class MeshSet(pymeshlab.MeshSet):
         """Load a mesh file as a new layer, like pymeshlab, but with clear errors:
         missing file, unknown extension, corrupt file, empty mesh and NaN/inf
         coordinates (which pymeshlab drops silently) are ``MeshInputError``."""
-        from ..io.surface import load_mesh
-
         load_mesh(self, file_name, require_faces=False, **kwargs)
 
     def save_current_mesh(self, file_name: str | os.PathLike, **kwargs: Any) -> None:
         """Save the current layer, like pymeshlab, with clear errors for a bad path."""
-        from ..io.surface import save_mesh
-
         save_mesh(self, file_name, **kwargs)
 
     def load_project(self, file_name: str | os.PathLike) -> None:
         """Load every layer of a MeshLab project (``.mlp``), like pymeshlab, with its mesh files
         checked first (a missing or broken one is a ``MeshInputError`` naming it)."""
-        from ..io.project import load_project
-
         load_project(self, file_name)
 
     def save_project(self, file_name: str | os.PathLike, protect=None) -> list[str]:
@@ -204,16 +209,12 @@ class MeshSet(pymeshlab.MeshSet):
         own ``save_project`` writes only the ``.mlp``, pointing at the files the layers came
         from). ``protect``: paths that must not be overwritten. Returns notes on what a project
         cannot hold."""
-        from ..io.project import save_project
-
         return save_project(self, file_name, protect=protect)
 
     # -- helpers for filters ---------------------------------------------------
     def current_surface(self, attributes: bool = True):
         """A :class:`~meshlab_smooth.surface.mesh.SurfaceMesh` copy of the current layer (its
         selections are the 'selection' attributes; ``attributes=False``: the geometry only)."""
-        from meshlab_smooth.surface.convert import from_pymeshlab
-
         if self.mesh_number() == 0:
             raise FilterError("the MeshSet has no mesh")
         return from_pymeshlab(self.current_mesh(), name=self.current_mesh().label() or "current mesh",
@@ -230,8 +231,6 @@ class MeshSet(pymeshlab.MeshSet):
         ``vertex_origin`` (the input vertex of every output vertex; default the same index) and
         per face through ``face_origin`` (default the same slot: flips keep slots).
         """
-        from meshlab_smooth.surface.convert import standard_attribute_changes
-
         mesh = self.current_mesh()
         with self.changing_current_layer():
             if out.n_vertices == before.n_vertices and np.array_equal(out.faces, before.faces):
@@ -261,8 +260,6 @@ class MeshSet(pymeshlab.MeshSet):
 
     def add_surface(self, surface: Any, name: str = "", set_as_current: bool = True) -> int:
         """Add a SurfaceMesh (or pymeshlab.Mesh) as a new layer; return its id."""
-        from meshlab_smooth.surface.convert import to_pymeshlab
-
         mesh = surface if isinstance(surface, pymeshlab.Mesh) else to_pymeshlab(surface)
         previous = self.current_mesh_id() if self.mesh_number() else None
         self.add_mesh(mesh, name)

@@ -20,9 +20,8 @@ from typing import Any
 import numpy as np
 import pymeshlab
 
-from ..io.surface import MESHLAB_LOCK
-
 from ..errors import FilterScriptError
+from ..io.surface import MESHLAB_LOCK
 
 
 def _normalise(display_name: str) -> str:

@@ -25,7 +25,12 @@ from typing import Any
 
 from ..errors import FilterError, FilterScriptError
 from . import native
-from .registry import FilterSpec, closest_filter_names, filter_by_display_name, get_filter
+from .registry import (
+    FilterSpec,
+    closest_filter_names,
+    filter_by_display_name,
+    get_filter,
+)
 
 
 @dataclass

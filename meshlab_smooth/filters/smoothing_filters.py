@@ -27,7 +27,13 @@ from __future__ import annotations
 import numpy as np
 import pymeshlab
 
+from meshlab_smooth.surface.manifold import held_vertices
+
 from ..errors import FilterError
+from ..flips.surface_flip import flip_to_delaunay
+from ..quality.summary import triangle_quality_summary
+from ..smoothing import smooth_surface
+from ..smoothing.framework import check_input
 from .params import Param
 from .registry import register_filter
 
@@ -80,8 +86,6 @@ def _selection(ms, selected: bool):
 
 
 def _summary(surface) -> dict:
-    from ..quality.summary import triangle_quality_summary
-
     q = triangle_quality_summary(surface)
     m = q["metrics"]
     return {
@@ -104,8 +108,6 @@ def _flips_held_back(ms) -> str | None:
 
 def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feature_angle, max_distance,
             selected, schedule, polish):
-    from ..smoothing import smooth_surface
-
     surface = ms.current_surface()
     name = ms.current_mesh().label() or "current mesh"
     held_back = _flips_held_back(ms) if delaunay_flips else None
@@ -199,9 +201,6 @@ apply_coord_tangential_laplacian_smoothing = _smoothing_filter(
     ],
 )
 def meshing_edge_flip_by_delaunay(ms, *, dihedral_angle, feature_angle, max_distance, selected):
-    from ..flips.surface_flip import flip_to_delaunay
-    from meshlab_smooth.surface.manifold import held_vertices
-    from ..smoothing.framework import check_input
 
     surface = ms.current_surface()
     name = ms.current_mesh().label() or "current mesh"

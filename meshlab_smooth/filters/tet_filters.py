@@ -16,13 +16,27 @@ from pathlib import Path
 
 import numpy as np
 
+from meshlab_smooth.io.inspection import (
+    write_boundary_quality_ply,
+    write_quality_volume,
+    write_worst_tets_ply,
+)
+
 from ..errors import FilterError
 from ..io.project import PROJECT_EXTENSION, write_project_file
 from ..io.surface import check_writable_file
+from ..io.volume import read_tet_mesh, write_tet_mesh
 from ..quality.colors import describe
+from ..tet.generate import (
+    check_closed_surface,
+    default_max_volume,
+    generate_tet_mesh,
+    tetgen_switches,
+)
+from ..tet.quality import METRICS as TET_METRICS
+from ..tet.quality import quality_summary, tet_quality
 from . import layers
 from .params import Param
-from ..tet.quality import METRICS as TET_METRICS
 from .registry import register_filter
 
 # radius ratio first: the sliver measure is the default, and enum indices in saved
@@ -77,8 +91,6 @@ def _is_boundary_layer(ms, tet) -> bool:
     ],
 )
 def generate_tetrahedral_mesh(ms, *, mode, max_volume, quality_ratio, switches):
-    from ..tet.generate import generate_tet_mesh, default_max_volume, tetgen_switches
-
     source = ms.current_mesh_id()
     label = ms.current_mesh().label() or f"layer {source}"
     surface = ms.current_surface()
@@ -91,8 +103,6 @@ def generate_tetrahedral_mesh(ms, *, mode, max_volume, quality_ratio, switches):
         used = switches.strip()
     else:
         if max_volume == 0:
-            from ..tet.generate import check_closed_surface
-
             check_closed_surface(v, f, label)
             bound = default_max_volume(v, f)
         else:
@@ -125,8 +135,6 @@ def generate_tetrahedral_mesh(ms, *, mode, max_volume, quality_ratio, switches):
     params=[Param.enum("metric", list(_METRICS), "radius_ratio", "Metric", _METRIC_HELP)],
 )
 def compute_tet_quality(ms, *, metric):
-    from ..tet.quality import quality_summary, tet_quality
-
     tet = ms.current_tet_mesh()
     q = tet_quality(tet)
     summary = quality_summary(q)
@@ -160,8 +168,6 @@ def compute_tet_quality(ms, *, metric):
     ],
 )
 def save_tetrahedral_mesh(ms, *, file_name, file_format, save_quality, overwrite_input):
-    from ..io.volume import write_tet_mesh
-    from meshlab_smooth.io.inspection import write_quality_volume
 
     tet = ms.current_tet_mesh()
     fmt = file_format.strip() or None
@@ -188,8 +194,6 @@ def save_tetrahedral_mesh(ms, *, file_name, file_format, save_quality, overwrite
     ],
 )
 def load_tetrahedral_mesh(ms, *, file_name, orient):
-    from ..io.volume import read_tet_mesh
-
     tet = read_tet_mesh(file_name, orient=orient)
     new_id = ms.add_surface(_boundary_mesh(tet), Path(file_name).name)
     ms.set_tet_mesh(tet, new_id)
@@ -226,8 +230,6 @@ def load_tetrahedral_mesh(ms, *, file_name, orient):
     ],
 )
 def save_tet_quality_ply(ms, *, file_name, worst_file_name, metric, worst_count, shrink, project_file_name):
-    from meshlab_smooth.io.inspection import write_boundary_quality_ply, write_worst_tets_ply
-    from ..tet.quality import tet_quality
 
     tet = ms.current_tet_mesh()
     path = Path(file_name)

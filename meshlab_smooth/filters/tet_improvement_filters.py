@@ -12,6 +12,11 @@ failure leaves the MeshSet as it was.
 from __future__ import annotations
 
 from ..errors import FilterError, MeshLabSmoothError  # noqa: F401
+from ..tet.improve.edge_removal import remove_edges
+from ..tet.improve.flips import flip_tet_mesh
+from ..tet.improve.pipeline import improve_tet_mesh
+from ..tet.improve.smoothing import smooth_tet_mesh
+from ..tet.quality import quality_summary
 from .params import Param
 from .registry import register_filter
 
@@ -31,8 +36,6 @@ _FLIP_MODE = Param.enum(
 
 
 def _summary(tet) -> dict:
-    from ..tet.quality import quality_summary
-
     q = quality_summary(tet)
     keys = ("n_tets", "min_dihedral_min", "max_dihedral_max", "min_dihedral_p1", "min_dihedral_below_10",
             "min_dihedral_below_20", "radius_ratio_max", "slivers", "min_solid_angle_normalized_min",
@@ -79,8 +82,6 @@ def _smoothing_filter(method: str, title: str, text: str):
         ],
     )
     def apply_smoothing(ms, *, iterations, flip, flip_mode, boundary, quality):
-        from ..tet.improve.smoothing import smooth_tet_mesh
-
         return _run(ms, name, lambda tet: smooth_tet_mesh(
             tet, method, iterations, flip=flip, flip_mode=flip_mode, boundary=boundary, quality=quality))
 
@@ -120,8 +121,6 @@ apply_tet_optimize_smoothing = _smoothing_filter(
     params=[_FLIP_MODE, _BOUNDARY],
 )
 def meshing_tet_flip_by_delaunay(ms, *, flip_mode, boundary):
-    from ..tet.improve.flips import flip_tet_mesh
-
     return _run(ms, "meshing_tet_flip_by_delaunay",
                 lambda tet: flip_tet_mesh(tet, "delaunay", mode=flip_mode, boundary=boundary))
 
@@ -137,8 +136,6 @@ def meshing_tet_flip_by_delaunay(ms, *, flip_mode, boundary):
             Param.int("max_passes", 10, "Passes", "Sweeps over the mesh.", minimum=1)],
 )
 def meshing_tet_flip_by_quality(ms, *, quality, boundary, max_passes):
-    from ..tet.improve.flips import flip_tet_mesh
-
     return _run(ms, "meshing_tet_flip_by_quality",
                 lambda tet: flip_tet_mesh(tet, "quality", quality=quality, boundary=boundary,
                                           max_passes=max_passes))
@@ -157,8 +154,6 @@ def meshing_tet_flip_by_quality(ms, *, quality, boundary, max_passes):
             Param.int("max_passes", 5, "Passes", "Sweeps over the mesh.", minimum=1)],
 )
 def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
-    from ..tet.improve.edge_removal import remove_edges
-
     return _run(ms, "meshing_tet_edge_removal",
                 lambda tet: remove_edges(tet, quality=quality, max_ring=max_ring, max_passes=max_passes))
 
@@ -184,8 +179,6 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     ],
 )
 def apply_tet_mesh_improvement(ms, *, quality, insert_nodes, boundary, max_iterations, max_time, verbose):
-    from ..tet.improve.pipeline import improve_tet_mesh
-
     show = bool(verbose and getattr(ms, "verbose", True))
     return _run(ms, "apply_tet_mesh_improvement", lambda tet: improve_tet_mesh(
         tet, quality=quality, insert_nodes=insert_nodes, boundary=boundary, max_rounds=max_iterations,

@@ -46,15 +46,31 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.predicates.kernels import incircle_lazy_nb, incircle_nb, orient2d_lazy_nb
+from meshlab_smooth.predicates.kernels import (
+    incircle_lazy_nb,
+    incircle_nb,
+    orient2d_lazy_nb,
+)
 from meshlab_smooth.surface.features import halfedge_dihedral_angles, pinned_halfedges
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, unit_scale
 from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
-from meshlab_smooth.surface.projection import InputSurface, face_far_nb, walk_to_surface_nb
+from meshlab_smooth.surface.projection import (
+    InputSurface,
+    face_far_nb,
+    walk_to_surface_nb,
+)
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
 from meshlab_smooth.surface.topology import Topology, has_edge_nb
-from meshlab_smooth.surface.vectors import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
+from meshlab_smooth.surface.vectors import (
+    corner_angle,
+    cross,
+    dot,
+    norm,
+    sub,
+    tri_cross,
+    tri_max_edge_sq,
+)
 
 #: default largest angle (degrees) between the normals of the two triangles of a flipped edge
 DEFAULT_DIHEDRAL_ANGLE = 20.0

@@ -26,8 +26,9 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.io.ply import write_layer_ply
-from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.io.volume import write_tet_mesh
 from meshlab_smooth.quality.colors import describe, quality_colors
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.tet.mesh import LOCAL_FACES, TetMesh
 from meshlab_smooth.tet.quality import METRICS, tet_quality
 
@@ -85,8 +86,6 @@ def write_quality_volume(
     overwrite_input : bool, default False
         Allow overwriting ``mesh.source``.
     """
-    from meshlab_smooth.io.volume import write_tet_mesh  # io.volume imports tet: import late
-
     q = _quality(mesh, quality)
     data = {k: _finite(v, inf_value) for k, v in q.items()}
     return write_tet_mesh(path, mesh, cell_data=data, file_format=file_format, overwrite_input=overwrite_input)

@@ -34,7 +34,15 @@ import numpy as np
 import pymeshlab
 
 from ..errors import MeshInputError
-from .surface import MESHLAB_LOCK, WRITE_EXTENSIONS, check_layer, check_loaded_layer, check_writable_file, layer_ids, save_mesh
+from .surface import (
+    MESHLAB_LOCK,
+    WRITE_EXTENSIONS,
+    check_layer,
+    check_loaded_layer,
+    check_writable_file,
+    layer_ids,
+    save_mesh,
+)
 
 PROJECT_EXTENSION = "mlp"
 

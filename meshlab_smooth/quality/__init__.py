@@ -1,5 +1,15 @@
 """Element quality: Verdict triangle metrics, summaries and histograms."""
 
+from meshlab_smooth.quality.histogram import (
+    save_histograms_from_values,
+    save_quality_histograms,
+)
+from meshlab_smooth.quality.summary import (
+    compare_summaries,
+    format_summary,
+    to_json_safe,
+    triangle_quality_summary,
+)
 from meshlab_smooth.quality.triangle import (
     METRICS,
     all_triangle_metrics,
@@ -11,13 +21,6 @@ from meshlab_smooth.quality.triangle import (
     scaled_jacobian,
     triangle_quality,
 )
-from meshlab_smooth.quality.summary import (
-    compare_summaries,
-    format_summary,
-    to_json_safe,
-    triangle_quality_summary,
-)
-from meshlab_smooth.quality.histogram import save_histograms_from_values, save_quality_histograms
 
 __all__ = [
     "save_quality_histograms",

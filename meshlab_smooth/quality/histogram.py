@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import min_angle, radius_ratio
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 #: default display ranges (lo, hi); values above hi go to the overflow bar
 DEFAULT_RANGES = {"min angle": (0.0, 60.0), "radius ratio": (1.0, 10.0)}

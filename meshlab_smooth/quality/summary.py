@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import METRICS, metrics_and_degenerate
+from meshlab_smooth.surface.mesh import SurfaceMesh
 
 #: thresholds of the count entries
 MIN_ANGLE_THRESHOLDS = (10, 20, 30)

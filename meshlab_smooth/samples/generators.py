@@ -8,8 +8,10 @@ import numpy as np
 import pymeshlab
 from scipy.spatial import Delaunay
 
-from ..io.surface import MESHLAB_LOCK
+from meshlab_smooth.surface.convert import to_pymeshlab
 from meshlab_smooth.surface.mesh import SurfaceMesh
+
+from ..io.surface import MESHLAB_LOCK
 
 
 def bumpy_torus_isosurface(voxel_size: float = 0.05, bumps: float = 0.08) -> SurfaceMesh:
@@ -113,8 +115,6 @@ SAMPLES = {
 
 def write_samples(folder: str | Path) -> list[Path]:
     """Write every sample mesh into ``folder``; return the paths."""
-    from meshlab_smooth.surface.convert import to_pymeshlab
-
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     paths = []

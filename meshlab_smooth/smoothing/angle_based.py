@@ -23,10 +23,16 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb, laplacian_targets
 from meshlab_smooth.surface.geometry import cross3, dot3
-from meshlab_smooth.surface.stars import accumulate, corners, cross_nb, mean_or_keep, opposite_edge_nb, vertex_normals
+from meshlab_smooth.surface.stars import (
+    accumulate,
+    corners,
+    cross_nb,
+    mean_or_keep,
+    opposite_edge_nb,
+    vertex_normals,
+)
 
 
 def _tangent(u: np.ndarray, n: np.ndarray) -> np.ndarray:

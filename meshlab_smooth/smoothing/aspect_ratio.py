@@ -21,11 +21,17 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.smoothing.cvt import circumcenter_nb
 from meshlab_smooth.surface.geometry import cross3, norm3
-from meshlab_smooth.surface.stars import (FaceGeometry, corner_frame_nb, cross_nb, mean_or_keep, opposite_edge_nb,
-                                          scatter_add, spoke_length_ratio)
+from meshlab_smooth.surface.stars import (
+    FaceGeometry,
+    corner_frame_nb,
+    cross_nb,
+    mean_or_keep,
+    opposite_edge_nb,
+    scatter_add,
+    spoke_length_ratio,
+)
 
 #: vertices move only when longest / shortest incident edge exceeds this (thesis sec. 2.2.6)
 EDGE_RATIO = 1.5

@@ -24,8 +24,13 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
-from meshlab_smooth.surface.stars import FaceGeometry, cross_nb, edge_vectors_nb, mean_or_keep, scatter_add
+from meshlab_smooth.surface.stars import (
+    FaceGeometry,
+    cross_nb,
+    edge_vectors_nb,
+    mean_or_keep,
+    scatter_add,
+)
 
 
 def cvt_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:

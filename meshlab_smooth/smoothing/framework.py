@@ -52,16 +52,32 @@ import time
 
 import numpy as np
 
-from meshlab_smooth.errors import FilterError, MeshInputError
-from meshlab_smooth.flips.surface_flip import (DEFAULT_DIHEDRAL_ANGLE, DEFAULT_MAX_NORMAL_ANGLE, FlipState,
-                                               robust_face_normals)
+from meshlab_smooth.errors import FilterError, MeshInputError, first_ids
+from meshlab_smooth.flips.surface_flip import (
+    DEFAULT_DIHEDRAL_ANGLE,
+    DEFAULT_MAX_NORMAL_ANGLE,
+    FlipState,
+    robust_face_normals,
+)
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
 from meshlab_smooth.smoothing.polish import polish_worst
 from meshlab_smooth.smoothing.sequential import run_sequential
-from meshlab_smooth.surface.features import BOUNDARY_MODES, FIXED, FREE, SLIDE, vertex_constraints
-from meshlab_smooth.surface.geometry import (DEGENERATE_REL_TOL, dot3, move_breaks_face, norm3,
-                                             sin_min_angle, unit_scale)
+from meshlab_smooth.surface.features import (
+    BOUNDARY_MODES,
+    FIXED,
+    FREE,
+    SLIDE,
+    vertex_constraints,
+)
+from meshlab_smooth.surface.geometry import (
+    DEGENERATE_REL_TOL,
+    dot3,
+    move_breaks_face,
+    norm3,
+    sin_min_angle,
+    unit_scale,
+)
 from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.projection import InputSurface
@@ -104,7 +120,7 @@ def _checked(surface: SurfaceMesh, V: np.ndarray, name: str):
     lmax2 = np.maximum(np.maximum(g.sq[0], g.sq[1]), g.sq[2])
     deg = np.flatnonzero(g.twice_area <= DEGENERATE_REL_TOL * lmax2)
     if deg.size:
-        ids = ", ".join(str(int(i)) for i in deg[:5]) + (", ..." if deg.size > 5 else "")
+        ids = first_ids(deg)
         raise MeshInputError(
             f"{name}: {deg.size} zero-area faces (first face ids: {ids}); remove them first "
             "(MeshLab: meshing_remove_null_faces, or the shipped filters/surface_cleanup.mlx)")

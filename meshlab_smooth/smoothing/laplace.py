@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.surface.stars import FaceGeometry, mean_or_keep, scatter_add
 
 

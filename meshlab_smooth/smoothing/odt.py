@@ -36,10 +36,15 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.smoothing.cvt import cvt_target_nb, cvt_targets
 from meshlab_smooth.surface.geometry import cross3
-from meshlab_smooth.surface.stars import FaceGeometry, corner_frame_nb, cross_nb, opposite_edge_nb, scatter_add
+from meshlab_smooth.surface.stars import (
+    FaceGeometry,
+    corner_frame_nb,
+    cross_nb,
+    opposite_edge_nb,
+    scatter_add,
+)
 
 
 def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,

@@ -29,11 +29,18 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
+from meshlab_smooth.smoothing.vertex_ops import (
+    chord_nb,
+    flip_around_nb,
+    place_nb,
+    star_close_nb,
+    star_normal_nb,
+    star_quality_nb,
+    star_valid_nb,
+)
+from meshlab_smooth.surface.features import FIXED, SLIDE
 from meshlab_smooth.surface.geometry import sin_min_angle
 from meshlab_smooth.surface.topology import star_nb
-from meshlab_smooth.smoothing.vertex_ops import (chord_nb, flip_around_nb, place_nb, star_close_nb, star_normal_nb,
-                                                 star_quality_nb, star_valid_nb)
-from meshlab_smooth.surface.features import FIXED, SLIDE
 
 #: faces with a smallest angle under this many degrees have their vertices polished
 DEFAULT_POLISH_ANGLE = 40.0

@@ -27,17 +27,23 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
-from meshlab_smooth.surface.topology import star_nb
 from meshlab_smooth.smoothing.angle_based import angle_based_target_nb
 from meshlab_smooth.smoothing.aspect_ratio import aspect_ratio_target_nb
 from meshlab_smooth.smoothing.cvt import average_circumcenter_target_nb, cvt_target_nb
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb
 from meshlab_smooth.smoothing.methods import CODES, SMART
 from meshlab_smooth.smoothing.odt import odt_target_nb
-from meshlab_smooth.smoothing.vertex_ops import (chord_nb, flip_around_nb, place_nb, star_close_nb, star_normal_nb,
-                                                 star_quality_nb, star_valid_nb)
+from meshlab_smooth.smoothing.vertex_ops import (
+    chord_nb,
+    flip_around_nb,
+    place_nb,
+    star_close_nb,
+    star_normal_nb,
+    star_quality_nb,
+    star_valid_nb,
+)
 from meshlab_smooth.surface.features import FIXED, FREE, SLIDE
+from meshlab_smooth.surface.topology import star_nb
 
 _C = CODES
 

@@ -23,7 +23,11 @@ from meshlab_smooth.flips.surface_flip import lawson_nb
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.features import SLIDE
 from meshlab_smooth.surface.geometry import move_breaks_face, sin_min_angle_nb
-from meshlab_smooth.surface.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
+from meshlab_smooth.surface.projection import (
+    face_far_nb,
+    walk_to_curve_nb,
+    walk_to_surface_nb,
+)
 from meshlab_smooth.surface.stars import cross_nb, edge_vectors_nb
 
 

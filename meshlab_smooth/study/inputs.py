@@ -23,7 +23,15 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.io.surface import load_surface
+from meshlab_smooth.io.volume import SURFACE_ONLY_FORMATS, read_tet_mesh
+from meshlab_smooth.samples import SAMPLES, bumpy_torus_isosurface
 from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.tet.generate import (
+    check_closed_surface,
+    default_max_volume,
+    generate_tet_mesh,
+)
 from meshlab_smooth.tet.mesh import TetMesh
 
 KINDS = ("planar", "surface", "tet")
@@ -85,8 +93,6 @@ def is_volume_file(path: Path) -> bool:
     """True if the file extension is a volume mesh format meshio reads (not ply / obj / stl / off)."""
     import meshio
 
-    from meshlab_smooth.io.volume import SURFACE_ONLY_FORMATS
-
     for ext in ("".join(path.suffixes[-2:]).lower(), path.suffix.lower()):
         fmts = meshio.extension_to_filetypes.get(ext)
         if fmts:
@@ -110,13 +116,9 @@ def tetrahedralize(surface: SurfaceMesh, name: str, max_volume: float | None = N
     volume_factor : float, default 1.0
         See ``max_volume``.
     """
-    from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh
-
     if not (volume_factor > 0 and np.isfinite(volume_factor)):
         raise MeshInputError(f"{name}: the TetGen volume factor must be a positive number, got {volume_factor}")
     if max_volume is None:
-        from meshlab_smooth.tet.generate import check_closed_surface
-
         v, f = check_closed_surface(surface.vertices, surface.faces, name=f"{name} (to tetrahedralize)")
         max_volume = volume_factor * default_max_volume(v, f)
     return generate_tet_mesh(surface.vertices, surface.faces, mode="thesis", max_volume=max_volume,
@@ -165,10 +167,7 @@ def load_input(item, *, tets: bool = False, max_volume: float | None = None, vol
         raise MeshInputError(f"{path}: is a folder, not a mesh file")
     name = path.stem
     if is_volume_file(path):
-        from meshlab_smooth.io.volume import read_tet_mesh
-
         return StudyInput(name, "tet", read_tet_mesh(path), source=str(path))
-    from meshlab_smooth.io.surface import load_surface
 
     surface = load_surface(path)
     if tets:
@@ -189,8 +188,6 @@ def default_inputs() -> list[StudyInput]:
     The sample files are read from ``sample_meshes/`` when present, else made by
     their generators (:data:`meshlab_smooth.samples.SAMPLES`), which wrote them.
     """
-    from meshlab_smooth.samples import SAMPLES, bumpy_torus_isosurface
-
     folder = sample_folder()
     out = []
     for i, fname in enumerate(DEFAULT_SAMPLES):

@@ -18,6 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.quality.summary import triangle_quality_summary
+from meshlab_smooth.quality.triangle import min_angle, radius_ratio
+from meshlab_smooth.tet.quality import quality_summary, tet_quality
+
 #: radius ratio (R / 2r) at or above which the thesis calls a triangle bad (ch. 4)
 BAD_TRIANGLE_RADIUS_RATIO = 5.0
 
@@ -25,11 +29,8 @@ BAD_TRIANGLE_RADIUS_RATIO = 5.0
 def element_values(kind: str, mesh) -> dict[str, np.ndarray]:
     """Per-element ``angle`` (min angle or min dihedral, degrees) and ``radius_ratio`` arrays."""
     if kind == "tet":
-        from meshlab_smooth.tet.quality import tet_quality
-
         q = tet_quality(mesh, metrics=["min_dihedral", "radius_ratio"])
         return {"angle": q["min_dihedral"], "radius_ratio": q["radius_ratio"]}
-    from meshlab_smooth.quality.triangle import min_angle, radius_ratio
 
     return {"angle": min_angle(mesh.vertices, mesh.faces), "radius_ratio": radius_ratio(mesh.vertices, mesh.faces)}
 
@@ -46,8 +47,6 @@ def quality_numbers(kind: str, mesh) -> dict:
     ``angle_lt_10`` (dihedral below 10 degrees) instead.
     """
     if kind == "tet":
-        from meshlab_smooth.tet.quality import quality_summary, tet_quality
-
         q = tet_quality(mesh)
         s = quality_summary(q)
         rr = q["radius_ratio"]
@@ -69,8 +68,6 @@ def quality_numbers(kind: str, mesh) -> dict:
             "inverted": int(s["inverted"]),
             "quality_score": s["min_dihedral_mean"],
         }
-    from meshlab_smooth.quality.summary import triangle_quality_summary
-    from meshlab_smooth.quality.triangle import radius_ratio
 
     s = triangle_quality_summary(mesh)
     ma = s["metrics"]["min_angle"]

@@ -21,6 +21,7 @@ import math
 from pathlib import Path
 
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.quality.summary import to_json_safe
 from meshlab_smooth.study.labels import GOOD_AT, MEDIUM_AT
 from meshlab_smooth.study.measures import BAD_TRIANGLE_RADIUS_RATIO
 from meshlab_smooth.study.runners import FLIP_MODES
@@ -217,8 +218,6 @@ _DEFINITIONS = f"""\
 
 
 def _json_safe(obj):
-    from meshlab_smooth.quality.summary import to_json_safe
-
     return to_json_safe(obj)
 
 

@@ -22,11 +22,15 @@ from pathlib import Path
 import numpy as np
 
 from meshlab_smooth.errors import FilterError, MeshInputError, MeshLabSmoothError
+from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.study import runners
+from meshlab_smooth.study.figures import save_comparison_figure
+from meshlab_smooth.study.findings import check_findings
 from meshlab_smooth.study.grading import grading_metrics
 from meshlab_smooth.study.inputs import StudyInput, default_inputs, load_input
 from meshlab_smooth.study.labels import relative_labels
 from meshlab_smooth.study.measures import element_values, quality_numbers
+from meshlab_smooth.study.report import FLIP_TITLES, build_tables, write_report
 
 
 @dataclass
@@ -102,7 +106,6 @@ def _check_smoothable(inp: StudyInput) -> None:
         if len(inp.mesh.interior_vertices) == 0:
             raise MeshInputError(f"{inp.source or inp.name}: the tet mesh has no interior vertex to smooth")
         return
-    from meshlab_smooth.smoothing.framework import check_input
 
     check_input(inp.mesh, name=inp.source or inp.name)
 
@@ -234,8 +237,6 @@ def run_study(inputs=None, methods=None, out_dir="study_out", seed: int = 0, ite
     bar.close()
     _label(runs)
 
-    from meshlab_smooth.study.findings import check_findings
-    from meshlab_smooth.study.report import build_tables, write_report
 
     settings = {
         "seed": int(seed), "iterations": budgets, "tolerance": float(tolerance),
@@ -296,8 +297,6 @@ def _command(items, methods, out, seed, iterations, tets, max_volume, volume_fac
 
 
 def _figures(out: Path, inputs, runs, meshes, originals) -> list[Path]:
-    from meshlab_smooth.study.figures import save_comparison_figure
-    from meshlab_smooth.study.report import FLIP_TITLES
 
     paths = []
     for inp in inputs:

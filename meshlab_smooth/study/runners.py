@@ -25,6 +25,13 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.errors import FilterError
+from meshlab_smooth.samples import jittered_patch, square_delaunay
+from meshlab_smooth.smoothing.framework import smooth_surface
+from meshlab_smooth.smoothing.methods import METHODS as SURFACE_METHODS
+from meshlab_smooth.study.grading import element_edges
+from meshlab_smooth.tet.generate import generate_tet_mesh
+from meshlab_smooth.tet.improve import smooth_tet_mesh
+from meshlab_smooth.tet.improve.smoothing import METHODS as TET_METHODS
 
 #: flip modes per input kind, in report order
 FLIP_MODES = {"planar": ("none", "flips"), "surface": ("none", "flips"), "tet": ("none", "naive", "guarded")}
@@ -36,16 +43,12 @@ DEFAULT_ITERATIONS = {"planar": 50, "surface": 50, "tet": 10}
 
 def surface_methods() -> tuple[str, ...]:
     """Smoothing methods of the triangle-mesh engine, in its order."""
-    from meshlab_smooth.smoothing.methods import METHODS
-
-    return tuple(METHODS)
+    return tuple(SURFACE_METHODS)
 
 
 def tet_methods() -> tuple[str, ...]:
     """Smoothing methods of the tet engine, in its order."""
-    from meshlab_smooth.tet.improve.smoothing import METHODS
-
-    return tuple(METHODS)
+    return tuple(TET_METHODS)
 
 
 def methods_for(kind: str) -> tuple[str, ...]:
@@ -73,8 +76,6 @@ def run_surface(surface, method: str, flip_mode: str, iterations: int, tolerance
     name : str
         Named in error messages.
     """
-    from meshlab_smooth.smoothing.framework import smooth_surface
-
     if flip_mode not in FLIP_MODES["surface"]:
         raise FilterError(f"triangle meshes have flip modes {FLIP_MODES['surface']}, got {flip_mode!r}")
     out, st = smooth_surface(surface, method=method, iterations=iterations, tolerance=tolerance,
@@ -109,8 +110,6 @@ def run_tet(tet, method: str, flip_mode: str, iterations: int, tolerance: float)
     ``seconds`` is the sum of the smoother's own sweep times (without the per-call
     conversion to its work mesh, which a single multi-sweep call would do once).
     """
-    from meshlab_smooth.study.grading import element_edges
-    from meshlab_smooth.tet.improve import smooth_tet_mesh
 
     if flip_mode not in FLIP_MODES["tet"]:
         raise FilterError(f"tet meshes have flip modes {FLIP_MODES['tet']}, got {flip_mode!r}")
@@ -147,8 +146,6 @@ def warm_up(plan) -> None:
     ----------
     plan : iterable of (StudyInput, method, flip_mode)
     """
-    from meshlab_smooth.samples import jittered_patch, square_delaunay
-
     tiny = {}
     for inp, method, mode in plan:
         key = (inp.kind, method, mode)
@@ -168,7 +165,6 @@ def _tiny_mesh(kind, square_delaunay, jittered_patch):
         return square_delaunay(n_interior=20, n_per_side=4)
     if kind == "surface":
         return jittered_patch(n=4)
-    from meshlab_smooth.tet.generate import generate_tet_mesh
 
     # an octahedron-like closed surface: a tet mesh with a few interior points
     import trimesh

@@ -34,7 +34,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components as _cc
 
-from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.errors import MeshInputError, first_ids
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface import geometry as _geo
 
@@ -725,18 +725,18 @@ class SurfaceMesh:
         bad = np.flatnonzero(~np.all(np.isfinite(self._vertices), axis=1))
         if bad.size:
             raise MeshInputError(
-                f"{name}: {bad.size} vertices have NaN or infinite coordinates (first ids: {_first(bad)})"
+                f"{name}: {bad.size} vertices have NaN or infinite coordinates (first ids: {first_ids(bad)})"
             )
         F = self._faces
         oor = np.flatnonzero(np.any((F < 0) | (F >= n), axis=1))
         if oor.size:
             raise MeshInputError(
-                f"{name}: {oor.size} faces have vertex indices outside 0..{n - 1} (first face ids: {_first(oor)})"
+                f"{name}: {oor.size} faces have vertex indices outside 0..{n - 1} (first face ids: {first_ids(oor)})"
             )
         rep = np.flatnonzero((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0]))
         if rep.size:
             raise MeshInputError(
-                f"{name}: {rep.size} faces repeat a vertex index (first face ids: {_first(rep)})"
+                f"{name}: {rep.size} faces repeat a vertex index (first face ids: {first_ids(rep)})"
             )
         if require_manifold:
             ne = self.nonmanifold_edges
@@ -750,7 +750,7 @@ class SurfaceMesh:
             if nv.size:
                 raise MeshInputError(
                     f"{name}: non-manifold: {nv.size} vertices join separate fans of faces "
-                    f"(first vertex ids: {_first(nv)})"
+                    f"(first vertex ids: {first_ids(nv)})"
                 )
         return self
 
@@ -801,8 +801,3 @@ class SurfaceMesh:
         out["consistently_oriented"] = self.is_consistently_oriented
         out["euler_characteristic"] = self.euler_characteristic
         return out
-
-
-def _first(ids: np.ndarray, k: int = 5) -> str:
-    s = ", ".join(str(int(i)) for i in ids[:k])
-    return s + (", ..." if ids.size > k else "")

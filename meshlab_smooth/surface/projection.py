@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
+from meshlab_smooth.surface.geometry import face_normals
 from meshlab_smooth.surface.topology import vertex_stars_csr
 
 
@@ -467,8 +467,6 @@ class InputSurface:
     def face_normals(self) -> np.ndarray:
         """(m, 3) unit normals of the input faces."""
         if self._face_normals is None:
-            from meshlab_smooth.surface.geometry import face_normals
-
             self._face_normals = face_normals(self.V0, self.F0)
         return self._face_normals
 

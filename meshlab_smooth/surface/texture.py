@@ -23,7 +23,6 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.surface.mesh import SurfaceMesh
 
 

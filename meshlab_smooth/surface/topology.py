@@ -20,9 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.errors import MeshInputError, first_ids
 from meshlab_smooth.jit import kernel
-
-from meshlab_smooth.errors import MeshInputError
 
 
 class Topology:
@@ -97,7 +96,7 @@ class Topology:
                 f"twice in the same direction (first: {ids}); re-orient the faces first "
                 "(MeshLab: meshing_re_orient_faces_coherently)")
         if self.nonmanifold_vertices.size:
-            ids = ", ".join(str(int(v)) for v in self.nonmanifold_vertices[:5])
+            ids = first_ids(self.nonmanifold_vertices)
             raise MeshInputError(
                 f"{name}: non-manifold: {self.nonmanifold_vertices.size} vertices join separate fans of faces "
                 f"(first vertex ids: {ids}); split them first (MeshLab: meshing_repair_non_manifold_vertices, "

@@ -6,7 +6,23 @@ See :mod:`meshlab_smooth.tet.mesh`, :mod:`~meshlab_smooth.tet.generate`,
 :mod:`meshlab_smooth.io.volume`.
 """
 
-from .mesh import LOCAL_EDGES, LOCAL_FACES, TetMesh, orient3d, signed_volumes, tet_orientation
+from meshlab_smooth.io.inspection import (
+    worst_tets,
+    write_boundary_quality_ply,
+    write_quality_volume,
+    write_worst_tets_ply,
+)
+
+from .generate import check_closed_surface, generate_tet_mesh, tetgen_switches
+from .mesh import (
+    LOCAL_EDGES,
+    LOCAL_FACES,
+    TetMesh,
+    orient3d,
+    signed_volumes,
+    tet_orientation,
+)
+from .plots import plot_quality_histograms
 from .quality import (
     METRICS,
     REGULAR_SOLID_ANGLE,
@@ -17,9 +33,6 @@ from .quality import (
     solid_angles,
     tet_quality,
 )
-from .generate import check_closed_surface, generate_tet_mesh, tetgen_switches
-from meshlab_smooth.io.inspection import write_boundary_quality_ply, write_quality_volume, write_worst_tets_ply, worst_tets
-from .plots import plot_quality_histograms
 
 __all__ = [
     "LOCAL_EDGES", "LOCAL_FACES", "TetMesh", "orient3d", "signed_volumes", "tet_orientation",

@@ -31,8 +31,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.tet.mesh import TetMesh, _ids, unique_rows
+from meshlab_smooth.errors import MeshInputError, first_ids
+from meshlab_smooth.tet.mesh import SHOW_IDS, TetMesh, unique_rows
 
 #: Default radius-edge ratio bound of ``mode="quality"``.
 QUALITY_RATIO = 1.414
@@ -68,25 +68,25 @@ def check_closed_surface(vertices, faces, name: str = "surface") -> tuple[np.nda
     f = f.astype(np.int64)
     bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
     if bad.size:
-        raise MeshInputError(f"{name}: {bad.size} vertices are not finite (ids {_ids(bad)})")
+        raise MeshInputError(f"{name}: {bad.size} vertices are not finite (ids {first_ids(bad, SHOW_IDS)})")
     out = np.flatnonzero(((f < 0) | (f >= len(v))).any(axis=1))
     if out.size:
         raise MeshInputError(
-            f"{name}: {out.size} faces use vertex ids outside [0, {len(v)}) (face ids {_ids(out)})"
+            f"{name}: {out.size} faces use vertex ids outside [0, {len(v)}) (face ids {first_ids(out, SHOW_IDS)})"
         )
     sf = np.sort(f, axis=1)
     rep = np.flatnonzero((sf[:, 1:] == sf[:, :-1]).any(axis=1))
     if rep.size:
-        raise MeshInputError(f"{name}: {rep.size} faces repeat a vertex (face ids {_ids(rep)})")
+        raise MeshInputError(f"{name}: {rep.size} faces repeat a vertex (face ids {first_ids(rep, SHOW_IDS)})")
     p = v[f]
     area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     flat = np.flatnonzero(area2 == 0)
     if flat.size:
-        raise MeshInputError(f"{name}: {flat.size} faces have zero area (face ids {_ids(flat)})")
+        raise MeshInputError(f"{name}: {flat.size} faces have zero area (face ids {first_ids(flat, SHOW_IDS)})")
     _, inv, cnt = unique_rows(sf)
     dup = np.flatnonzero(cnt[inv] > 1)
     if dup.size:
-        raise MeshInputError(f"{name}: {dup.size} faces are duplicates (face ids {_ids(dup)})")
+        raise MeshInputError(f"{name}: {dup.size} faces are duplicates (face ids {first_ids(dup, SHOW_IDS)})")
     edges, _, ecnt = unique_rows(np.sort(f[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), axis=1))
     open_ = edges[ecnt == 1]
     if len(open_):

@@ -30,20 +30,15 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.errors import MeshInputError, first_ids
 from meshlab_smooth.predicates import orient3d as _exact_orient3d
 
 LOCAL_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], dtype=np.int64)
 LOCAL_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
 
 # How many ids an error message lists before "...".
-_SHOW = 10
-
-
-def _ids(ids) -> str:
-    ids = np.asarray(ids).ravel()
-    head = ", ".join(str(int(i)) for i in ids[:_SHOW])
-    return head + (", ..." if ids.size > _SHOW else "")
+#: how many element ids an error message names
+SHOW_IDS = 10
 
 
 def orient3d(a, b, c, d) -> np.ndarray:
@@ -198,7 +193,7 @@ class TetMesh:
         bad = np.flatnonzero(~np.isfinite(pts).all(axis=1))
         if bad.size:
             raise MeshInputError(
-                f"{self.name}: {bad.size} points have non-finite coordinates (ids {_ids(bad)})"
+                f"{self.name}: {bad.size} points have non-finite coordinates (ids {first_ids(bad, SHOW_IDS)})"
             )
         t = np.asarray(tets)
         if t.ndim != 2 or t.shape[1] != 4:
@@ -213,13 +208,13 @@ class TetMesh:
         if out.size:
             raise MeshInputError(
                 f"{self.name}: {out.size} tets reference point ids outside [0, {len(pts)}) "
-                f"(tet ids {_ids(out)})"
+                f"(tet ids {first_ids(out, SHOW_IDS)})"
             )
         st = np.sort(t, axis=1)
         rep = np.flatnonzero((st[:, 1:] == st[:, :-1]).any(axis=1))
         if rep.size:
             raise MeshInputError(
-                f"{self.name}: {rep.size} tets repeat a vertex (tet ids {_ids(rep)})"
+                f"{self.name}: {rep.size} tets repeat a vertex (tet ids {first_ids(rep, SHOW_IDS)})"
             )
         self.cell_data = {}
         for key, val in (cell_data or {}).items():
@@ -236,12 +231,12 @@ class TetMesh:
         neg = np.flatnonzero(sign < 0)
         if zero.size and not allow_degenerate:
             raise MeshInputError(
-                f"{self.name}: {zero.size} tets have zero volume (tet ids {_ids(zero)}); "
+                f"{self.name}: {zero.size} tets have zero volume (tet ids {first_ids(zero, SHOW_IDS)}); "
                 "pass allow_degenerate=True to keep them"
             )
         if neg.size and orient == "reject":
             raise MeshInputError(
-                f"{self.name}: {neg.size} tets are inverted (negative volume; tet ids {_ids(neg)})"
+                f"{self.name}: {neg.size} tets are inverted (negative volume; tet ids {first_ids(neg)})"
             )
         if neg.size:
             t[neg, 2], t[neg, 3] = t[neg, 3].copy(), t[neg, 2].copy()
@@ -324,7 +319,7 @@ class TetMesh:
             if nbad.size:
                 raise MeshInputError(
                     f"{self.name}: {bad['inverted'].size} tets inverted and "
-                    f"{bad['degenerate'].size} flat after moving points (tet ids {_ids(nbad)})"
+                    f"{bad['degenerate'].size} flat after moving points (tet ids {first_ids(nbad)})"
                 )
         return new
 
@@ -616,7 +611,7 @@ class TetMesh:
             ptr, order = d["ptr"], d["order"]
             tets_of = [order[ptr[f] : ptr[f + 1]] // 4 for f in over[:3]]
             detail = "; ".join(
-                f"face {tuple(int(x) for x in d['faces'][f])} in tets {_ids(t)}"
+                f"face {tuple(int(x) for x in d['faces'][f])} in tets {first_ids(t)}"
                 for f, t in zip(over[:3], tets_of)
             )
             raise MeshInputError(
@@ -629,7 +624,7 @@ class TetMesh:
         same_apex = self.tets[ft[:, 0], fl[:, 0]] == self.tets[ft[:, 1], fl[:, 1]]
         if same_apex.any():
             dup = np.unique(ft[same_apex])
-            raise MeshInputError(f"{self.name}: {dup.size} tets are duplicates (tet ids {_ids(dup)})")
+            raise MeshInputError(f"{self.name}: {dup.size} tets are duplicates (tet ids {first_ids(dup)})")
         # Two positive tets sharing a face must see it with opposite orientations;
         # the same orientation means they lie on the same side (overlap).
         if pair.size and self.degenerate_tets.size:  # a flat tet has no side
@@ -645,8 +640,8 @@ class TetMesh:
                 raise MeshInputError(
                     f"{self.name}: {same.size} faces have both their tets on the same side "
                     f"(overlapping tets; tet pairs "
-                    + ", ".join(f"({a}, {b})" for a, b in ft[same[:_SHOW]])
-                    + (", ...)" if same.size > _SHOW else ")")
+                    + ", ".join(f"({a}, {b})" for a, b in ft[same[:SHOW_IDS]])
+                    + (", ...)" if same.size > SHOW_IDS else ")")
                 )
         if manifold_boundary == "error":
             nme = self.nonmanifold_boundary_edges
@@ -654,15 +649,15 @@ class TetMesh:
                 raise MeshInputError(
                     f"{self.name}: {len(nme)} non-manifold boundary edges (more than two "
                     f"boundary faces; edges "
-                    + ", ".join(f"({a}, {b})" for a, b in nme[:_SHOW])
-                    + (", ...)" if len(nme) > _SHOW else ")")
+                    + ", ".join(f"({a}, {b})" for a, b in nme[:SHOW_IDS])
+                    + (", ...)" if len(nme) > SHOW_IDS else ")")
                     + "; pass manifold_boundary='allow' to keep them"
                 )
             nmv = self.nonmanifold_boundary_vertices
             if len(nmv):
                 raise MeshInputError(
                     f"{self.name}: {len(nmv)} non-manifold boundary vertices (their boundary "
-                    f"faces form several fans; point ids {_ids(nmv)}); "
+                    f"faces form several fans; point ids {first_ids(nmv)}); "
                     "pass manifold_boundary='allow' to keep them"
                 )
 

@@ -14,6 +14,7 @@ Public functions (each returns ``(TetMesh, stats)`` and leaves its input alone):
 
 from meshlab_smooth.tet.improve.edge_removal import remove_edges
 from meshlab_smooth.tet.improve.flips import flip_tet_mesh
+from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
 from meshlab_smooth.tet.improve.smoothing import METHODS, smooth_tet_mesh
 
 __all__ = ["METHODS", "flip_tet_mesh", "improve_tet_mesh", "remove_edges", "smooth_tet_mesh"]
@@ -21,7 +22,5 @@ __all__ = ["METHODS", "flip_tet_mesh", "improve_tet_mesh", "remove_edges", "smoo
 
 def __getattr__(name):  # the pipeline imports every operator: load it on first use
     if name == "improve_tet_mesh":
-        from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
-
         return improve_tet_mesh
     raise AttributeError(name)

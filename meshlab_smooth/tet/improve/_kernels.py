@@ -34,16 +34,15 @@ from __future__ import annotations
 
 import math
 
+import llvmlite.binding as _llvm
 import numba
 import numpy as np
-
-from meshlab_smooth.jit import kernel
-
-import llvmlite.binding as _llvm
 from llvmlite import ir as _ir
 from numba import types as _types
 from numba.core import cgutils as _cgutils
 from numba.extending import intrinsic as _intrinsic
+
+from meshlab_smooth.jit import kernel
 
 try:
     from meshlab_smooth.predicates.kernels import insphere_xyz, orient3d_xyz

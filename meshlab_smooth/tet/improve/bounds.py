@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.tet.improve._kernels import REG_DIHEDRAL, tet_quality
 from meshlab_smooth.tet.mesh import LOCAL_EDGES, TetMesh
 from meshlab_smooth.tet.quality import dihedral_angles
+from meshlab_smooth.tet.quality import tet_quality as metrics
 
 #: Measures of :func:`best_apex_quality`, as in :mod:`~meshlab_smooth.tet.improve._kernels`.
-_MEASURES = {"min_dihedral": 0, "solid_angle": 1, "combined": 2}
+MEASURE_CODES = {"min_dihedral": 0, "solid_angle": 1, "combined": 2}
 
 
 def _triangle_angles(P: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -55,9 +57,7 @@ def best_apex_quality(tri: np.ndarray, quality: str = "combined", starts: int = 
     """
     from scipy.optimize import minimize
 
-    from meshlab_smooth.tet.improve._kernels import tet_quality
-
-    qm = _MEASURES[quality]
+    qm = MEASURE_CODES[quality]
     tri = np.asarray(tri, dtype=np.float64)
     c = tri.mean(axis=0)
     n = np.cross(tri[1] - tri[0], tri[2] - tri[0])
@@ -107,8 +107,6 @@ def boundary_bounds(tet: TetMesh, worst: int = 24) -> dict:
         ``bound_min_dihedral`` (degrees), ``bound_min_solid_norm`` and
         ``bound_combined``: no mesh with these boundary triangles does better.
     """
-    from meshlab_smooth.tet.improve._kernels import REG_DIHEDRAL
-    from meshlab_smooth.tet.quality import tet_quality as metrics
 
     P, tets = tet.points, tet.tets
     bnd = tet.boundary_vertex_mask

@@ -29,11 +29,24 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.tet.improve._core import (
-    C_NPTS, MAX_CAVITY, MAX_STAR, V_INTERIOR, gather_star, new_stamp, replace_cavity,
+    C_NPTS,
+    MAX_CAVITY,
+    MAX_STAR,
+    V_INTERIOR,
+    gather_star,
+    new_stamp,
+    replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
+from meshlab_smooth.tet.improve._kernels import (
+    B1,
+    F1,
+    I1,
+    I2,
+    P2,
+    signature,
+    tet_quality,
+)
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 #: Largest search tree of the cavity program (tets).

@@ -21,10 +21,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-
-from meshlab_smooth.tet.improve._core import edge_ring, replace_cavity
-from meshlab_smooth.tet.improve._kernels import F1, I1, I2, P2, is_sliver, signature, tet_quality
+from meshlab_smooth.tet.improve._core import (
+    WorkMesh,
+    edge_ring,
+    find_edge_tet,
+    replace_cavity,
+)
+from meshlab_smooth.tet.improve._kernels import (
+    F1,
+    I1,
+    I2,
+    P2,
+    is_sliver,
+    signature,
+    tet_quality,
+)
 
 #: Largest ring (tets around the edge) the dynamic program considers.
 MAX_RING = 32
@@ -223,8 +236,6 @@ def remove_edge(wm, a: int, b: int, *, require_improvement: bool = True, max_rin
     int
         Number of new tets (2n - 4), 0 if the edge was not removed.
     """
-    from meshlab_smooth.tet.improve._core import find_edge_tet
-
     buf = np.empty(1024, np.int64)
     t0 = find_edge_tet(a, b, wm.T, wm.N, wm.VT, wm.MARK, wm.cnt, buf)
     if t0 < 0:
@@ -270,8 +281,6 @@ def remove_edges(tet, *, quality: str = "combined", max_ring: int = 20, threshol
     (TetMesh, dict)
         The new mesh and ``{"removals", "passes"}``.
     """
-    from meshlab_smooth.errors import MeshInputError
-    from meshlab_smooth.tet.improve._core import WorkMesh
 
     if not 3 <= max_ring <= MAX_RING:
         raise MeshInputError(f"max_ring must be in [3, {MAX_RING}], got {max_ring}")

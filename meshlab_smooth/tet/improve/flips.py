@@ -29,13 +29,32 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.tet.improve._core import (
-    edge_ring, even_pair, neighbor_index, replace_cavity,
+    WorkMesh,
+    edge_ring,
+    even_pair,
+    neighbor_index,
+    replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, insphere, is_sliver, orient, signature, tet_quality
-from meshlab_smooth.tet.improve.edge_removal import apply_ring_triangles, ring_triangulation, triangles_from_table
+from meshlab_smooth.tet.improve._kernels import (
+    B1,
+    F1,
+    I1,
+    I2,
+    P2,
+    insphere,
+    is_sliver,
+    orient,
+    signature,
+    tet_quality,
+)
+from meshlab_smooth.tet.improve.edge_removal import (
+    apply_ring_triangles,
+    ring_triangulation,
+    triangles_from_table,
+)
 
 CRIT_QUALITY = 0
 CRIT_VALID = 1    # naive Delaunay
@@ -371,8 +390,6 @@ def flip_tet_mesh(tet, criterion: str = "delaunay", *, mode: str = "guarded", bo
     -------
     (TetMesh, dict)
     """
-    from meshlab_smooth.errors import MeshInputError
-    from meshlab_smooth.tet.improve._core import WorkMesh
 
     if criterion not in ("delaunay", "quality"):
         raise MeshInputError(f"criterion must be 'delaunay' or 'quality', got {criterion!r}")

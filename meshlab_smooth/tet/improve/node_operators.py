@@ -21,15 +21,28 @@ Boundary faces are never split or merged, so boundary triangles stay unchanged.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.tet.improve._core import (
-    C_NPTS, MAX_STAR, V_INTERIOR, edge_ring, even_pair, gather_star, neighbor_index, replace_cavity,
+    C_NPTS,
+    MAX_STAR,
+    V_INTERIOR,
+    edge_ring,
+    even_pair,
+    gather_star,
+    neighbor_index,
+    replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
+from meshlab_smooth.tet.improve._kernels import (
+    B1,
+    F1,
+    I1,
+    I2,
+    P2,
+    signature,
+    tet_quality,
+)
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 EDGE_LE = 0      # longest edge of the tet

@@ -28,13 +28,21 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._core import C_NPTS, V_FIXED, WorkMesh
+from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
 from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
 from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
 from meshlab_smooth.tet.improve.node_operators import (
-    EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep,
+    EDGE_LE,
+    EDGE_LE_LT,
+    contraction_sweep,
+    insertion_sweep,
 )
-from meshlab_smooth.tet.improve.smoothing import M_OPTIMIZE, ACCEPT_IMPROVE, smooth_sweep
+from meshlab_smooth.tet.improve.smoothing import (
+    ACCEPT_IMPROVE,
+    M_OPTIMIZE,
+    smooth_sweep,
+)
 from meshlab_smooth.tet.mesh import TetMesh
 
 #: Default quality below which a tet is worked on (combined measure: about 35 deg
@@ -78,9 +86,7 @@ def _at_boundary_bound(wm: WorkMesh, cache: dict) -> bool:
     """True if the worst tet owns a boundary face on which no tet is better
     (:func:`~meshlab_smooth.tet.improve.bounds.best_apex_quality`): with the
     boundary frozen that face keeps a tet, so the worst quality cannot rise."""
-    from meshlab_smooth.tet.improve.bounds import _MEASURES, best_apex_quality
-
-    if wm.boundary != "frozen" or wm.quality not in _MEASURES:
+    if wm.boundary != "frozen" or wm.quality not in MEASURE_CODES:
         return False
     high = wm.high
     q = np.where(wm.T[:high, 0] >= 0, wm.Q[:high], np.inf)

@@ -47,16 +47,32 @@ import time
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
-
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.jit import kernel
 from meshlab_smooth.tet.improve._core import (
-    MAX_STAR, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star,
+    MAX_STAR,
+    V_FIXED,
+    V_INTERIOR,
+    V_SURFACE,
+    WorkMesh,
+    gather_star,
 )
 from meshlab_smooth.tet.improve._kernels import (
-    F1, I1, I2, P2, circumcenter, is_sliver, signature, tet_quality, tet_volume,
+    F1,
+    I1,
+    I2,
+    P2,
+    circumcenter,
+    is_sliver,
+    signature,
+    tet_quality,
+    tet_volume,
 )
-from meshlab_smooth.tet.improve.flips import CRIT_GUARDED, CRIT_VALID, delaunay_flip_queue
+from meshlab_smooth.tet.improve.flips import (
+    CRIT_GUARDED,
+    CRIT_VALID,
+    delaunay_flip_queue,
+)
 from meshlab_smooth.tet.mesh import TetMesh
 
 METHODS = ("laplacian", "smart_laplacian", "odt", "cvt", "aspect_ratio", "optimize")
