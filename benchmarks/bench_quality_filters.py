@@ -16,7 +16,7 @@ first), wall clock, through the MeshSet as a user calls it:
 
     .venv/bin/python benchmarks/bench_quality_filters.py [--subdiv 8] [--repeat 3] [--threads N]
 
-Prints a table and writes benchmarks/results/quality_filters.json. Targets (issue 18): each
+Prints a table and writes benchmarks/results/quality_filters.json. Targets: each
 per-face filter within 3x the native one; the measures under 0.5 s; the conversion under 0.3 s.
 """
 

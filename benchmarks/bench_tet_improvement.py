@@ -13,7 +13,7 @@ sec. 4.3):
 Rows per input: the input; ``mmg3d_O3 -optim -nosurf`` with and without ``-noinsert``
 (the binary of the ``mmgpy`` package), run first; ours with the vertex set fixed
 (smoothing + flips + edge removal, ``insert_nodes=False``); ours with node insertion
-(seed 0's operators and Stellar-style cavity insertion), given 8x MMG's seconds on
+(the solid-angle paper's operators and Stellar-style cavity insertion), given 8x MMG's seconds on
 that input (``BUDGET_X_MMG``, checked between rounds); on the icosphere
 and torus also the thesis's smoothing with naive vs guarded immediate Delaunay
 flipping (its Table 4.4 effect); gmsh ``optimize('Netgen')`` on the mesh read from a
@@ -23,7 +23,7 @@ Columns: tets, min/max dihedral, p1 of the min dihedral, tets under 10 and 20 de
 max radius ratio, slivers (radius ratio > 10), caps (tets with 4 boundary vertices and
 >= 2 boundary faces: boundary-induced, reachable only by vertex insertion) and the
 slivers among them, min normalized solid angle, share of
-tets below seed 0's conjectured bound 0.175 pi / 3 sr, seconds, whether the boundary
+tets below the solid-angle paper's conjectured bound 0.175 pi / 3 sr, seconds, whether the boundary
 triangles are unchanged. Per input also the frozen boundary's bound
 (:func:`meshlab_smooth.tet.improve.bounds.boundary_bounds`: no mesh keeping these
 boundary triangles has a better worst tet) and our share of it.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 
 from meshlab_smooth.tet.mesh import TetMesh
 from meshlab_smooth.tet.quality import quality_summary

@@ -10,7 +10,6 @@ import pymeshlab
 import pytest
 
 from meshlab_smooth import MeshInputError, MeshSet
-from meshlab_smooth.quality.summary import triangle_quality_summary
 
 
 def digest(path: Path) -> str:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import contextlib
-from pathlib import Path
 
 import numpy as np
 import pymeshlab
@@ -233,3 +232,19 @@ def test_display_names_resolve_like_meshlab():
     # pymeshlab's keys.txt still spells this one "coherentely"
     assert native_name_for_display("Re-Orient all faces coherently") == "meshing_re_orient_faces_coherently"
     assert native_name_for_display("Laplacian Smoth") is None
+
+
+def test_script_with_a_former_display_name_still_runs_and_says_what_changed(tmp_path):
+    # scripts recorded before CVT became the dual-cell centroid named the filter differently
+    path = tmp_path / "old_cvt.mlx"
+    path.write_text('<!DOCTYPE FilterScript>\n<FilterScript>\n'
+                    ' <filter name="Surface Smoothing: CVT (Weighted Circumcenters) with Delaunay Flips">\n'
+                    '  <Param type="RichInt" name="iterations" value="2" description="" tooltip=""/>\n'
+                    ' </filter>\n</FilterScript>\n')
+    ms = MeshSet()
+    ms.load_new_mesh(str(pymeshlab_sample_path("bone.ply")))
+    v0 = ms.current_mesh().vertex_matrix().copy()
+    with pytest.warns(UserWarning, match="former name of 'Surface Smoothing: CVT \\(Voronoi Cell Centroids\\)"):
+        ms.load_filter_script(str(path))
+    ms.apply_filter_script()
+    assert not np.array_equal(ms.current_mesh().vertex_matrix(), v0)

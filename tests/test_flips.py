@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.spatial import Delaunay
 
-from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.flips.surface_flip import FlipState, flip_to_delaunay, is_delaunay, locally_delaunay_planar
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.predicates.kernels import incircle_nb

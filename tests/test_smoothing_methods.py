@@ -1,4 +1,4 @@
-"""Smoothing targets: closed forms, the ODT = CVT identity, and vectorized vs numba kernels."""
+"""Smoothing targets: closed forms, ODT as eq. 2.4, CVT as the Voronoi-cell centroid, and vectorized vs numba kernels."""
 
 from __future__ import annotations
 
@@ -32,20 +32,44 @@ def _random_star(rng, k):
 
 @given(st.integers(3, 12), st.integers(0, 10_000))
 @settings(max_examples=60, deadline=None)
-def test_odt_equals_weighted_circumcenter_for_interior_planar_vertex(k, seed):
-    # for uniform density the ODT target of eq. 2.5 is algebraically the CVT target of eq. 2.4
+def test_odt_is_the_area_weighted_circumcenter_for_interior_planar_vertex(k, seed):
+    # for uniform density the ODT target of eq. 2.5 is algebraically eq. 2.4, the
+    # area-weighted mean of the circumcenters, written out here by hand
     rng = np.random.default_rng(seed)
     V, F = _star_mesh(_random_star(rng, k), rng.uniform(-0.2, 0.2, 2))
     cross_z = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])[:, 2]
     assume(np.all(cross_z > 1e-3))  # a valid (uninverted) star
     odt = TARGETS["odt"](V, F)[0]
-    cvt = TARGETS["cvt"](V, F)[0]
-    scale = np.abs(V).max()
-    np.testing.assert_allclose(odt, cvt, atol=1e-12 * scale)
-    # and it is the area-weighted circumcenter written out by hand
     C = circumcenters(V, F)
-    A = 0.5 * np.abs(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])[:, 2])
-    np.testing.assert_allclose(cvt, (A[:, None] * C).sum(0) / A.sum(), atol=1e-12 * scale)
+    A = 0.5 * np.abs(cross_z)
+    np.testing.assert_allclose(odt, (A[:, None] * C).sum(0) / A.sum(), atol=1e-12 * np.abs(V).max())
+
+
+def _polygon_centroid(P: np.ndarray) -> np.ndarray:
+    """Centroid of the simple polygon ``P`` (k, 2) by the shoelace formula."""
+    x, y = P[:, 0], P[:, 1]
+    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    cr = x * yn - xn * y
+    a = cr.sum() / 2.0
+    return np.array([((x + xn) * cr).sum(), ((y + yn) * cr).sum()]) / (6.0 * a)
+
+
+@pytest.mark.parametrize("k", [5, 6, 7, 8])
+def test_cvt_is_the_voronoi_cell_centroid_of_an_acute_delaunay_star(k):
+    # a regular ring of acute triangles around an off-centre vertex: the circumcenters,
+    # in order, are the corners of the vertex's Voronoi cell, so one Lloyd step goes to
+    # that polygon's centroid (shoelace formula, independent of the dual-piece sums)
+    ang = np.linspace(0, 2 * np.pi, k, endpoint=False)
+    V, F = _star_mesh(np.c_[np.cos(ang), np.sin(ang)], (0.06, -0.04))
+    P = V[F]
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    cos_at = [np.einsum("ij,ij->i", u, w) for u, w in ((e1, e2), (P[:, 0] - P[:, 1], P[:, 2] - P[:, 1]),
+                                                      (P[:, 0] - P[:, 2], P[:, 1] - P[:, 2]))]
+    assert all((c > 0).all() for c in cos_at)  # acute, so every circumcenter is inside its face
+    cell = circumcenters(V, F)[:, :2]
+    np.testing.assert_allclose(TARGETS["cvt"](V, F)[0, :2], _polygon_centroid(cell), atol=1e-13)
+    # and it is a different point from ODT's (eq. 2.4's) area-weighted circumcenter
+    assert np.linalg.norm(TARGETS["cvt"](V, F)[0] - TARGETS["odt"](V, F)[0]) > 1e-4
 
 
 def test_odt_and_cvt_differ_on_curved_stars():

@@ -1,4 +1,4 @@
-"""The comparison study (issue 7): report produced, every table number traced to the run,
+"""The comparison study: report produced, every table number traced to the run,
 deterministic for a seed, sensitive to the input, clear errors on bad input."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Edge removal (seed 0's ES, Table 1), 2-3 / 3-2 / 4-4 flips and smoothing of tet meshes."""
+"""Edge removal (the solid-angle paper's ES, Table 1), 2-3 / 3-2 / 4-4 flips and smoothing of tet meshes."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Node operators (seed 0's NI / NF / NE, edge contraction, 4-1) and the combined
+"""Node operators (the solid-angle paper's NI / NF / NE, edge contraction, 4-1) and the combined
 improvement pipeline."""
 
 from __future__ import annotations

@@ -5,7 +5,6 @@ volume preserved, conforming mesh."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

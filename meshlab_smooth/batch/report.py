@@ -3,7 +3,7 @@
 Each input gets a row: its status (``ok``, ``failed``, ``skipped``, or
 ``interrupted`` for meshes a Ctrl-C stopped), the error message on one line,
 the seconds its worker spent, and the triangle quality before and after the
-script. The quality columns are the statistics the reference thesis (Shinde,
+script. The quality columns are the statistics the reference thesis (T. Prasad,
 "Quality-driven smoothing and flipping", sec. 2.3 and ch. 4) reads off its
 distributions: smallest angle (min, 1st percentile, median, share of triangles
 under 30 degrees) and radius ratio R/(2r) (max, 99th percentile, triangles

@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable
+from typing import Any, Callable, Iterable, Mapping
 
 import pymeshlab
 
@@ -112,6 +112,7 @@ class FilterSpec:
 
 _FILTERS: dict[str, FilterSpec] = {}
 _BY_DISPLAY: dict[str, str] = {}
+_FORMER: dict[str, str] = {}  # former display name (lower case) -> what changed
 _HOOKS: list[Callable[[FilterSpec], None]] = []
 
 
@@ -127,6 +128,7 @@ def register_filter(
     params: Iterable[Param] = (),
     category: str = "other",
     requires_mesh: bool = True,
+    former_display_names: Mapping[str, str] | None = None,
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Decorator that registers ``function`` as the filter ``name``.
 
@@ -145,6 +147,10 @@ def register_filter(
         Default ``"other"``.
     requires_mesh : bool
         True (default) if the MeshSet must have a current mesh.
+    former_display_names : mapping of str to str, optional
+        Display names the filter had in earlier versions, each with a note on what changed:
+        scripts recorded with them still load, with that note as a warning
+        (:func:`former_display_name_note`). Default: none.
     """
 
     def decorate(function: Callable[..., Any]) -> Callable[..., Any]:
@@ -159,6 +165,9 @@ def register_filter(
                           category, requires_mesh, order=len(_FILTERS))
         _FILTERS[name] = spec
         _BY_DISPLAY[display_name.lower()] = name
+        for former, note in (former_display_names or {}).items():
+            _BY_DISPLAY[former.lower()] = name
+            _FORMER[former.lower()] = note
         for hook in _HOOKS:
             hook(spec)
         return function
@@ -182,6 +191,11 @@ def filter_by_display_name(display_name: str) -> FilterSpec | None:
     """Our filter whose MeshLab display name is ``display_name`` (case-insensitive), or None."""
     name = _BY_DISPLAY.get(display_name.strip().lower())
     return _FILTERS[name] if name else None
+
+
+def former_display_name_note(display_name: str) -> str | None:
+    """What changed, if ``display_name`` is a filter's former display name; else None."""
+    return _FORMER.get(display_name.strip().lower())
 
 
 def our_filters() -> list[FilterSpec]:

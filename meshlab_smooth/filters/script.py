@@ -18,6 +18,7 @@ whole script before anything runs: a missing file, bad XML, an unknown filter
 from __future__ import annotations
 
 import os
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +30,7 @@ from .registry import (
     FilterSpec,
     closest_filter_names,
     filter_by_display_name,
+    former_display_name_note,
     get_filter,
 )
 
@@ -90,6 +92,10 @@ def _parse_step(elem: ET.Element, index: int, source: str) -> ScriptStep:
     ours = filter_by_display_name(display) or get_filter(display)
     params_xml = [dict(p.attrib) for p in elem if p.tag == "Param"]
     if ours is not None:
+        note = former_display_name_note(display)
+        if note:
+            warnings.warn(f"{where}: '{display}' is the former name of '{ours.display_name}': {note}",
+                          stacklevel=2)
         return ScriptStep(ours.name, display, _our_params(ours, params_xml, where), False, index)
     name = native.native_name_for_display(display)
     if name is None:

@@ -3,7 +3,7 @@
 Each ``apply_coord_<method>_smoothing`` filter runs
 :func:`meshlab_smooth.smoothing.smooth_surface` on the current layer: the
 reference thesis's smoothing framework with immediate Delaunay flipping
-(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D
+(T. Prasad, "A comparative study of mesh smoothing methods with flipping in 2D
 and 3D", Algorithms 1 and 2), on curved surfaces by moving in the tangent
 plane and projecting back onto the input surface. pymeshlab's own
 ``apply_coord_laplacian_smoothing`` is untouched; our tangential Laplacian is
@@ -133,13 +133,14 @@ def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feat
     return result
 
 
-def _smoothing_filter(method: str, name: str, title: str, text: str):
+def _smoothing_filter(method: str, name: str, title: str, text: str, former: dict | None = None):
     @register_filter(
         name=name,
         display_name=f"Surface Smoothing: {title}",
         description=text + _COMMON_TEXT,
         category="smoothing",
         params=_params(),
+        former_display_names=former,
     )
     def apply_smoothing(ms, **kwargs):
         return _smooth(ms, method, **kwargs)
@@ -154,9 +155,14 @@ apply_coord_odt_smoothing = _smoothing_filter(
     "Optimal Delaunay Triangulation smoothing (Chen and Xu; thesis eq. 2.5): each vertex goes to the point "
     "minimising the interpolation error of |x|^2 over its star. The package's best method.")
 apply_coord_cvt_smoothing = _smoothing_filter(
-    "cvt", "apply_coord_cvt_smoothing", "CVT (Weighted Circumcenters) with Delaunay Flips",
-    "Centroidal Voronoi smoothing: the area-weighted centroid of the star's circumcenters (thesis eq. 2.4); "
-    "for uniform density the same fixed point as ODT.")
+    "cvt", "apply_coord_cvt_smoothing", "CVT (Voronoi Cell Centroids) with Delaunay Flips",
+    "Centroidal Voronoi smoothing (Du, Faber and Gunzburger): one Lloyd step per iteration, each vertex "
+    "goes to the centroid of its circumcentric dual cell, as the tetrahedral cvt smoother does in 3D. "
+    "(The thesis's eq. 2.4, the area-weighted mean of the circumcenters, is the ODT point.)",
+    former={"Surface Smoothing: CVT (Weighted Circumcenters) with Delaunay Flips":
+            "cvt now moves each vertex to the centroid of its circumcentric dual cell; the former "
+            "target (area-weighted circumcenters, eq. 2.4) is the ODT point: use "
+            "'Surface Smoothing: ODT with Delaunay Flips' for the former results"})
 apply_coord_average_circumcenter_smoothing = _smoothing_filter(
     "average_circumcenter", "apply_coord_average_circumcenter_smoothing", "Average Circumcenter with Delaunay Flips",
     "Each vertex goes to the plain mean of its star's circumcenters (the thesis's 'average circumcenter').")

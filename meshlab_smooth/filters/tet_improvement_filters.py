@@ -2,8 +2,8 @@
 combined pipeline, over the tet mesh attached to the current layer.
 
 Methods from the thesis ("A Comparative Study of Mesh Smoothing Methods with
-Flipping in 2D and 3D", sec. 2.1, 2.2, 3.1) and seed 0 ("On Measuring the
-Quality of 3-D Triangulation": solid angle, ES, NI/NF/NE); see
+Flipping in 2D and 3D", sec. 2.1, 2.2, 3.1) and from "On Measuring the
+Quality of 3-D Triangulation" (the solid-angle paper: solid angle, ES, NI/NF/NE); see
 :mod:`meshlab_smooth.tet.improve`. Each filter computes the new tet mesh first
 and attaches it to every layer that shared the old one only at the end, so a
 failure leaves the MeshSet as it was.
@@ -23,7 +23,8 @@ from .registry import register_filter
 _QUALITY = Param.enum(
     "quality", ["combined", "min_dihedral", "solid_angle"], "combined", "Quality measure",
     "Measure whose worst value the operations raise: min dihedral angle, min vertex solid angle "
-    "(seed 0), or both at once (combined: 30 deg of dihedral weighs like 0.25 of normalized solid angle; "
+    "(as in 'On Measuring the Quality of 3-D Triangulation'), or both at once (combined: 30 deg of "
+    "dihedral weighs like 0.25 of normalized solid angle; "
     "tets with a radius ratio above 10, the thesis's slivers, also score low).")
 _BOUNDARY = Param.enum(
     "boundary", ["frozen", "slide"], "frozen", "Boundary",
@@ -162,8 +163,8 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     name="apply_tet_mesh_improvement",
     display_name="Tetrahedral Mesh: Improve (Smoothing, Flips, Edge Removal, Node Operators)",
     description="The combined improvement pipeline: rounds over the queue of bad tets trying quality "
-    "flips, edge removal, optimization-based smoothing and (insert_nodes) seed 0's NE/NF/NI node "
-    "operators and edge contraction, each kept only if it raises the worst quality of the tets it "
+    "flips, edge removal, optimization-based smoothing and (insert_nodes) the NE/NF/NI node operators "
+    "of 'On Measuring the Quality of 3-D Triangulation' and edge contraction, each kept only if it raises the worst quality of the tets it "
     "touches. The worst quality never drops, no tet is inverted, and with boundary=frozen the boundary "
     "triangles are unchanged. Returns the operation counts and the quality summary before/after.",
     category="tet",

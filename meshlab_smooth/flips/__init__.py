@@ -1,8 +1,10 @@
-"""Edge flips on triangle surfaces (tetrahedral flips live in ``tet_*`` modules of this package).
+"""Edge flips on triangle surfaces.
 
-* :mod:`.adjacency`: the mutable face adjacency (faces, neighbours, one face per
-  vertex, locked edges) that numba kernels update in place, and star walks;
-* :mod:`.surface_flip`: Delaunay flips (Lawson's queue) with the exact planar
-  predicates and the surface rules; :func:`~.surface_flip.flip_to_delaunay`;
-* :mod:`.nbgeom`: small numba vector helpers.
+* :mod:`.surface_flip`: Delaunay flips (Lawson's queue) with the exact planar predicates and
+  the surface rules (features, texture seams, normal deviation); :func:`~.surface_flip.flip_to_delaunay`.
+
+The face adjacency they update lives in :mod:`meshlab_smooth.surface.topology`; planar
+Delaunay flips are in :mod:`meshlab_smooth.delaunay.flips2d`, tetrahedral flips (2-3, 3-2,
+4-4, edge removal) in :mod:`meshlab_smooth.delaunay.flips3d` and
+:mod:`meshlab_smooth.tet.improve.flips`.
 """

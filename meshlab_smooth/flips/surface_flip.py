@@ -34,7 +34,7 @@ In both cases the edge must not be a boundary or locked (feature) edge, and
 Flips keep the vertex set, the Euler characteristic and manifoldness.
 
 The thesis uses this as Algorithm 2 (makeDelaunay) after every vertex move
-(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D
+(T. Prasad, "A comparative study of mesh smoothing methods with flipping in 2D
 and 3D", ch. 2.1.2 and 3.1); Lawson's flip algorithm: C. L. Lawson,
 "Software for C1 surface interpolation", 1977.
 """

@@ -208,16 +208,6 @@ def exp_add(e, f):
     return h[:n].copy()
 
 
-@kernel
-def exp_neg(e):
-    """Exact -e."""
-    return -e
-
-
-@kernel
-def exp_sub(e, f):
-    """Exact e - f (compressed)."""
-    return exp_add(e, -f)
 
 
 @kernel
@@ -247,12 +237,3 @@ def exp_mul(e, f):
 def exp_sign(e):
     """Sign (-1, 0, +1) of an expansion: the sign of its largest component."""
     return sign(e[e.shape[0] - 1])
-
-
-@kernel
-def exp_estimate(e):
-    """Floating-point approximation of the value of an expansion."""
-    s = 0.0
-    for i in range(e.shape[0]):
-        s += e[i]
-    return s

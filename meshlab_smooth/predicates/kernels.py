@@ -36,13 +36,12 @@ Conventions (all return the int -1, 0 or +1)
     circumsphere, -1 outside, 0 cospherical; the sign flips when (a, b, c, d)
     is negatively oriented. (The negative of Shewchuk's insphere.)
 
-The 2D kernels take *scalars*; ``orient2d_pt`` / ``incircle_pt`` take length-2
-arrays. The 3D kernels ``orient3d_nb`` / ``insphere_nb`` take 1-D float64
+The 2D kernels take *scalars*. The 3D kernels ``orient3d_nb`` / ``insphere_nb`` take 1-D float64
 arrays of length 3; ``orient3d_xyz`` / ``insphere_xyz`` take scalars.
 
 Symbolic perturbation
 ---------------------
-``incircle_sos_nb`` and ``insphere_sos_nb`` / ``insphere_sos_xyz`` never return
+``incircle_sos_nb`` and ``insphere_sos_xyz`` never return
 0 for non-degenerate simplices: each point i is lifted to
 ``|p_i|^2 + eps**(N - r_i)`` for an infinitesimal eps, where ``r_i`` is an integer
 *priority* given by the caller (distinct per point; a larger priority is a
@@ -545,16 +544,6 @@ def insphere_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     return insphere_exact_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez)
 
 
-@kernel
-def orient2d_pt(a, b, c):
-    """orient2d_nb on length-2 arrays."""
-    return orient2d_nb(a[0], a[1], b[0], b[1], c[0], c[1])
-
-
-@kernel
-def incircle_pt(a, b, c, d):
-    """incircle_nb on length-2 arrays."""
-    return incircle_nb(a[0], a[1], b[0], b[1], c[0], c[1], d[0], d[1])
 
 
 @kernel
@@ -662,12 +651,3 @@ def insphere_sos_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez,
         if o != 0:
             return o
     return 0
-
-
-@kernel
-def insphere_sos_nb(a, b, c, d, e, ra, rb, rc, rd, re):
-    """insphere_sos_xyz on length-3 arrays."""
-    return insphere_sos_xyz(
-        a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0], d[1], d[2], e[0], e[1], e[2],
-        ra, rb, rc, rd, re,
-    )

@@ -12,7 +12,7 @@ boundary side: they get the Laplacian target.
 
 Reference: T. Zhou, K. Shimada, "An angle-based approach to two-dimensional
 mesh smoothing", Proc. 9th International Meshing Roundtable (2000) 373-384;
-Shinde, "A comparative study of mesh smoothing methods with flipping in 2D and
+T. Prasad, "A comparative study of mesh smoothing methods with flipping in 2D and
 3D", sec. 2.2.3.
 """
 
@@ -44,21 +44,9 @@ def angle_based_targets(V: np.ndarray, F: np.ndarray, N: np.ndarray | None = Non
                         geom=None, **_) -> np.ndarray:
     """(n, 3) Zhou-Shimada target of every vertex.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-        Current positions.
-    F : (m, 3) int array
-        Current faces.
-    N : (m, 3) int array
-        Face across each half-edge (-1 on the boundary); required.
-    normals : (n, 3) array or None, default None
-        Vertex normals (default: area-weighted normals of ``V, F``).
-    open_star : (n,) bool array or None, default None
-        Vertices with an open star (they get the Laplacian target); None: those
-        with a boundary half-edge.
-    geom : FaceGeometry or None, default None
-        Precomputed face geometry of ``V, F``.
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
+
+    ``N`` is required.
     """
     if N is None:
         raise ValueError("angle_based_targets needs the face adjacency N")

@@ -9,7 +9,7 @@ vertices whose longest incident edge is more than ``ratio`` (1.5) times their
 shortest incident edge move, as in the thesis; the others keep their place.
 
 References: S. H. Lo, "A new mesh generation scheme for arbitrary planar
-domains", IJNME 21 (1985) (aspect-ratio smoothing); Shinde, "A comparative
+domains", IJNME 21 (1985) (aspect-ratio smoothing); T. Prasad, "A comparative
 study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.6 and
 figure 2.9.
 """
@@ -41,18 +41,9 @@ def aspect_ratio_targets(V: np.ndarray, F: np.ndarray, normals: np.ndarray | Non
                          ratio: float = EDGE_RATIO, geom: FaceGeometry | None = None, **_) -> np.ndarray:
     """(n, 3) aspect-ratio target of every vertex (its own position where it should not move).
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-        Current positions.
-    F : (m, 3) int array
-        Current faces.
-    normals : (n, 3) array or None, default None
-        Vertex normals, used as the plane of zero-area faces.
-    ratio : float, default 1.5
-        Move only vertices whose longest / shortest incident edge exceeds this.
-    geom : FaceGeometry or None, default None
-        Precomputed face geometry of ``V, F``.
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
+
+    ``ratio`` (float, default 1.5): move only vertices whose longest / shortest incident edge exceeds it.
     """
     g = FaceGeometry(V, F) if geom is None else geom
     C = g.circumcenters

@@ -1,29 +1,37 @@
-"""Centroidal Voronoi tessellation targets: weighted and plain means of circumcenters.
+"""Centroidal Voronoi tessellation and circumcenter-mean targets.
 
-* ``cvt`` (thesis eq. 2.4): ``x* = sum_j |T_j| c_j / |Omega_i|``, the
-  area-weighted centroid of the circumcenters ``c_j`` of the star triangles, a
-  one-step approximation of Lloyd's iteration (the circumcenters are the
-  corners of the vertex's Voronoi cell in a Delaunay mesh). For uniform density
-  it is algebraically the ODT target of an interior planar vertex (see
-  :mod:`meshlab_smooth.smoothing.odt`), so the two share their fixed points.
-* ``average_circumcenter``: the unweighted mean ``(1/k) sum_j c_j``, the
-  variant the thesis's "average circumcenter" results (sec. 4.1-4.3, tables
-  4.1-4.4: good quality *and* grading) point to; it is not the ODT/CVT point.
+* ``cvt``: a Lloyd step of the centroidal Voronoi tessellation (Du, Faber & Gunzburger):
+  the centroid of the vertex's circumcentric dual cell. Each star triangle (v, a, b)
+  with circumcenter c contributes the two pieces (v, midpoint(v, a), c) and
+  (v, c, midpoint(v, b)), weighted by their (unsigned) areas -- the same construction as
+  the tetrahedral ``cvt`` of :mod:`meshlab_smooth.tet.improve.smoothing`, one dimension
+  down. On a Delaunay star of acute triangles the pieces tile the Voronoi cell exactly.
+* ``average_circumcenter``: the unweighted mean ``(1/k) sum_j c_j`` of the star's
+  circumcenters, the variant the thesis's "average circumcenter" results (sec. 4.1-4.3,
+  tables 4.1-4.4: good quality *and* grading) point to.
 
-Circumcenters are taken in each triangle's own plane (3D formula), so on a
-curved surface both targets are then moved into the tangent plane by the
-framework. A zero-area triangle has no circumcenter: its centroid is used.
+The thesis's eq. 2.4, circumcenters weighted by triangle area, is for an interior planar
+vertex algebraically the ODT update (:mod:`meshlab_smooth.smoothing.odt`), so it is not a
+method of its own here: ``odt`` is that point, ``cvt`` the true dual-cell centroid.
+
+Circumcenters are taken in each triangle's own plane (3D formula), so on a curved
+surface the targets are then moved into the tangent plane by the framework. A zero-area
+triangle has no circumcenter: its centroid is used.
 
 References: Q. Du, V. Faber, M. Gunzburger, "Centroidal Voronoi tessellations:
-applications and algorithms", SIAM Review 41 (1999); Shinde, "A comparative
-study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.4.
+applications and algorithms", SIAM Review 41 (1999); T. Prasad, "A Comparative Study of
+Mesh Smoothing Methods with Flipping in 2D and 3D", MS thesis, Rutgers University-Camden
+(2018), sec. 2.2.4.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from meshlab_smooth.jit import kernel
+from meshlab_smooth.surface.geometry import cross3, norm3
 from meshlab_smooth.surface.stars import (
     FaceGeometry,
     cross_nb,
@@ -34,24 +42,22 @@ from meshlab_smooth.surface.stars import (
 
 
 def cvt_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
-    """(n, 3) area-weighted centroid of the star's circumcenters (eq. 2.4).
+    """(n, 3) centroid of every vertex's circumcentric dual cell (one Lloyd step).
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-        Current positions.
-    F : (m, 3) int array
-        Current faces.
-    geom : FaceGeometry or None, default None
-        Precomputed face geometry of ``V, F``.
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
     """
     g = FaceGeometry(V, F) if geom is None else geom
-    wc = g.circumcenters * g.twice_area[:, None]
+    c = g.circumcenters
     s = np.zeros((g.n, 3))
     w = np.zeros(g.n)
     for k in range(3):
-        scatter_add(s, F[:, k], wc)
-        scatter_add(w, F[:, k], g.twice_area)
+        i, a, b, ai, bi, _ = g.corner(k)
+        p = g.P[k]
+        to_c = c - p
+        for half in (0.5 * ai, 0.5 * bi):  # pieces (v, midpoint, c)
+            area = norm3(cross3(half, to_c))
+            scatter_add(s, i, area[:, None] * (3.0 * p + half + to_c) / 3.0)
+            scatter_add(w, i, area)
     return mean_or_keep(V, s, w)
 
 
@@ -59,14 +65,7 @@ def average_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometr
                                  **_) -> np.ndarray:
     """(n, 3) plain mean of the circumcenters of the star triangles.
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-        Current positions.
-    F : (m, 3) int array
-        Current faces.
-    geom : FaceGeometry or None, default None
-        Precomputed face geometry of ``V, F``.
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
     """
     g = FaceGeometry(V, F) if geom is None else geom
     s = np.zeros((g.n, 3))
@@ -96,21 +95,37 @@ def circumcenter_nb(V, a, b, c):  # pragma: no cover - compiled
 
 
 @kernel
+def _dual_piece_nb(px, py, pz, hx, hy, hz, cx, cy, cz):  # pragma: no cover - compiled
+    """Area and area-weighted centroid of the triangle (p, p + h, p + c)."""
+    ax, ay, az = cross_nb(hx, hy, hz, cx, cy, cz)
+    area = math.sqrt(ax * ax + ay * ay + az * az)
+    return (area, area * (px + (hx + cx) / 3.0), area * (py + (hy + cy) / 3.0),
+            area * (pz + (hz + cz) / 3.0))
+
+
+@kernel
 def cvt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`cvt_targets`."""
+    px, py, pz = V[v, 0], V[v, 1], V[v, 2]
     sx = 0.0
     sy = 0.0
     sz = 0.0
     w = 0.0
     for t in range(count):
         f = star[t]
-        x, y, z, ta = circumcenter_nb(V, F[f, 0], F[f, 1], F[f, 2])
-        sx += ta * x
-        sy += ta * y
-        sz += ta * z
-        w += ta
+        x, y, z, _ = circumcenter_nb(V, F[f, 0], F[f, 1], F[f, 2])
+        for j in range(3):
+            o = F[f, j]
+            if o == v:
+                continue
+            area, mx, my, mz = _dual_piece_nb(px, py, pz, 0.5 * (V[o, 0] - px), 0.5 * (V[o, 1] - py),
+                                              0.5 * (V[o, 2] - pz), x - px, y - py, z - pz)
+            sx += mx
+            sy += my
+            sz += mz
+            w += area
     if w <= 0.0:
-        return V[v, 0], V[v, 1], V[v, 2]
+        return px, py, pz
     return sx / w, sy / w, sz / w
 
 

@@ -2,7 +2,7 @@
 
 :func:`smooth_surface` relocates vertices to the target of a smoothing method
 (:mod:`meshlab_smooth.smoothing.methods`) and, with ``delaunay_flips``, restores
-the Delaunay property by edge flips after the moves (Shinde, "A comparative
+the Delaunay property by edge flips after the moves (T. Prasad, "A comparative
 study of mesh smoothing methods with flipping in 2D and 3D", ch. 3.1):
 
 * **with flips** a vertex moves to ``v*`` unless that inverts or folds a face of

@@ -7,7 +7,7 @@ of its star does not get worse (Freitag's "smart" rule, thesis sec. 2.2.2);
 that rule lives in the framework (:mod:`meshlab_smooth.smoothing.framework`),
 which applies it to the method ``"smart_laplacian"`` with and without flips.
 
-Reference: Shinde, "A comparative study of mesh smoothing methods with
+Reference: T. Prasad, "A comparative study of mesh smoothing methods with
 flipping in 2D and 3D", sec. 2.2.1-2.2.2; L. A. Freitag, "On combining
 Laplacian and optimization-based mesh smoothing techniques", AMD 220, 1997.
 """
@@ -23,20 +23,12 @@ from meshlab_smooth.surface.stars import FaceGeometry, mean_or_keep, scatter_add
 def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
     """(n, 3) neighbour centroid of every vertex (its own position if it has no face).
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-        Current positions.
-    F : (m, 3) int array
-        Current faces.
-    geom : FaceGeometry or None, default None
-        Precomputed face geometry of ``V, F`` (shared with other computations).
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
 
     Every corner ``(i; a, b)`` adds ``a + b``; an interior vertex has as many
     faces as neighbours and meets each neighbour in two faces, so the sum over
     its corners divided by twice its face count is exactly the neighbour mean.
-    For a boundary vertex this weighs its two boundary neighbours half.
-    """
+    For a boundary vertex this weighs its two boundary neighbours half."""
     g = FaceGeometry(V, F) if geom is None else geom
     s = np.zeros((g.n, 3))
     for k in range(3):

@@ -22,7 +22,13 @@ from meshlab_smooth.smoothing.cvt import average_circumcenter_targets, cvt_targe
 from meshlab_smooth.smoothing.laplace import laplacian_targets
 from meshlab_smooth.smoothing.odt import odt_targets
 
-#: name -> vectorized target function(V, F, N=, normals=, open_star=) -> (n, 3)
+#: name -> vectorized target function, called as ``f(V, F, N=..., normals=..., open_star=..., geom=...)``
+#: and returning the (n, 3) targets: ``V`` (n, 3) current positions, ``F`` (m, 3) current faces,
+#: ``N`` (m, 3) face across each half-edge (-1 on the boundary), ``normals`` (n, 3) vertex normals
+#: (the plane of zero-area faces, whose own normal is undefined), ``open_star`` (n,) bool vertices
+#: whose star is not closed (boundary vertices), ``geom`` the precomputed
+#: :class:`~meshlab_smooth.surface.stars.FaceGeometry` of ``V, F``; each takes what it needs
+#: (the others default to None: computed from ``V, F``, or no open star) and ignores the rest
 TARGETS = {
     "tangential_laplacian": laplacian_targets,
     "smart_laplacian": laplacian_targets,
@@ -33,8 +39,18 @@ TARGETS = {
     "angle_based": angle_based_targets,
 }
 
-#: name -> integer code used by the numba sequential kernel
-CODES = {name: k for k, name in enumerate(TARGETS)}
+#: the numba sequential kernel's code of each target rule
+CODE_LAPLACIAN, CODE_ODT, CODE_CVT, CODE_AVERAGE_CIRCUMCENTER, CODE_ASPECT_RATIO, CODE_ANGLE_BASED = range(6)
+#: name -> code of its target rule (both Laplacians share one)
+CODES = {
+    "tangential_laplacian": CODE_LAPLACIAN,
+    "smart_laplacian": CODE_LAPLACIAN,
+    "odt": CODE_ODT,
+    "cvt": CODE_CVT,
+    "average_circumcenter": CODE_AVERAGE_CIRCUMCENTER,
+    "aspect_ratio": CODE_ASPECT_RATIO,
+    "angle_based": CODE_ANGLE_BASED,
+}
 
 #: methods that always move a vertex only when its star's worst quality does not get worse
 SMART = frozenset({"smart_laplacian"})

@@ -14,20 +14,21 @@ own plane, so on a curved surface the target is the ODT target of the star
 unfolded triangle by triangle and is then taken into the tangent plane by the
 framework.
 
-Relation to CVT: for an interior vertex of a planar mesh this target is
+Relation to eq. 2.4: for an interior vertex of a planar mesh this target is
 *algebraically identical* to the area-weighted centroid of circumcenters
-``sum |T_j| c_j / |Omega_i|`` (eq. 2.4, :func:`meshlab_smooth.smoothing.cvt.cvt_targets`):
+``sum |T_j| c_j / |Omega_i|`` (eq. 2.4, :func:`weighted_circumcenter_targets`):
 per triangle ``(x_i = 0, a, b)``, ``-1/2 grad|T| (|a|^2 + |b|^2) = |T| c_T +
 (phi(b) - phi(a)) / 4`` with ``phi(x) = |x|^2 J x`` (``J`` the rotation by 90
 degrees), and the ``phi`` terms cancel around a closed star. So for uniform
-density ODT and this CVT variant have the same fixed points (and the same
-iterates); they differ only on curved stars (per-triangle planes) and on open
-stars, where ODT's formula is not defined and this module uses the CVT form.
+density ODT and eq. 2.4 have the same fixed points (and the same iterates); they
+differ only on curved stars (per-triangle planes) and on open stars, where ODT's
+formula is not defined and this module uses eq. 2.4. (The true CVT point, the
+centroid of the dual cell, is :mod:`meshlab_smooth.smoothing.cvt`.)
 ``tests/test_smoothing_methods.py`` checks the identity.
 
 References: L. Chen, J. Xu, "Optimal Delaunay triangulations", J. Comput.
 Math. 22 (2004); L. Chen, M. Holst, "Efficient mesh optimization schemes based
-on Optimal Delaunay Triangulations", CMAME 200 (2011); Shinde, "A comparative
+on Optimal Delaunay Triangulations", CMAME 200 (2011); T. Prasad, "A comparative
 study of mesh smoothing methods with flipping in 2D and 3D", sec. 2.2.5.
 """
 
@@ -36,33 +37,59 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.smoothing.cvt import cvt_target_nb, cvt_targets
+from meshlab_smooth.smoothing.cvt import circumcenter_nb
 from meshlab_smooth.surface.geometry import cross3
 from meshlab_smooth.surface.stars import (
     FaceGeometry,
     corner_frame_nb,
     cross_nb,
+    mean_or_keep,
     opposite_edge_nb,
     scatter_add,
 )
 
 
+def weighted_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None,
+                                  **_) -> np.ndarray:
+    """(n, 3) area-weighted mean of the star's circumcenters (thesis eq. 2.4).
+
+    ODT's target on open stars. Parameters: those of every target function
+    (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
+    """
+    g = FaceGeometry(V, F) if geom is None else geom
+    wc = g.circumcenters * g.twice_area[:, None]
+    s = np.zeros((g.n, 3))
+    w = np.zeros(g.n)
+    for k in range(3):
+        scatter_add(s, F[:, k], wc)
+        scatter_add(w, F[:, k], g.twice_area)
+    return mean_or_keep(V, s, w)
+
+
+@kernel
+def weighted_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
+    """Per-vertex :func:`weighted_circumcenter_targets`."""
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    w = 0.0
+    for t in range(count):
+        f = star[t]
+        x, y, z, ta = circumcenter_nb(V, F[f, 0], F[f, 1], F[f, 2])
+        sx += ta * x
+        sy += ta * y
+        sz += ta * z
+        w += ta
+    if w <= 0.0:
+        return V[v, 0], V[v, 1], V[v, 2]
+    return sx / w, sy / w, sz / w
+
+
 def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,
                 normals: np.ndarray | None = None, geom: FaceGeometry | None = None, **_) -> np.ndarray:
-    """(n, 3) ODT target of every vertex (eq. 2.5; CVT form for open stars).
+    """(n, 3) ODT target of every vertex (eq. 2.5; eq. 2.4 for open stars).
 
-    Parameters
-    ----------
-    V : (n, 3) float array
-        Current positions.
-    F : (m, 3) int array
-        Current faces.
-    open_star : (n,) bool array or None, default None
-        Vertices whose star is not closed (boundary vertices); None: none.
-    normals : (n, 3) array or None, default None
-        Vertex normals, used as the plane of zero-area faces (whose own normal is undefined).
-    geom : FaceGeometry or None, default None
-        Precomputed face geometry of ``V, F``.
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
     """
     g = FaceGeometry(V, F) if geom is None else geom
     n = g.n
@@ -79,7 +106,7 @@ def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = Non
     ok = area > 0
     out[ok] = V[ok] - S[ok] / (2.0 * area[ok, None])
     if open_star is not None and open_star.any():
-        c = cvt_targets(V, F, geom=g)
+        c = weighted_circumcenter_targets(V, F, geom=g)
         out[open_star] = c[open_star]
     return out
 
@@ -88,7 +115,7 @@ def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = Non
 def odt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`odt_targets` over the ordered ``star`` faces of ``v``."""
     if is_open:
-        return cvt_target_nb(v, V, F, star, count, is_open, nrm)
+        return weighted_circumcenter_target_nb(v, V, F, star, count, is_open, nrm)
     sx = 0.0
     sy = 0.0
     sz = 0.0

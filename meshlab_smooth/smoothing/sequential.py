@@ -13,7 +13,7 @@
                 if worstQuality(v*) >= worstQuality(v) and nothing inverts:
                     v <- v*
 
-(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D and
+(T. Prasad, "A comparative study of mesh smoothing methods with flipping in 2D and
 3D", Algorithms 1 and 2.) Sliding (curve) vertices and the ``smart_laplacian``
 method always use the no-worse rule; ``max_distance`` refuses moves that take
 the star too far from the input. There is no backtracking: a refused vertex
@@ -31,7 +31,8 @@ from meshlab_smooth.smoothing.angle_based import angle_based_target_nb
 from meshlab_smooth.smoothing.aspect_ratio import aspect_ratio_target_nb
 from meshlab_smooth.smoothing.cvt import average_circumcenter_target_nb, cvt_target_nb
 from meshlab_smooth.smoothing.laplace import laplacian_target_nb
-from meshlab_smooth.smoothing.methods import CODES, SMART
+from meshlab_smooth.smoothing.methods import (CODE_ASPECT_RATIO, CODE_AVERAGE_CIRCUMCENTER, CODE_CVT, CODE_LAPLACIAN,
+                                             CODE_ODT, CODES, SMART)
 from meshlab_smooth.smoothing.odt import odt_target_nb
 from meshlab_smooth.smoothing.vertex_ops import (
     chord_nb,
@@ -45,23 +46,21 @@ from meshlab_smooth.smoothing.vertex_ops import (
 from meshlab_smooth.surface.features import FIXED, FREE, SLIDE
 from meshlab_smooth.surface.topology import star_nb
 
-_C = CODES
-
 
 @kernel
 def target_nb(code, v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Target of method ``code`` (see :data:`meshlab_smooth.smoothing.methods.CODES`) for vertex ``v``."""
-    if code == 0 or code == 1:
+    if code == CODE_LAPLACIAN:
         return laplacian_target_nb(v, V, F, star, count, is_open, nrm)
-    if code == 2:
+    if code == CODE_ODT:
         return odt_target_nb(v, V, F, star, count, is_open, nrm)
-    if code == 3:
+    if code == CODE_CVT:
         return cvt_target_nb(v, V, F, star, count, is_open, nrm)
-    if code == 4:
+    if code == CODE_AVERAGE_CIRCUMCENTER:
         return average_circumcenter_target_nb(v, V, F, star, count, is_open, nrm)
-    if code == 5:
+    if code == CODE_ASPECT_RATIO:
         return aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm)
-    return angle_based_target_nb(v, V, F, star, count, is_open, nrm)
+    return angle_based_target_nb(v, V, F, star, count, is_open, nrm)  # CODE_ANGLE_BASED
 
 
 @kernel

@@ -1,4 +1,4 @@
-"""The comparison study of issue 7: the thesis's chapter 4 experiments, re-run in numbers.
+"""The comparison study : the thesis's chapter 4 experiments, re-run in numbers.
 
 :func:`run_study` smooths every input with every method, without and with
 immediate flipping (and for tet meshes naive vs guarded flipping), and writes
@@ -8,7 +8,7 @@ immediate flipping (and for tet meshes naive vs guarded flipping), and writes
 
 Reference: "A Comparative Study of Mesh Smoothing Methods with Flipping in 2D and
 3D" (thesis, ch. 4); solid-angle view from "On Measuring the Quality of 3-D
-Triangulation" (seed 0).
+Triangulation" (the solid-angle paper).
 """
 
 from meshlab_smooth.study.inputs import StudyInput, default_inputs, load_input

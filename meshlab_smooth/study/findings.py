@@ -1,7 +1,7 @@
 """The thesis's qualitative findings, re-checked on the study's numbers.
 
 Claims of "A Comparative Study of Mesh Smoothing Methods with Flipping in 2D and
-3D" (ch. 4 and 5) and of issue 7, each turned into a test on the runs of a study:
+3D" (ch. 4 and 5) and of the study brief, each turned into a test on the runs of a study:
 ``holds`` is True / False, or None when the study lacks the inputs or methods the
 test needs. ``evidence`` quotes the numbers.
 
@@ -147,8 +147,8 @@ def _most_slivers_naive(R: _Runs, method: str, claim: str, source: str) -> dict:
 
 def _solid_angle_share(R: _Runs, mode: str) -> dict:
     claim = (f"Smoothing {'with guarded flipping' if mode == 'guarded' else 'without flipping'} lowers the share "
-             "of tets below seed 0's conjectured solid-angle bound 0.175*pi/3 sr")
-    source = "seed 0 (\"On Measuring the Quality of 3-D Triangulation\"), conclusion"
+             "of tets below the solid-angle paper's conjectured solid-angle bound 0.175*pi/3 sr")
+    source = "\"On Measuring the Quality of 3-D Triangulation\", conclusion"
     parts, outcomes = [], []
     for name in R.names("tet"):
         orig = R.inputs[name]["original"]["share_below_solid_angle_bound"]
@@ -316,7 +316,7 @@ def check_findings(data: dict) -> list[dict]:
         _slivers(R, "naive", "Naive immediate flipping in 3D multiplies slivers", "thesis Table 4.4, sec. 5.2",
                  lambda s, o, *_: s > o),
         _slivers(R, "guarded", "Guarded flipping lowers the sliver count (below the input and below naive flipping)",
-                 "issue 7; thesis sec. 5.2 asks for this check",
+                 "thesis sec. 5.2 asks for this check",
                  lambda s, o, R_, name, m: s < o and (R_.get(name, m, "naive") is None
                                                        or s < R_.get(name, m, "naive")["quality"]["slivers"]),
                  lowering=True),

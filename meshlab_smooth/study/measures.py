@@ -3,7 +3,7 @@
 Triangles: Verdict metrics of :mod:`meshlab_smooth.quality.triangle` through
 :func:`meshlab_smooth.quality.summary.triangle_quality_summary`; tetrahedra:
 :func:`meshlab_smooth.tet.quality.tet_quality` / ``quality_summary``, including
-seed 0's solid-angle view ("On Measuring the Quality of 3-D Triangulation": the
+the solid-angle paper's solid-angle view ("On Measuring the Quality of 3-D Triangulation": the
 smallest vertex solid angle, normalized by the regular tet's, and the share of
 tets below the conjectured 0.175 pi / 3 sr bound) and the thesis's sliver count
 (radius ratio R / 3r > 10, "A Comparative Study of Mesh Smoothing Methods with

@@ -140,7 +140,7 @@ def build_tables(data: dict) -> list[dict]:
                       (("quality", "share_below_solid_angle_bound"), 2, 100.0)]
             tables.append({
                 "id": f"{name}-solid-angle", "input": name,
-                "title": f"{name}: seed 0's solid-angle view",
+                "title": f"{name}: the solid-angle paper's solid-angle view",
                 "header": ["method", "flipping", "min normalized solid angle", "% of tets below 0.175*pi/3 sr"],
                 "rows": [_original_row(i, s_cols)] + _run_rows(data, name, s_cols)})
         g_cols = [(("grading", "correlation"), 3), (("grading", "cv_before"), 3), (("grading", "cv_after"), 3),
@@ -200,7 +200,7 @@ _DEFINITIONS = f"""\
 * **Quality.** Triangles: Verdict min angle and radius ratio R/2r (the thesis calls radius ratio >= {BAD_TRIANGLE_RADIUS_RATIO:g}
   bad). Tets: min dihedral angle, radius ratio R/3r, slivers = radius ratio > 10 (thesis sec. 4.3; "with an
   interior vertex": those smoothing can move, the others have all four vertices on the fixed boundary),
-  seed 0's smallest solid angle divided by the regular tet's (0.5513 sr) and the share of tets below its
+  the solid-angle paper's smallest solid angle divided by the regular tet's (0.5513 sr) and the share of tets below its
   conjectured bound 0.175*pi/3 sr. The Quality score is the mean over elements of the min angle
   (triangles) or min dihedral angle (tets).
 * **Grading.** h_i = mean length of the edges at vertex i, before (h0) and after (h1);

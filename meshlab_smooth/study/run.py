@@ -3,7 +3,7 @@
 Re-runs the experiments of "A Comparative Study of Mesh Smoothing Methods with
 Flipping in 2D and 3D" (ch. 4: Tables 4.1-4.4, Figures 4.1-4.4) on any meshes:
 speed (seconds, sweeps to converge, moves, flips), quality (smallest angle / dihedral
-and radius-ratio distributions, slivers, seed 0's solid angles), grading
+and radius-ratio distributions, slivers, the solid-angle paper's solid angles), grading
 (:mod:`meshlab_smooth.study.grading`) and Good / Medium / Poor labels
 (:mod:`meshlab_smooth.study.labels`). Writes ``report.md``, ``results.json`` and
 PNG figures into the output folder (:mod:`meshlab_smooth.study.report`).

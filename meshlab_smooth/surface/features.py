@@ -1,7 +1,7 @@
 """Which vertices may move, and how: free, sliding along a curve, or fixed.
 
 The reference thesis smooths interior vertices only and leaves boundary handling
-to future work (Shinde, "A comparative study of mesh smoothing methods with
+to future work (T. Prasad, "A comparative study of mesh smoothing methods with
 flipping in 2D and 3D", ch. 4 and 5.3). Here:
 
 * **curve edges** are the boundary edges (when boundary vertices slide) and the

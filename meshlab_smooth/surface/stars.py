@@ -216,11 +216,6 @@ class FaceGeometry:
         return np.bincount(self.F.reshape(-1), minlength=self.n)
 
 
-def face_frames(V: np.ndarray, F: np.ndarray):
-    """``(cross, twice_area, unit_normal)`` of every face; the normal is 0 for zero-area faces."""
-    g = FaceGeometry(V, F)
-    return g.cross, g.twice_area, g.normal
-
 
 def circumcenters(V: np.ndarray, F: np.ndarray, cross: np.ndarray | None = None) -> np.ndarray:
     """(m, 3) circumcenters of the faces (in their planes); the centroid for zero-area faces."""
@@ -231,10 +226,6 @@ def vertex_normals(V: np.ndarray, F: np.ndarray, cross: np.ndarray | None = None
     """(n, 3) area-weighted unit vertex normals (0 where undefined)."""
     return FaceGeometry(V, F).vertex_normals()
 
-
-def corner_counts(F: np.ndarray, n: int) -> np.ndarray:
-    """(n,) number of faces around every vertex."""
-    return np.bincount(F.reshape(-1), minlength=n)
 
 
 def spoke_length_ratio(V: np.ndarray, F: np.ndarray) -> np.ndarray:

@@ -11,7 +11,7 @@ The state of a mesh under flips is four arrays, all updated in place by
   be flipped (feature edges; boundary edges have ``N == -1`` anyway).
 
 This plays the role of the half-edge structure of the reference thesis
-(Shinde, "A comparative study of mesh smoothing methods with flipping in 2D
+(T. Prasad, "A comparative study of mesh smoothing methods with flipping in 2D
 and 3D", sec. 3.2.1): the twin of a half-edge is found through ``N``, and the
 star of a vertex is walked face to face.
 """

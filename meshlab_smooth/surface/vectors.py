@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from meshlab_smooth.jit import kernel
 
@@ -61,15 +60,6 @@ def tri_cross(P, a, b, c):  # pragma: no cover - compiled
     return cross(sub(P, b, a), sub(P, c, a))
 
 
-@kernel
-def tri_min_angle(P, a, b, c):  # pragma: no cover - compiled
-    """Smallest interior angle (radians) of triangle ``(a, b, c)``; 0 for a degenerate one."""
-    x = corner_angle(P, a, b, c)
-    y = corner_angle(P, b, c, a)
-    z = math.pi - x - y
-    m = min(x, y, z)
-    return m if m > 0.0 else 0.0
-
 
 @kernel
 def tri_max_edge_sq(P, a, b, c):  # pragma: no cover - compiled
@@ -77,15 +67,3 @@ def tri_max_edge_sq(P, a, b, c):  # pragma: no cover - compiled
     w = sub(P, c, b)
     s = sub(P, a, c)
     return max(dot(u, u), dot(w, w), dot(s, s))
-
-
-@kernel
-def rows_cross(P, F):  # pragma: no cover - compiled
-    """(m, 3) unnormalised normals of faces ``F`` in positions ``P``."""
-    out = np.empty((F.shape[0], 3))
-    for f in range(F.shape[0]):
-        c = tri_cross(P, F[f, 0], F[f, 1], F[f, 2])
-        out[f, 0] = c[0]
-        out[f, 1] = c[1]
-        out[f, 2] = c[2]
-    return out

@@ -1,17 +1,10 @@
-"""Tetrahedral meshes: the :class:`TetMesh` core, TetGen generation, quality, export.
+"""Tetrahedral meshes: the :class:`TetMesh` core, TetGen generation, quality, plots.
 
 See :mod:`meshlab_smooth.tet.mesh`, :mod:`~meshlab_smooth.tet.generate`,
-:mod:`~meshlab_smooth.tet.quality`, :mod:`~meshlab_smooth.io.inspection`,
-:mod:`~meshlab_smooth.tet.plots`; files are read and written by
-:mod:`meshlab_smooth.io.volume`.
+:mod:`~meshlab_smooth.tet.quality`, :mod:`~meshlab_smooth.tet.plots`. Files are read and
+written one layer up, by :mod:`meshlab_smooth.io.volume` (VTK, Gmsh, ...) and
+:mod:`meshlab_smooth.io.inspection` (quality volumes and MeshLab-readable surfaces).
 """
-
-from meshlab_smooth.io.inspection import (
-    worst_tets,
-    write_boundary_quality_ply,
-    write_quality_volume,
-    write_worst_tets_ply,
-)
 
 from .generate import check_closed_surface, generate_tet_mesh, tetgen_switches
 from .mesh import (
@@ -39,6 +32,5 @@ __all__ = [
     "METRICS", "REGULAR_SOLID_ANGLE", "SLIVER_RADIUS_RATIO", "SOLID_ANGLE_BOUND",
     "dihedral_angles", "quality_summary", "solid_angles", "tet_quality",
     "check_closed_surface", "generate_tet_mesh", "tetgen_switches",
-    "write_boundary_quality_ply", "write_quality_volume", "write_worst_tets_ply", "worst_tets",
     "plot_quality_histograms",
 ]

@@ -20,7 +20,7 @@ Metrics (ideal value 1 unless an angle):
   Van Oosterom-Strackee formula tan(omega / 2) = |det[a, b, c]| / (abc + (a.b)c +
   (a.c)b + (b.c)a) evaluated with atan2 (A. Van Oosterom, J. Strackee, "The solid
   angle of a plane triangle", IEEE Trans. Biomed. Eng. 30, 1983), the quality
-  criterion of "On Measuring the Quality of 3-D Triangulation" (seed 0);
+  criterion of "On Measuring the Quality of 3-D Triangulation";
   ``min_solid_angle_normalized`` divides it by the regular tet's solid angle
   3 arccos(1/3) - pi = 0.5513 sr, so the regular tet scores 1.
 
@@ -248,7 +248,7 @@ def quality_summary(
     sliver_radius_ratio: float = SLIVER_RADIUS_RATIO,
     solid_angle_bound: float = SOLID_ANGLE_BOUND,
 ) -> dict:
-    """Statistics of every metric and the counts the thesis and seed 0 report.
+    """Statistics of every metric and the counts the thesis and the solid-angle paper report.
 
     Parameters
     ----------

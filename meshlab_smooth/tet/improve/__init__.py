@@ -1,14 +1,14 @@
 """Tetrahedral mesh improvement: smoothing, flips, edge removal, node operators
-and the combined pipeline (issue 6).
+and the combined pipeline.
 
 Public functions (each returns ``(TetMesh, stats)`` and leaves its input alone):
 
 * :func:`smooth_tet_mesh` -- laplacian, smart_laplacian, odt, cvt, aspect_ratio,
   optimize; with and without flipping (thesis Algorithm 1);
 * :func:`flip_tet_mesh` -- Delaunay (exact insphere; naive or guarded) or quality flips;
-* :func:`remove_edges` -- seed 0's ES as general edge removal (rings up to 32);
+* :func:`remove_edges` -- the solid-angle paper's ES as general edge removal (rings up to 32);
 * :func:`improve_tet_mesh` -- the combined pipeline (with or without node insertion:
-  seed 0's NE / NF / NI and Stellar's cavity insertion,
+  the solid-angle paper's NE / NF / NI and Stellar's cavity insertion,
   :mod:`~meshlab_smooth.tet.improve.cavity_insertion`).
 """
 
@@ -19,8 +19,3 @@ from meshlab_smooth.tet.improve.smoothing import METHODS, smooth_tet_mesh
 
 __all__ = ["METHODS", "flip_tet_mesh", "improve_tet_mesh", "remove_edges", "smooth_tet_mesh"]
 
-
-def __getattr__(name):  # the pipeline imports every operator: load it on first use
-    if name == "improve_tet_mesh":
-        return improve_tet_mesh
-    raise AttributeError(name)

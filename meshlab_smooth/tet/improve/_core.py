@@ -410,8 +410,6 @@ class WorkMesh:
         self.FREE = np.zeros(tcap, dtype=np.int64)
         self.MARK = np.zeros(tcap, dtype=np.int64)
         self.cnt = np.array([n, m, 0, 0], dtype=np.int64)
-        self.n_input_points = n
-        self.cell_data_dropped = bool(tet.cell_data)
         self.source = tet.source
         all_qualities(self.P, self.T, self.Q, m, self.qm)
 
@@ -452,12 +450,6 @@ class WorkMesh:
     def min_quality(self) -> float:
         q = self.Q[: self.high]
         return float(q[self.T[: self.high, 0] >= 0].min())
-
-    def recompute_quality(self, quality: str | None = None) -> None:
-        """Recompute the cached quality (optionally switching measure)."""
-        if quality is not None:
-            self.quality, self.qm = quality, QUALITY_CODES[quality]
-        all_qualities(self.P, self.T, self.Q, self.high, self.qm)
 
     def to_tetmesh(self, name: str | None = None) -> TetMesh:
         """Compact into a new, validated :class:`TetMesh` (unused points dropped)."""

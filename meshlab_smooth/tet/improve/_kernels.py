@@ -13,7 +13,7 @@ an integer code so the kernels stay monomorphic:
 
 * ``Q_DIHEDRAL`` (0): smallest dihedral angle / arccos(1/3) (thesis Table 2.1-2.2);
 * ``Q_SOLID`` (1): smallest vertex solid angle / (3 arccos(1/3) - pi), the
-  criterion of "On Measuring the Quality of 3-D Triangulation" (seed 0), by the
+  criterion of "On Measuring the Quality of 3-D Triangulation", by the
   Van Oosterom-Strackee formula;
 * ``Q_COMBINED`` (2): min(dihedral measure, ``SOLID_WEIGHT`` x solid measure,
   ``SLIVER_Q`` x (``SLIVER_RR`` / radius ratio)^2). The solid weight is chosen so
@@ -60,7 +60,7 @@ PRED_ORIENT = 0
 PRED_INSPHERE = 1
 
 
-@numba.cfunc(_PRED_SIG)
+@numba.cfunc(_PRED_SIG, cache=True)
 def _predicate_cfunc(kind, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz, ex, ey, ez):
     if kind == PRED_ORIENT:
         return orient3d_xyz(ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz)

@@ -1,7 +1,7 @@
 """What a frozen boundary allows: upper bounds on the reachable tet quality.
 
-With the boundary frozen (boundary triangles unchanged, as in the benchmark of
-issue 6), every boundary triangle stays a face of exactly one tet, and that tet
+With the boundary frozen (boundary triangles unchanged, as in the tet
+improvement benchmark), every boundary triangle stays a face of exactly one tet, and that tet
 can be no better than the best tet on that triangle with a freely placed apex.
 So the best-apex quality of the worst boundary triangles bounds the worst tet of
 *any* mesh with that boundary, whatever the improvement method (a bound in the
@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshlab_smooth.tet.improve._kernels import REG_DIHEDRAL, tet_quality
+from meshlab_smooth.tet.improve._kernels import QUALITY_CODES, REG_DIHEDRAL, tet_quality
 from meshlab_smooth.tet.mesh import LOCAL_EDGES, TetMesh
 from meshlab_smooth.tet.quality import dihedral_angles
 from meshlab_smooth.tet.quality import tet_quality as metrics
 
-#: Measures of :func:`best_apex_quality`, as in :mod:`~meshlab_smooth.tet.improve._kernels`.
-MEASURE_CODES = {"min_dihedral": 0, "solid_angle": 1, "combined": 2}
+#: Measures :func:`best_apex_quality` can maximise (the radius ratio has no bound here).
+MEASURE_CODES = {k: v for k, v in QUALITY_CODES.items() if k != "radius_ratio"}
 
 
 def _triangle_angles(P: np.ndarray, F: np.ndarray) -> np.ndarray:

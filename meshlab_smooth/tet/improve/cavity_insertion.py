@@ -13,7 +13,7 @@ is not the Delaunay cavity: it is the one whose star is best. Then m is placed b
 optimization-based smoothing; the change is kept only if the worst new tet beats
 the worst old one of C, otherwise it is undone exactly.
 
-Unlike seed 0's NE / NF / NI (:mod:`~meshlab_smooth.tet.improve.node_operators`),
+Unlike the solid-angle paper's NE / NF / NI (:mod:`~meshlab_smooth.tet.improve.node_operators`),
 whose new tets are fixed by the split element, the cavity may reach past the
 bad tet and replace its neighbours too, which frees the tets around boundary
 vertices. Boundary faces of the mesh are never crossed: a face of C on the

@@ -1,8 +1,8 @@
-"""Edge removal: seed 0's edge swap ES generalised to rings of any size.
+"""Edge removal: the solid-angle paper's edge swap ES generalised to rings of any size.
 
 An interior edge (a, b) shared by a ring of n tets (a, b, r_i, r_{i+1}) is removed
 by triangulating the ring polygon r_0 ... r_{n-1} into n - 2 triangles and joining
-each triangle to a and to b: n tets become 2n - 4 (seed 0, "On Measuring the
+each triangle to a and to b: n tets become 2n - 4 ("On Measuring the
 Quality of 3-D Triangulation", sec. 4.2 and Table 1: after ES at most n - 2 solid
 angles meet at a or b and at most 4 tets share a new edge). n = 3 is the 3-2 flip,
 n = 4 the 4-4 flip. The best triangulation -- the one maximising the worst quality

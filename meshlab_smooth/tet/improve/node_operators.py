@@ -1,13 +1,13 @@
 """Seed 0's node operators and their converse, as quality-driven local changes.
 
-"On Measuring the Quality of 3-D Triangulation" (seed 0, sec. 3-4) plants a node:
+"On Measuring the Quality of 3-D Triangulation" (sec. 3-4) plants a node:
 
 * **NI** (node in interior, the 1-4 flip): one tet -> 4 around a new vertex;
 * **NF** (node on face): the two tets of an interior face -> 6;
 * **NE** (node on edge): the n tets around an interior edge -> 2n, the only
   operator that shortens an existing edge. Which edge: **LE**, the longest edge
   of the bad tet, or **LE in LT**, the longest edge of its largest triangle; NF
-  splits the largest triangle **LT** (seed 0, sec. 4.2: the two tets sharing the
+  splits the largest triangle **LT** (solid-angle paper, sec. 4.2: the two tets sharing the
   largest triangle form a convex hexahedron).
 
 The new vertex starts at the edge midpoint / face or tet centroid and is then

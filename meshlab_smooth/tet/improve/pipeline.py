@@ -5,9 +5,9 @@ The schedule follows Klingner & Shewchuk's Stellar ("Aggressive tetrahedral mesh
 improvement", IMR 2007) in spirit: every round collects the tets whose quality is
 below a threshold, worst first, and for each tries the cheapest local change that
 raises the worst quality of the tets it touches: 2-3 / 3-2 / 4-4 flips, edge
-removal with the best ring triangulation (seed 0's ES generalised), then
+removal with the best ring triangulation (the solid-angle paper's ES generalised), then
 optimization-based smoothing of their vertices, then (with ``insert_nodes``)
-edge contraction, seed 0's node operators NE / NF / NI, and Stellar's vertex
+edge contraction, the solid-angle paper's node operators NE / NF / NI, and Stellar's vertex
 insertion with a quality-maximising cavity
 (:mod:`~meshlab_smooth.tet.improve.cavity_insertion`), which frees the tets that
 hang on frozen boundary vertices. Rounds run in stages of rising threshold
@@ -234,7 +234,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     quality : {"combined", "min_dihedral", "solid_angle"}, default "combined"
         Measure whose worst value is raised (see :mod:`~meshlab_smooth.tet.improve._kernels`).
     insert_nodes : bool, default True
-        Also use seed 0's node operators NE / NF / NI (vertex set changes).
+        Also use the solid-angle paper's node operators NE / NF / NI (vertex set changes).
         False keeps the vertex set fixed (smoothing and flips only; ``contract``
         is then ignored too).
     boundary : {"frozen", "slide"}, default "frozen"
