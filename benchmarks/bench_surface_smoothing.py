@@ -147,7 +147,6 @@ def hausdorff(reference, result) -> tuple[float, float]:
 
 def feature_hausdorff(reference, result, angle: float = 60.0) -> float | None:
     """Largest distance from points on the input's sharp edges to the result surface (/ diagonal)."""
-    from scipy.spatial import cKDTree
 
     from meshlab_smooth.surface.features import edge_dihedral_angles
     from meshlab_smooth.surface.projection import InputSurface
@@ -159,12 +158,7 @@ def feature_hausdorff(reference, result, angle: float = 60.0) -> float | None:
     t = np.linspace(0.0, 1.0, 11)
     P = (reference.vertices[E[:, 0], None, :] * (1 - t)[None, :, None]
          + reference.vertices[E[:, 1], None, :] * t[None, :, None]).reshape(-1, 3)
-    proj = InputSurface(result.vertices, result.faces)
-    _, near = cKDTree(result.vertices).query(P, k=4)
-    best = np.full(len(P), np.inf)
-    for c in range(near.shape[1]):
-        _, _, d = proj.project(P, proj.initial_feet()[near[:, c]])
-        best = np.minimum(best, d)
+    best = InputSurface(result.vertices, result.faces).distances(P)
     return float(best.max() / reference.bounding_box_diagonal)
 
 

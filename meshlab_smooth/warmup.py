@@ -35,7 +35,7 @@ from .smoothing import smooth_surface
 from .smoothing.methods import METHODS
 from .smoothing.polish import polish_nb
 from .tet.generate import generate_tet_mesh
-from .tet.improve import improve_tet_mesh
+from .tet import improve as tet_improve
 
 #: the groups, in the order ``warmup`` lists them
 GROUPS = ("surface-setup", "surface-flips", "surface-methods", "sequential", "planar", "tet", "delaunay")
@@ -79,7 +79,7 @@ def _compile_group(name: str) -> float:
 
 
         ball = trimesh.creation.icosphere(subdivisions=2)
-        improve_tet_mesh(generate_tet_mesh(ball.vertices, ball.faces), max_rounds=2, time_limit=30.0)
+        tet_improve.improve_tet_mesh(generate_tet_mesh(ball.vertices, ball.faces), max_rounds=2, time_limit=30.0)
     elif name == "delaunay":
         rng = np.random.default_rng(0)
         delaunay_2d(rng.random((200, 2)))

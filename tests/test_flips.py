@@ -45,7 +45,7 @@ def _scrambled_triangulation(points: np.ndarray, rng, n_flips: int) -> SurfaceMe
         d = F[g, (j + 2) % 3]
         if orient2d_nb(*P[c], *P[a], *P[d]) <= 0 or orient2d_nb(*P[d], *P[b], *P[c]) <= 0:
             continue
-        flip_edge_nb(f, i, j, state.F, state.N, state.vf, state.locked, state.RN)
+        flip_edge_nb(f, i, j, state.mesh)
     return SurfaceMesh(s.vertices, state.F)
 
 

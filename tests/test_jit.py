@@ -28,3 +28,15 @@ def test_cached_kernels_are_dropped_when_a_source_changes(tmp_path):
     os.utime(tmp_path / "a.py", ns=(st.st_atime_ns, st.st_mtime_ns + 10**9))
     assert drop_stale_caches(tmp_path) == 1
     assert not (cache / "b.f-1.py311.nbi").exists()
+
+
+def test_importing_the_package_compiles_no_tet_kernels():
+    # the tet improvement kernels have explicit signatures and compile when their module is
+    # imported (~40 s without a cache): the package, its filters and the CLI must not import them
+    import subprocess
+    import sys
+
+    code = ("import sys, meshlab_smooth, meshlab_smooth.cli.main, meshlab_smooth.study, meshlab_smooth.batch; "
+            "print(sorted(m for m in sys.modules if m.startswith('meshlab_smooth.tet.improve.')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "['meshlab_smooth.tet.improve.methods']"

@@ -297,8 +297,8 @@ def test_exact_stage_directly():
         p = rng.standard_normal((5, 3)) * 2.0 ** rng.integers(-40, 40)
         if rng.random() < 0.5:
             p[4] = _nudge(p[0] + 0.25 * (p[1] - p[0]) + 0.5 * (p[2] - p[0]), rng)
-        assert K.orient3d_exact(p[0], p[1], p[2], p[4]) == ref_orient3d(p[0], p[1], p[2], p[4])
-        assert K.insphere_exact(*p) == ref_insphere(*p)
+        assert K.orient3d_exact_xyz(*p[[0, 1, 2, 4]].ravel()) == ref_orient3d(p[0], p[1], p[2], p[4])
+        assert K.insphere_exact_xyz(*p.ravel()) == ref_insphere(*p)
         assert K.orient2d_exact(*p[:3, :2].ravel()) == ref_orient2d(*p[:3, :2])
         assert K.incircle_exact(*p[:4, :2].ravel()) == ref_incircle(*p[:4, :2])
 

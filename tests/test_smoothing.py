@@ -45,13 +45,7 @@ def _distance_to_input(inp: SurfaceMesh, out: SurfaceMesh, k: int = 6) -> np.nda
     """Dense one-sided distance of every output face to the input surface (barycentric grid)."""
     B = np.array([(i / k, j / k, 1 - (i + j) / k) for i in range(k + 1) for j in range(k + 1 - i)])
     P = np.einsum("bk,mkd->mbd", B, out.vertices[out.faces]).reshape(-1, 3)
-    proj = InputSurface(inp.vertices, inp.faces)
-    _, near = cKDTree(inp.vertices).query(P, k=4)
-    best = np.full(len(P), np.inf)
-    for c in range(near.shape[1]):
-        _, _, d = proj.project(P, proj.initial_feet()[near[:, c]])
-        best = np.minimum(best, d)
-    return best.reshape(out.n_faces, -1).max(axis=1)
+    return InputSurface(inp.vertices, inp.faces).distances(P).reshape(out.n_faces, -1).max(axis=1)
 
 
 def _check_invariants(inp: SurfaceMesh, out: SurfaceMesh):

@@ -24,14 +24,7 @@ from ..io.surface import WRITE_EXTENSIONS
 from .atomic import remove_stale_temp_dirs, remove_temp_dir
 from .engines import connect_dask, run_dask, run_inline, run_local
 from .inputs import InputFile, collect_inputs
-from .report import (
-    SUMMARY_CSV,
-    SUMMARY_JSON,
-    BatchReport,
-    MeshResult,
-    previous_results,
-    write_summaries,
-)
+from .report import SUMMARY_CSV, SUMMARY_JSON, BatchReport, MeshResult, previous_results, write_summaries
 from .worker import MeshTask
 
 

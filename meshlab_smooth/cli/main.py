@@ -25,12 +25,7 @@ from ..filters.script import read_filter_script
 from ..io.project import PROJECT_EXTENSION, is_project, project_layers
 from ..io.surface import check_writable, check_writable_file
 from ..quality.histogram import save_quality_histograms
-from ..quality.summary import (
-    compare_summaries,
-    format_summary,
-    to_json_safe,
-    triangle_quality_summary,
-)
+from ..quality.summary import compare_summaries, format_summary, to_json_safe, triangle_quality_summary
 
 PROG = "meshlab-smooth"
 

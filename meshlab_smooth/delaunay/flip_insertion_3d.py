@@ -51,15 +51,7 @@ from .core3d import (
     orient_pts,
     start_mesh,
 )
-from .flips3d import (
-    crossing_signs,
-    edge_ring,
-    flip23,
-    flip32,
-    flip44,
-    slot_not_in,
-    slot_of,
-)
+from .flips3d import crossing_signs, edge_ring, flip23, flip32, flip44, slot_not_in, slot_of
 
 # actions of _process_face
 _NOTHING = 0

@@ -19,16 +19,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 
-from .core2d import (
-    GHOST,
-    conflict,
-    fill_cavity,
-    ghost_slot,
-    locate,
-    orient_pts,
-    start_mesh,
-    walk_state,
-)
+from .core2d import GHOST, conflict, fill_cavity, ghost_slot, locate, orient_pts, start_mesh, walk_state
 from .flips2d import flip22_2d, slot_towards
 
 

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymeshlab
 
-from meshlab_smooth.surface.convert import from_pymeshlab
+from meshlab_smooth.surface.convert import from_pymeshlab, rgba_255
 
 from ..io.ply import write_layer_ply
 from ..io.surface import MESHLAB_LOCK, layer_ids
@@ -212,22 +212,15 @@ def write_face_quality(ms, q: np.ndarray) -> None:
     ms.native("compute_scalar_by_function_per_face", q=name, normalize=False, map=False, onselected=False)
 
 
-def _rgba255(rgba: np.ndarray) -> np.ndarray:
-    c = np.asarray(rgba, dtype=np.float64)
-    if c.shape[1] == 3:
-        c = np.hstack([c, np.ones((c.shape[0], 1))])
-    return np.round(np.clip(c, 0.0, 1.0) * 255.0)
-
-
 def write_vertex_color(ms, rgba: np.ndarray) -> None:
     """Set the current layer's per-vertex colour to ``rgba`` (n, 3 or 4) floats in [0, 1], in place."""
-    r, g, b, a = _add_vertex_columns(ms, _rgba255(rgba))
+    r, g, b, a = _add_vertex_columns(ms, rgba_255(rgba))
     ms.native("compute_color_by_function_per_vertex", x=r, y=g, z=b, a=a, onselected=False)
 
 
 def write_face_color(ms, rgba: np.ndarray) -> None:
     """Set the current layer's per-face colour to ``rgba`` (m, 3 or 4) floats in [0, 1], in place."""
-    r, g, b, a = _add_face_columns(ms, _rgba255(rgba))
+    r, g, b, a = _add_face_columns(ms, rgba_255(rgba))
     ms.native("compute_color_by_function_per_face", r=r, g=g, b=b, a=a, onselected=False)
 
 

@@ -24,11 +24,7 @@ from typing import Any
 import numpy as np
 import pymeshlab
 
-from meshlab_smooth.surface.convert import (
-    from_pymeshlab,
-    standard_attribute_changes,
-    to_pymeshlab,
-)
+from meshlab_smooth.surface.convert import from_pymeshlab, standard_attribute_changes, to_pymeshlab
 from meshlab_smooth.surface.geometry import box_diagonal
 
 from .. import warmup
@@ -37,12 +33,7 @@ from ..io.project import load_project, save_project
 from ..io.surface import MESHLAB_LOCK, load_mesh, save_mesh
 from . import layers, native
 from .registry import FilterSpec, closest_filter_names, get_filter, on_register
-from .script import (
-    ScriptStep,
-    our_filter_element,
-    read_filter_script,
-    write_filter_script,
-)
+from .script import ScriptStep, our_filter_element, read_filter_script, write_filter_script
 
 #: native filters that create a custom attribute: filter name -> kind (layers.CUSTOM_KINDS)
 _CUSTOM_ATTRIBUTE_FILTERS = {

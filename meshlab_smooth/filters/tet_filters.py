@@ -27,12 +27,7 @@ from ..io.project import PROJECT_EXTENSION, write_project_file
 from ..io.surface import check_writable_file
 from ..io.volume import read_tet_mesh, write_tet_mesh
 from ..quality.colors import describe
-from ..tet.generate import (
-    check_closed_surface,
-    default_max_volume,
-    generate_tet_mesh,
-    tetgen_switches,
-)
+from ..tet.generate import check_closed_surface, default_max_volume, generate_tet_mesh, tetgen_switches
 from ..tet.quality import METRICS as TET_METRICS
 from ..tet.quality import quality_summary, tet_quality
 from . import layers

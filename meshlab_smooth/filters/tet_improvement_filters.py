@@ -12,10 +12,7 @@ failure leaves the MeshSet as it was.
 from __future__ import annotations
 
 from ..errors import FilterError, MeshLabSmoothError  # noqa: F401
-from ..tet.improve.edge_removal import remove_edges
-from ..tet.improve.flips import flip_tet_mesh
-from ..tet.improve.pipeline import improve_tet_mesh
-from ..tet.improve.smoothing import smooth_tet_mesh
+from ..tet import improve as tet_improve  # its kernels compile on first use of a function
 from ..tet.quality import quality_summary
 from .params import Param
 from .registry import register_filter
@@ -83,7 +80,7 @@ def _smoothing_filter(method: str, title: str, text: str):
         ],
     )
     def apply_smoothing(ms, *, iterations, flip, flip_mode, boundary, quality):
-        return _run(ms, name, lambda tet: smooth_tet_mesh(
+        return _run(ms, name, lambda tet: tet_improve.smooth_tet_mesh(
             tet, method, iterations, flip=flip, flip_mode=flip_mode, boundary=boundary, quality=quality))
 
     apply_smoothing.__name__ = name
@@ -123,7 +120,7 @@ apply_tet_optimize_smoothing = _smoothing_filter(
 )
 def meshing_tet_flip_by_delaunay(ms, *, flip_mode, boundary):
     return _run(ms, "meshing_tet_flip_by_delaunay",
-                lambda tet: flip_tet_mesh(tet, "delaunay", mode=flip_mode, boundary=boundary))
+                lambda tet: tet_improve.flip_tet_mesh(tet, "delaunay", mode=flip_mode, boundary=boundary))
 
 
 @register_filter(
@@ -138,7 +135,7 @@ def meshing_tet_flip_by_delaunay(ms, *, flip_mode, boundary):
 )
 def meshing_tet_flip_by_quality(ms, *, quality, boundary, max_passes):
     return _run(ms, "meshing_tet_flip_by_quality",
-                lambda tet: flip_tet_mesh(tet, "quality", quality=quality, boundary=boundary,
+                lambda tet: tet_improve.flip_tet_mesh(tet, "quality", quality=quality, boundary=boundary,
                                           max_passes=max_passes))
 
 
@@ -156,7 +153,7 @@ def meshing_tet_flip_by_quality(ms, *, quality, boundary, max_passes):
 )
 def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     return _run(ms, "meshing_tet_edge_removal",
-                lambda tet: remove_edges(tet, quality=quality, max_ring=max_ring, max_passes=max_passes))
+                lambda tet: tet_improve.remove_edges(tet, quality=quality, max_ring=max_ring, max_passes=max_passes))
 
 
 @register_filter(
@@ -181,7 +178,7 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
 )
 def apply_tet_mesh_improvement(ms, *, quality, insert_nodes, boundary, max_iterations, max_time, verbose):
     show = bool(verbose and getattr(ms, "verbose", True))
-    return _run(ms, "apply_tet_mesh_improvement", lambda tet: improve_tet_mesh(
+    return _run(ms, "apply_tet_mesh_improvement", lambda tet: tet_improve.improve_tet_mesh(
         tet, quality=quality, insert_nodes=insert_nodes, boundary=boundary, max_rounds=max_iterations,
         time_limit=max_time if max_time > 0 else None, verbose=show))
 

@@ -42,35 +42,26 @@ and 3D", ch. 2.1.2 and 3.1); Lawson's flip algorithm: C. L. Lawson,
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.predicates.kernels import (
-    incircle_lazy_nb,
-    incircle_nb,
-    orient2d_lazy_nb,
-)
+from meshlab_smooth.predicates.kernels import incircle_lazy_nb, incircle_nb, orient2d_lazy_nb
 from meshlab_smooth.surface.features import halfedge_dihedral_angles, pinned_halfedges
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, unit_scale
 from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.surface.projection import (
+    DistanceGuard,
     InputSurface,
     face_far_nb,
+    no_distance_guard,
     walk_to_surface_nb,
 )
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
 from meshlab_smooth.surface.topology import Topology, has_edge_nb
-from meshlab_smooth.surface.vectors import (
-    corner_angle,
-    cross,
-    dot,
-    norm,
-    sub,
-    tri_cross,
-    tri_max_edge_sq,
-)
+from meshlab_smooth.surface.vectors import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
 
 #: default largest angle (degrees) between the normals of the two triangles of a flipped edge
 DEFAULT_DIHEDRAL_ANGLE = 20.0
@@ -78,6 +69,27 @@ DEFAULT_DIHEDRAL_ANGLE = 20.0
 DEFAULT_MAX_NORMAL_ANGLE = 60.0
 #: tolerance (radians) on alpha + beta > pi for curved surfaces
 DEFAULT_ANGLE_TOL = 1e-9
+
+
+class FlipMesh(NamedTuple):
+    """The connectivity the flip kernels change in place (one argument)."""
+
+    F: np.ndarray  #: (m, 3) faces
+    N: np.ndarray  #: (m, 3) neighbour across each half-edge (-1: boundary)
+    vf: np.ndarray  #: (n,) one face at every vertex
+    locked: np.ndarray  #: (m, 3) bool, half-edges never flipped
+    RN: np.ndarray  #: (m, 3) reference normals
+
+
+class FlipRules(NamedTuple):
+    """When an edge may flip (one argument of the flip kernels)."""
+
+    allowed: np.ndarray  #: (n,) bool, an edge flips only with an allowed endpoint
+    planar: bool  #: exact planar predicates (True) or the surface rules
+    gap_ratio: float  #: largest gap between the diagonals over the new one's length (surfaces)
+    cos_ref: float  #: cosine of the largest turn of a new normal from the reference normal
+    angle_tol: float  #: radians, alpha + beta > pi + angle_tol is non-Delaunay (surfaces)
+    guard: DistanceGuard  #: new triangles stay near the input (limit <= 0: no guard)
 
 
 @kernel
@@ -129,9 +141,11 @@ def _crossing_far(V, a, b, c, d, foot, V0, F0, vptr, vidx, limit, max_steps):  #
 
 
 @kernel
-def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
-                 g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, buf):  # pragma: no cover - compiled
-    """Should half-edge ``(f, i)`` be flipped? Returns the twin slot in ``N[f, i]``, or -1."""
+def flip_test_nb(f, i, V, P2, M, R, buf):  # pragma: no cover - compiled
+    """Should half-edge ``(f, i)`` of ``M`` (:class:`FlipMesh`) be flipped by the rules ``R``
+    (:class:`FlipRules`)? Returns the twin slot in ``N[f, i]``, or -1."""
+    F, N, locked, RN = M.F, M.N, M.locked, M.RN
+    gap_ratio, cos_ref, angle_tol, G = R.gap_ratio, R.cos_ref, R.angle_tol, R.guard
     g = N[f, i]
     if g < 0 or locked[f, i]:
         return -1
@@ -144,9 +158,9 @@ def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, 
     d = F[g, (j + 2) % 3]
     if c == d:
         return -1
-    if not (allowed[a] or allowed[b]):
+    if not (R.allowed[a] or R.allowed[b]):
         return -1
-    if planar:
+    if R.planar:
         if incircle_lazy_nb(P2[a, 0], P2[a, 1], P2[b, 0], P2[b, 1], P2[c, 0], P2[c, 1], P2[d, 0], P2[d, 1]) <= 0:
             return -1
         if orient2d_lazy_nb(P2[c, 0], P2[c, 1], P2[a, 0], P2[a, 1], P2[d, 0], P2[d, 1]) <= 0:
@@ -197,17 +211,18 @@ def flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, 
         delta = corner_angle(V, b, d, c)
         if gamma + delta >= alpha + beta - angle_tol:
             return -1  # must strictly improve (guarantees termination)
-        if g_dist > 0.0:
-            foot = g_feet[c]
-            if face_far_nb(V, c, a, d, foot, g_feet[a], g_feet[d], g_V0, g_F0, g_vptr, g_vidx, g_dist, g_steps):
+        if G.limit > 0.0:
+            feet = G.feet
+            foot = feet[c]
+            if face_far_nb(V, c, a, d, foot, feet[a], feet[d], G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps):
                 return -1
-            if face_far_nb(V, d, b, c, g_feet[d], g_feet[b], foot, g_V0, g_F0, g_vptr, g_vidx, g_dist, g_steps):
+            if face_far_nb(V, d, b, c, feet[d], feet[b], foot, G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps):
                 return -1
             # the new diagonal passes farthest from the old surface where it crosses the old
             # diagonal (not at its midpoint unless the quad is symmetric): sample there too
-            if _crossing_far(V, a, b, c, d, foot, g_V0, g_F0, g_vptr, g_vidx, g_dist, g_steps):
+            if _crossing_far(V, a, b, c, d, foot, G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps):
                 return -1
-    if has_edge_nb(c, d, F, N, vf, buf):
+    if has_edge_nb(c, d, F, N, M.vf, buf):
         return -1
     return j
 
@@ -224,12 +239,14 @@ def _replace_neighbor(F, N, h, old, new, u, w):  # pragma: no cover - compiled
 
 
 @kernel
-def flip_edge_nb(f, i, j, F, N, vf, locked, RN):  # pragma: no cover - compiled
-    """Flip half-edge ``(f, i)`` whose twin is slot ``j`` of ``g = N[f, i]``, in place.
+def flip_edge_nb(f, i, j, M):  # pragma: no cover - compiled
+    """Flip half-edge ``(f, i)`` of ``M`` (:class:`FlipMesh`) whose twin is slot ``j`` of
+    ``g = N[f, i]``, in place.
 
     ``f = (a, b, c)``, ``g = (b, a, d)`` become ``f = (c, a, d)``, ``g = (d, b, c)``;
     neighbours, locked flags, ``vf`` and the reference normals ``RN`` follow.
     """
+    F, N, vf, locked, RN = M.F, M.N, M.vf, M.locked, M.RN
     g = N[f, i]
     a = F[f, i]
     b = F[f, (i + 1) % 3]
@@ -284,9 +301,9 @@ def flip_edge_nb(f, i, j, F, N, vf, locked, RN):  # pragma: no cover - compiled
 
 
 @kernel
-def lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
-              g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, seeds, max_flips):  # pragma: no cover - compiled
-    """Lawson's flip loop over a FIFO queue of half-edges ``3 * f + i`` (Algorithm 2).
+def lawson_nb(V, P2, M, R, seeds, max_flips):  # pragma: no cover - compiled
+    """Lawson's flip loop over a FIFO queue of half-edges ``3 * f + i`` (Algorithm 2) of ``M``
+    (:class:`FlipMesh`, changed in place) by the rules ``R`` (:class:`FlipRules`).
 
     Every flip enqueues the four outer edges of its quad. Stops when the queue
     is empty or after ``max_flips`` flips. Returns the number of flips.
@@ -303,12 +320,11 @@ def lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, 
         head += 1
         f = code // 3
         i = code % 3
-        j = flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref,
-                         angle_tol, g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, buf)
+        j = flip_test_nb(f, i, V, P2, M, R, buf)
         if j < 0:
             continue
-        g = N[f, i]
-        flip_edge_nb(f, i, j, F, N, vf, locked, RN)
+        g = M.N[f, i]
+        flip_edge_nb(f, i, j, M)
         nflips += 1
         if nflips >= max_flips:
             break
@@ -332,17 +348,14 @@ def lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, 
 
 
 @kernel
-def non_delaunay_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
-                    g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps):  # pragma: no cover - compiled
+def non_delaunay_nb(V, P2, M, R):  # pragma: no cover - compiled
     """(m, 3) bool: half-edge ``(f, i)`` (with ``f < N[f, i]``) passes :func:`flip_test_nb`."""
-    out = np.zeros(F.shape, np.bool_)
+    out = np.zeros(M.F.shape, np.bool_)
     buf = np.empty(512, np.int64)
-    for f in range(F.shape[0]):
+    for f in range(M.F.shape[0]):
         for i in range(3):
-            if N[f, i] > f:
-                out[f, i] = flip_test_nb(f, i, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio,
-                                         cos_ref, angle_tol, g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist,
-                                         g_steps, buf) >= 0
+            if M.N[f, i] > f:
+                out[f, i] = flip_test_nb(f, i, V, P2, M, R, buf) >= 0
     return out
 
 
@@ -410,10 +423,9 @@ class FlipState:
         Radians; an edge is non-Delaunay on a surface when alpha + beta > pi + angle_tol.
     reference_normals : (m, 3) array or None, default None
         Reference normal of every face (default: :func:`robust_face_normals` of the surface).
-    guard : tuple or None, default None
-        Distance guard ``(V0, F0, vptr, vidx, feet, limit, max_steps)`` from
-        :meth:`meshlab_smooth.surface.projection.InputSurface.guard`: new triangles must stay
-        within ``limit`` of that input surface (None: no guard).
+    guard : DistanceGuard or None, default None
+        From :meth:`meshlab_smooth.surface.projection.InputSurface.guard`: new triangles must
+        stay within its ``limit`` of that input surface (None: no guard).
     topology : :class:`meshlab_smooth.surface.topology.Topology` or None, default None
         The mesh's adjacency if already computed (it is copied).
     name : str, default "mesh"
@@ -446,15 +458,17 @@ class FlipState:
         self.gap_ratio = 0.5 * math.tan(math.radians(min(max(dihedral_angle, 0.0), 179.0)) / 2.0)
         self.cos_ref = math.cos(math.radians(max_normal_angle))
         self.angle_tol = float(angle_tol)
-        if guard is None:
-            guard = (np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int64), np.zeros(2, dtype=np.int64),
-                     np.zeros(1, dtype=np.int64), np.full(surface.n_vertices, -1, dtype=np.int64), -1.0, 0)
-        self.guard = guard
+        self.guard = no_distance_guard(surface.n_vertices) if guard is None else guard
 
-    def rules(self) -> tuple:
-        """The rule arguments of the numba kernels after ``planar``:
-        ``(gap_ratio, cos_ref, angle_tol, *guard)``."""
-        return (self.gap_ratio, self.cos_ref, self.angle_tol) + tuple(self.guard)
+    @property
+    def mesh(self) -> FlipMesh:
+        """The connectivity arrays as one kernel argument (the kernels change them in place)."""
+        return FlipMesh(self.F, self.N, self.vf, self.locked, self.RN)
+
+    def rules(self, allowed: np.ndarray) -> FlipRules:
+        """The flip rules as one kernel argument, with ``allowed`` (n,) bool the vertices whose
+        edges may flip."""
+        return FlipRules(allowed, self.planar, self.gap_ratio, self.cos_ref, self.angle_tol, self.guard)
 
     def plane_coords(self, V: np.ndarray) -> np.ndarray:
         """(n, 2) coordinates in the mesh plane (a dummy (1, 2) array for curved surfaces).
@@ -493,9 +507,8 @@ class FlipState:
             seeds = 3 * f + i
         if max_flips is None:
             max_flips = 50 * max(self.F.shape[0], 1)
-        return int(lawson_nb(V, self.plane_coords(V), self.F, self.N, self.vf, self.locked, self.RN, allowed,
-                             self.planar, *self.rules(), np.ascontiguousarray(seeds, dtype=np.int64),
-                             int(max_flips)))
+        return int(lawson_nb(V, self.plane_coords(V), self.mesh, self.rules(allowed),
+                             np.ascontiguousarray(seeds, dtype=np.int64), int(max_flips)))
 
     def non_delaunay(self, V: np.ndarray, allowed: np.ndarray | None = None) -> np.ndarray:
         """(k, 2) vertex pairs of the edges a flip would change now.
@@ -510,8 +523,7 @@ class FlipState:
         V = np.ascontiguousarray(V, dtype=np.float64)
         if allowed is None:
             allowed = np.ones(V.shape[0], dtype=bool)
-        mask = non_delaunay_nb(V, self.plane_coords(V), self.F, self.N, self.vf, self.locked, self.RN,
-                               allowed, self.planar, *self.rules())
+        mask = non_delaunay_nb(V, self.plane_coords(V), self.mesh, self.rules(allowed))
         f, i = np.nonzero(mask)
         return np.c_[self.F[f, i], self.F[f, (i + 1) % 3]]
 

@@ -15,21 +15,17 @@ import os
 
 import numpy as np
 
+from meshlab_smooth.surface.convert import rgba_255
+
 #: VCG's "selected" flag bit, for vertices and faces
 SELECTED_FLAG = 0x20
-
-
-def _u8(rgba: np.ndarray) -> np.ndarray:
-    c = np.asarray(rgba, dtype=np.float64)
-    if c.shape[1] == 3:
-        c = np.hstack([c, np.ones((c.shape[0], 1))])
-    return np.round(np.clip(c, 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
 #: attributes vertices and faces have alike: (name, PLY field, numpy dtype (and shape), PLY
 #: properties, conversion of the attribute's values)
 _COMMON = (
-    ("color", "rgba", ("u1", (4,)), ["uchar red", "uchar green", "uchar blue", "uchar alpha"], lambda c: _u8(c)),
+    ("color", "rgba", ("u1", (4,)), ["uchar red", "uchar green", "uchar blue", "uchar alpha"],
+     lambda c: rgba_255(c).astype(np.uint8)),
     ("scalar", "quality", ("<f8",), ["double quality"], lambda q: q),
     ("selection", "flags", ("<i4",), ["int flags"], lambda sel: np.where(sel, SELECTED_FLAG, 0)),
 )

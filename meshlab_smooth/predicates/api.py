@@ -19,14 +19,7 @@ import numpy as np
 from meshlab_smooth.jit import kernel
 
 from ..errors import GeometryError
-from .kernels import (
-    incircle_nb,
-    incircle_sos_nb,
-    insphere_sos_xyz,
-    insphere_xyz,
-    orient2d_nb,
-    orient3d_xyz,
-)
+from .kernels import incircle_nb, incircle_sos_nb, insphere_sos_xyz, insphere_xyz, orient2d_nb, orient3d_xyz
 
 
 @kernel

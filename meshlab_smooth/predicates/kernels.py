@@ -560,20 +560,6 @@ def insphere_nb(a, b, c, d, e):
     )
 
 
-@kernel
-def orient3d_exact(a, b, c, d):
-    """Exact-stage orient3d on length-3 arrays (skips the filter; for testing)."""
-    return orient3d_exact_xyz(a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0], d[1], d[2])
-
-
-@kernel
-def insphere_exact(a, b, c, d, e):
-    """Exact-stage insphere on length-3 arrays (skips the filter; for testing)."""
-    return insphere_exact_xyz(
-        a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], d[0], d[1], d[2], e[0], e[1], e[2]
-    )
-
-
 # ---------------------------------------------------------------------------
 # symbolic perturbation
 # ---------------------------------------------------------------------------

@@ -1,9 +1,6 @@
 """Element quality: Verdict triangle metrics, summaries and histograms."""
 
-from meshlab_smooth.quality.histogram import (
-    save_histograms_from_values,
-    save_quality_histograms,
-)
+from meshlab_smooth.quality.histogram import save_histograms_from_values, save_quality_histograms
 from meshlab_smooth.quality.summary import (
     compare_summaries,
     format_summary,

@@ -28,6 +28,7 @@ from meshlab_smooth.surface.stars import (
     corner_frame_nb,
     cross_nb,
     mean_or_keep,
+    mean_or_stay_nb,
     opposite_edge_nb,
     scatter_add,
     spoke_length_ratio,
@@ -87,6 +88,5 @@ def aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no co
         sx += cx + R * mx
         sy += cy + R * my
         sz += cz + R * mz
-    if count == 0 or not (lmax > EDGE_RATIO * lmin):
-        return V[v, 0], V[v, 1], V[v, 2]
-    return sx / count, sy / count, sz / count
+    # only vertices with a long/short spoke ratio over EDGE_RATIO move
+    return mean_or_stay_nb(V, v, sx, sy, sz, 1.0 * count if lmax > EDGE_RATIO * lmin else 0.0)

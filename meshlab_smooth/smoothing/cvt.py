@@ -37,6 +37,7 @@ from meshlab_smooth.surface.stars import (
     cross_nb,
     edge_vectors_nb,
     mean_or_keep,
+    mean_or_stay_nb,
     scatter_add,
 )
 
@@ -124,9 +125,7 @@ def cvt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - com
             sy += my
             sz += mz
             w += area
-    if w <= 0.0:
-        return px, py, pz
-    return sx / w, sy / w, sz / w
+    return mean_or_stay_nb(V, v, sx, sy, sz, w)
 
 
 @kernel
@@ -141,6 +140,4 @@ def average_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # pragm
         sx += x
         sy += y
         sz += z
-    if count == 0:
-        return V[v, 0], V[v, 1], V[v, 2]
-    return sx / count, sy / count, sz / count
+    return mean_or_stay_nb(V, v, sx, sy, sz, 1.0 * count)

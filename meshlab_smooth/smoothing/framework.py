@@ -63,13 +63,7 @@ from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
 from meshlab_smooth.smoothing.polish import polish_worst
 from meshlab_smooth.smoothing.sequential import run_sequential
-from meshlab_smooth.surface.features import (
-    BOUNDARY_MODES,
-    FIXED,
-    FREE,
-    SLIDE,
-    vertex_constraints,
-)
+from meshlab_smooth.surface.features import BOUNDARY_MODES, FIXED, FREE, SLIDE, vertex_constraints
 from meshlab_smooth.surface.geometry import (
     DEGENERATE_REL_TOL,
     dot3,

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.surface.stars import FaceGeometry, mean_or_keep, scatter_add
+from meshlab_smooth.surface.stars import FaceGeometry, mean_or_keep, mean_or_stay_nb, scatter_add
 
 
 def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None, **_) -> np.ndarray:
@@ -50,7 +50,4 @@ def laplacian_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover
                 sx += V[u, 0]
                 sy += V[u, 1]
                 sz += V[u, 2]
-    if count == 0:
-        return V[v, 0], V[v, 1], V[v, 2]
-    d = 2.0 * count
-    return sx / d, sy / d, sz / d
+    return mean_or_stay_nb(V, v, sx, sy, sz, 2.0 * count)

@@ -44,6 +44,7 @@ from meshlab_smooth.surface.stars import (
     corner_frame_nb,
     cross_nb,
     mean_or_keep,
+    mean_or_stay_nb,
     opposite_edge_nb,
     scatter_add,
 )
@@ -80,9 +81,7 @@ def weighted_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # prag
         sy += ta * y
         sz += ta * z
         w += ta
-    if w <= 0.0:
-        return V[v, 0], V[v, 1], V[v, 2]
-    return sx / w, sy / w, sz / w
+    return mean_or_stay_nb(V, v, sx, sy, sz, w)
 
 
 def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,

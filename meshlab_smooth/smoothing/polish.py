@@ -32,39 +32,37 @@ from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.vertex_ops import (
     chord_nb,
     flip_around_nb,
+    movable_star_nb,
     place_nb,
     star_close_nb,
-    star_normal_nb,
     star_quality_nb,
     star_valid_nb,
 )
 from meshlab_smooth.surface.features import FIXED, SLIDE
 from meshlab_smooth.surface.geometry import sin_min_angle
-from meshlab_smooth.surface.topology import star_nb
 
 #: faces with a smallest angle under this many degrees have their vertices polished
 DEFAULT_POLISH_ANGLE = 40.0
 
 
 @kernel
-def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol, kind, prev,
-              nxt, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps, max_distance,
-              flips, directions, max_iter, max_flips):  # pragma: no cover - compiled
-    """Compass-search every vertex of ``cands`` in order. Returns (moved, flips)."""
+def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, directions, max_iter,
+              max_flips):  # pragma: no cover - compiled
+    """Compass-search every vertex of ``cands`` in order (arguments as in
+    :func:`meshlab_smooth.smoothing.sequential.sweep_nb`). Returns (moved, flips)."""
+    F = M.F
+    kind = K.kind
     star = np.empty(512, np.int64)
     P2 = V[:, :2]
     moved = 0
     nflips = 0
     for v in cands:
-        if kind[v] == FIXED:
-            continue
-        count, is_open = star_nb(v, F, N, vf, star)
+        count, _, nrm = movable_star_nb(v, V, M, kind, star)
         if count <= 0:
             continue
-        nrm = star_normal_nb(v, V, F, star, count)
         # search directions: tangent basis (e1, e2), or the curve tangent
         if kind[v] == SLIDE:
-            e0, e1, e2, el = chord_nb(v, V, prev, nxt)
+            e0, e1, e2, el = chord_nb(v, V, K.prev, K.nxt)
             if el == 0.0:
                 continue
             ax, ay, az = e0 / el, e1 / el, e2 / el
@@ -122,15 +120,15 @@ def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_re
                     c0 = ca * ax + sa * bx
                     c1 = ca * ay + sa * by
                     c2 = ca * az + sa * bz
-                y0, y1, y2, yf, ys = place_nb(v, x0 + h * c0, x1 + h * c1, x2 + h * c2, kind, project, V0, F0,
-                                              vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps)
+                y0, y1, y2, yf, ys = place_nb(v, x0 + h * c0, x1 + h * c1, x2 + h * c2, kind, project, I, feet,
+                                              segs)
                 q = star_quality_nb(v, y0, y1, y2, V, F, star, count)
                 if q <= bq + 1e-12:
                     continue
-                if not star_valid_nb(v, y0, y1, y2, V, F, star, count, RN, cos_ref):
+                if not star_valid_nb(v, y0, y1, y2, V, F, star, count, M.RN, R.cos_ref):
                     continue
-                if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, yf, V, F, star, count, V0, F0, vptr,
-                                                           vidx, feet, max_distance, max_steps):
+                if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, yf, V, F, star, count, I, feet,
+                                                           max_distance):
                     continue
                 bq = q
                 found = True
@@ -155,9 +153,7 @@ def polish_nb(cands, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_re
             segs[v] = seg
             moved += 1
             if flips:
-                nflips += flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio,
-                                         cos_ref, angle_tol, V0, F0, vptr, vidx, feet, max_distance,
-                                         max_steps, max_flips)
+                nflips += flip_around_nb(star, count, V, P2, M, R, max_flips)
     return moved, nflips
 
 
@@ -203,12 +199,9 @@ def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, dela
         if cands.size == 0:
             break
         moved, nflips = polish_nb(
-            np.ascontiguousarray(cands, dtype=np.int64), run.V, st.F, st.N, st.vf, st.locked, st.RN, allowed,
-            st.planar, st.gap_ratio, st.cos_ref, st.angle_tol, run.kind, run.cons.curve_prev,
-            run.cons.curve_next, run.project, inp.V0, inp.F0, inp.vptr, inp.vidx, inp.S, inp.sptr, inp.sidx,
-            inp.through, run.feet, run.segs, inp.max_steps,
-            -1.0 if run.max_distance is None else run.max_distance, bool(delaunay_flips), int(directions),
-            int(max_iter), 50 * max(n, 1))
+            np.ascontiguousarray(cands, dtype=np.int64), run.V, st.mesh, st.rules(allowed), run.cons.moves,
+            run.project, inp.arrays, run.feet, run.segs, -1.0 if run.max_distance is None else run.max_distance,
+            bool(delaunay_flips), int(directions), int(max_iter), 50 * max(n, 1))
         done += 1
         total_moved += int(moved)
         total_flips += int(nflips)

@@ -37,14 +37,13 @@ from meshlab_smooth.smoothing.odt import odt_target_nb
 from meshlab_smooth.smoothing.vertex_ops import (
     chord_nb,
     flip_around_nb,
+    movable_star_nb,
     place_nb,
     star_close_nb,
-    star_normal_nb,
     star_quality_nb,
     star_valid_nb,
 )
 from meshlab_smooth.surface.features import FIXED, FREE, SLIDE
-from meshlab_smooth.surface.topology import star_nb
 
 
 @kernel
@@ -64,10 +63,15 @@ def target_nb(code, v, V, F, star, count, is_open, nrm):  # pragma: no cover - c
 
 
 @kernel
-def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref,
-             angle_tol, kind, prev, nxt, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
-             max_steps, max_distance, max_flips):  # pragma: no cover - compiled
-    """One sweep of Algorithm 1 over ``order``. Returns (moved, rejected, flips, largest move)."""
+def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_distance,
+             max_flips):  # pragma: no cover - compiled
+    """One sweep of Algorithm 1 over ``order``: the mesh ``M`` and flip rules ``R``
+    (:mod:`meshlab_smooth.flips.surface_flip`), the vertex moves ``K``
+    (:class:`~meshlab_smooth.surface.features.VertexMoves`), the input ``I``
+    (:class:`~meshlab_smooth.surface.projection.InputArrays`). Returns (moved, rejected, flips,
+    largest move)."""
+    F = M.F
+    kind = K.kind
     star = np.empty(512, np.int64)
     P2 = V[:, :2]
     moved = 0
@@ -75,18 +79,15 @@ def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar
     nflips = 0
     big = 0.0
     for v in order:
-        if kind[v] == FIXED:
-            continue
-        count, is_open = star_nb(v, F, N, vf, star)
+        count, is_open, nrm = movable_star_nb(v, V, M, kind, star)
         if count <= 0:
             continue
-        nrm = star_normal_nb(v, V, F, star, count)
         t0, t1, t2 = target_nb(code, v, V, F, star, count, is_open, nrm)
         d0 = t0 - V[v, 0]
         d1 = t1 - V[v, 1]
         d2 = t2 - V[v, 2]
         if kind[v] == SLIDE:
-            e0, e1, e2, el = chord_nb(v, V, prev, nxt)
+            e0, e1, e2, el = chord_nb(v, V, K.prev, K.nxt)
             if el > 0.0:
                 e0 /= el
                 e1 /= el
@@ -102,16 +103,15 @@ def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar
             continue
         if d0 == 0.0 and d1 == 0.0 and d2 == 0.0:
             continue
-        x0, x1, x2, foot, seg = place_nb(v, V[v, 0] + d0, V[v, 1] + d1, V[v, 2] + d2, kind, project, V0, F0,
-                                         vptr, vidx, S, sptr, sidx, through, feet, segs, max_steps)
-        ok = star_valid_nb(v, x0, x1, x2, V, F, star, count, RN, cos_ref)
+        x0, x1, x2, foot, seg = place_nb(v, V[v, 0] + d0, V[v, 1] + d1, V[v, 2] + d2, kind, project, I, feet,
+                                         segs)
+        ok = star_valid_nb(v, x0, x1, x2, V, F, star, count, M.RN, R.cos_ref)
         if ok and (smart or not flips or kind[v] == SLIDE):
             q_old = star_quality_nb(v, V[v, 0], V[v, 1], V[v, 2], V, F, star, count)
             q_new = star_quality_nb(v, x0, x1, x2, V, F, star, count)
             ok = q_new >= q_old
         if ok and max_distance > 0.0:
-            ok = star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, feet,
-                               max_distance, max_steps)
+            ok = star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance)
         if not ok:
             rejected += 1
             continue
@@ -126,9 +126,7 @@ def sweep_nb(order, code, smart, flips, V, F, N, vf, locked, RN, allowed, planar
         segs[v] = seg
         moved += 1
         if flips:
-            nflips += flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio,
-                                     cos_ref, angle_tol, V0, F0, vptr, vidx, feet, max_distance, max_steps,
-                                     max_flips)
+            nflips += flip_around_nb(star, count, V, P2, M, R, max_flips)
     return moved, rejected, nflips, big
 
 
@@ -150,9 +148,7 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
         order = movable if rng is None else rng.permutation(movable)
         moved, rejected, nflips, big = sweep_nb(
             np.ascontiguousarray(order, dtype=np.int64), CODES[run.method], smart, bool(delaunay_flips), run.V,
-            st.F, st.N, st.vf, st.locked, st.RN, allowed, st.planar, st.gap_ratio, st.cos_ref, st.angle_tol,
-            run.kind, run.cons.curve_prev, run.cons.curve_next, run.project, inp.V0, inp.F0, inp.vptr, inp.vidx,
-            inp.S, inp.sptr, inp.sidx, inp.through, run.feet, run.segs, inp.max_steps,
+            st.mesh, st.rules(allowed), run.cons.moves, run.project, inp.arrays, run.feet, run.segs,
             -1.0 if run.max_distance is None else run.max_distance, 50 * max(n, 1))
         rel = big / run.mean_edge if run.mean_edge > 0 else 0.0
         stats["iterations"] += 1

@@ -21,14 +21,11 @@ import numpy as np
 
 from meshlab_smooth.flips.surface_flip import lawson_nb
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.surface.features import SLIDE
+from meshlab_smooth.surface.features import FIXED, SLIDE
 from meshlab_smooth.surface.geometry import move_breaks_face, sin_min_angle_nb
-from meshlab_smooth.surface.projection import (
-    face_far_nb,
-    walk_to_curve_nb,
-    walk_to_surface_nb,
-)
+from meshlab_smooth.surface.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
 from meshlab_smooth.surface.stars import cross_nb, edge_vectors_nb
+from meshlab_smooth.surface.topology import star_nb
 
 
 @kernel
@@ -48,6 +45,18 @@ def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
     if ln > 0.0:
         return sx / ln, sy / ln, sz / ln
     return 0.0, 0.0, 0.0
+
+
+@kernel
+def movable_star_nb(v, V, M, kind, star):  # pragma: no cover - compiled
+    """Star of ``v`` in the mesh ``M`` into ``star`` if ``v`` may move: ``(count, is_open, normal)``,
+    count 0 for a fixed vertex or one without faces."""
+    if kind[v] == FIXED:
+        return 0, False, (0.0, 0.0, 0.0)
+    count, is_open = star_nb(v, M.F, M.N, M.vf, star)
+    if count <= 0:
+        return 0, False, (0.0, 0.0, 0.0)
+    return count, is_open, star_normal_nb(v, V, M.F, star, count)
 
 
 @kernel
@@ -120,26 +129,26 @@ def chord_nb(v, V, prev, nxt):  # pragma: no cover - compiled
 
 
 @kernel
-def place_nb(v, x0, x1, x2, kind, project, V0, F0, vptr, vidx, S, sptr, sidx, through, feet, segs,
-             max_steps):  # pragma: no cover - compiled
-    """Project trial position ``x`` of ``v``: onto its input curve (sliding) or the input surface.
+def place_nb(v, x0, x1, x2, kind, project, I, feet, segs):  # pragma: no cover - compiled
+    """Project trial position ``x`` of ``v``: onto its input curve (sliding) or the input surface
+    ``I`` (:class:`~meshlab_smooth.surface.projection.InputArrays`).
 
     Returns ``(y0, y1, y2, foot, seg)``.
     """
     foot = feet[v]
     seg = segs[v]
     if kind[v] == SLIDE:
-        y0, y1, y2, _, seg, _ = walk_to_curve_nb(x0, x1, x2, seg, V0, S, sptr, sidx, through, 8 * max_steps)
+        y0, y1, y2, _, seg, _ = walk_to_curve_nb(x0, x1, x2, seg, I.V0, I.S, I.sptr, I.sidx, I.through,
+                                                 8 * I.max_steps)
         return y0, y1, y2, foot, seg
     if project and foot >= 0:
-        y0, y1, y2, _, foot, _ = walk_to_surface_nb(x0, x1, x2, foot, V0, F0, vptr, vidx, max_steps)
+        y0, y1, y2, _, foot, _ = walk_to_surface_nb(x0, x1, x2, foot, I.V0, I.F0, I.vptr, I.vidx, I.max_steps)
         return y0, y1, y2, foot, seg
     return x0, x1, x2, foot, seg
 
 
 @kernel
-def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, feet, max_distance,
-                  max_steps):  # pragma: no cover - compiled
+def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance):  # pragma: no cover - compiled
     """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
     of the input (:func:`meshlab_smooth.surface.projection.face_far_nb`); always True if ``max_distance`` <= 0."""
     if max_distance <= 0.0:
@@ -152,19 +161,17 @@ def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, V0, F0, vptr, vidx, fe
         for k in range(3):
             ff[k] = foot if F[f, k] == v else feet[F[f, k]]
         # np.int64 corners: literal 0, 1, 2 would make numba compile another specialization
-        if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], V0, F0, vptr, vidx, max_distance,
-                       max_steps):
+        if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], I.V0, I.F0, I.vptr, I.vidx,
+                       max_distance, I.max_steps):
             return False
     return True
 
 
 @kernel
-def flip_around_nb(star, count, V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
-                   g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, max_flips):  # pragma: no cover - compiled
+def flip_around_nb(star, count, V, P2, M, R, max_flips):  # pragma: no cover - compiled
     """makeDelaunay(v) (thesis Algorithm 2): Lawson's queue seeded with every edge of the star faces."""
     seeds = np.empty(3 * count, np.int64)
     for t in range(count):
         for k in range(3):
             seeds[3 * t + k] = 3 * star[t] + k
-    return lawson_nb(V, P2, F, N, vf, locked, RN, allowed, planar, gap_ratio, cos_ref, angle_tol,
-                     g_V0, g_F0, g_vptr, g_vidx, g_feet, g_dist, g_steps, seeds, max_flips)
+    return lawson_nb(V, P2, M, R, seeds, max_flips)

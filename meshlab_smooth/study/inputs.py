@@ -27,11 +27,7 @@ from meshlab_smooth.io.surface import load_surface
 from meshlab_smooth.io.volume import SURFACE_ONLY_FORMATS, read_tet_mesh
 from meshlab_smooth.samples import SAMPLES, bumpy_torus_isosurface
 from meshlab_smooth.surface.mesh import SurfaceMesh
-from meshlab_smooth.tet.generate import (
-    check_closed_surface,
-    default_max_volume,
-    generate_tet_mesh,
-)
+from meshlab_smooth.tet.generate import check_closed_surface, default_max_volume, generate_tet_mesh
 from meshlab_smooth.tet.mesh import TetMesh
 
 KINDS = ("planar", "surface", "tet")

@@ -30,8 +30,8 @@ from meshlab_smooth.smoothing.framework import smooth_surface
 from meshlab_smooth.smoothing.methods import METHODS as SURFACE_METHODS
 from meshlab_smooth.study.grading import element_edges
 from meshlab_smooth.tet.generate import generate_tet_mesh
-from meshlab_smooth.tet.improve import smooth_tet_mesh
-from meshlab_smooth.tet.improve.smoothing import METHODS as TET_METHODS
+from meshlab_smooth.tet import improve as tet_improve  # its kernels compile on first use
+from meshlab_smooth.tet.improve.methods import METHODS as TET_METHODS
 
 #: flip modes per input kind, in report order
 FLIP_MODES = {"planar": ("none", "flips"), "surface": ("none", "flips"), "tet": ("none", "naive", "guarded")}
@@ -118,7 +118,7 @@ def run_tet(tet, method: str, flip_mode: str, iterations: int, tolerance: float)
     cur = tet
     speed = {"seconds": 0.0, "iterations": 0, "converged": False, "moves": 0, "flips": 0}
     for _ in range(iterations):
-        new, st = smooth_tet_mesh(cur, method=method, iterations=1, flip=flip_mode != "none",
+        new, st = tet_improve.smooth_tet_mesh(cur, method=method, iterations=1, flip=flip_mode != "none",
                                   flip_mode="naive" if flip_mode == "naive" else "guarded",
                                   boundary="frozen")
         speed["seconds"] += float(st["seconds"])

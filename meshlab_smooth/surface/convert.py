@@ -19,11 +19,17 @@ from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.surface.mesh import SurfaceMesh
 
 
-def _rgba(c: np.ndarray) -> np.ndarray:
+def rgba_unit(c: np.ndarray) -> np.ndarray:
+    """Colours ``c`` (k, 3 or 4) as RGBA floats clipped to [0, 1] (alpha 1 where absent)."""
     c = np.asarray(c, dtype=np.float64)
     if c.ndim == 2 and c.shape[1] == 3:
         c = np.hstack([c, np.ones((c.shape[0], 1))])
     return np.clip(c, 0.0, 1.0)
+
+
+def rgba_255(c: np.ndarray) -> np.ndarray:
+    """:func:`rgba_unit` scaled to 0..255 and rounded (float64; ``.astype(np.uint8)`` for bytes)."""
+    return np.round(rgba_unit(c) * 255.0)
 
 
 #: standard attributes: (vertex or face, name) -> the filters.layers function writing it in place
@@ -123,37 +129,26 @@ def to_pymeshlab(surface: SurfaceMesh):
         "face_matrix": np.ascontiguousarray(surface.faces, dtype=np.int32),
     }
     va, fa = surface.vertex_attributes, surface.face_attributes
-    if "color" in va:
-        kw["v_color_matrix"] = np.ascontiguousarray(_rgba(va["color"]))
-    if "scalar" in va:
-        kw["v_scalar_array"] = np.ascontiguousarray(va["scalar"], dtype=np.float64).reshape(-1)
-    if "texcoord" in va:
-        kw["v_tex_coords_matrix"] = np.ascontiguousarray(va["texcoord"], dtype=np.float64).reshape(-1, 2)
-    if "color" in fa:
-        kw["f_color_matrix"] = np.ascontiguousarray(_rgba(fa["color"]))
-    if "scalar" in fa:
-        kw["f_scalar_array"] = np.ascontiguousarray(fa["scalar"], dtype=np.float64).reshape(-1)
-    if "wedge_texcoord" in fa:
-        kw["w_tex_coords_matrix"] = np.ascontiguousarray(fa["wedge_texcoord"], dtype=np.float64).reshape(-1, 2)
+    # (attributes, name, pymeshlab.Mesh argument, columns; 0: a flat array)
+    for attrs, key, arg, cols in ((va, "color", "v_color_matrix", 4), (va, "scalar", "v_scalar_array", 0),
+                                  (va, "texcoord", "v_tex_coords_matrix", 2), (fa, "color", "f_color_matrix", 4),
+                                  (fa, "scalar", "f_scalar_array", 0),
+                                  (fa, "wedge_texcoord", "w_tex_coords_matrix", 2)):
+        if key in attrs:
+            a = rgba_unit(attrs[key]) if key == "color" else np.asarray(attrs[key], dtype=np.float64)
+            kw[arg] = np.ascontiguousarray(a.reshape((-1, cols) if cols else -1))
     out = pymeshlab.Mesh(**kw)
-    standard_v = {"color", "scalar", "texcoord", "selection"}
-    standard_f = {"color", "scalar", "wedge_texcoord", "selection"}
-    for name, a in va.items():
-        if name in standard_v or not np.issubdtype(np.asarray(a).dtype, np.number):
-            continue
-        a = np.ascontiguousarray(a, dtype=np.float64)
-        if a.ndim == 1:
-            out.add_vertex_custom_scalar_attribute(a, name)
-        elif a.ndim == 2 and a.shape[1] == 3:
-            out.add_vertex_custom_point_attribute(a, name)
-    for name, a in fa.items():
-        if name in standard_f or not np.issubdtype(np.asarray(a).dtype, np.number):
-            continue
-        a = np.ascontiguousarray(a, dtype=np.float64)
-        if a.ndim == 1:
-            out.add_face_custom_scalar_attribute(a, name)
-        elif a.ndim == 2 and a.shape[1] == 3:
-            out.add_face_custom_point_attribute(a, name)
+    # every other numeric array becomes a custom attribute (scalar, or point for (k, 3))
+    for element, attrs, standard in (("vertex", va, {"color", "scalar", "texcoord", "selection"}),
+                                     ("face", fa, {"color", "scalar", "wedge_texcoord", "selection"})):
+        for name, a in attrs.items():
+            if name in standard or not np.issubdtype(np.asarray(a).dtype, np.number):
+                continue
+            a = np.ascontiguousarray(a, dtype=np.float64)
+            if a.ndim == 1:
+                getattr(out, f"add_{element}_custom_scalar_attribute")(a, name)
+            elif a.ndim == 2 and a.shape[1] == 3:
+                getattr(out, f"add_{element}_custom_point_attribute")(a, name)
     return out
 
 
@@ -196,9 +191,9 @@ def to_trimesh(surface: SurfaceMesh):
     va, fa = surface.vertex_attributes, surface.face_attributes
     visual = None
     if "color" in va:
-        visual = trimesh.visual.ColorVisuals(vertex_colors=np.round(_rgba(va["color"]) * 255).astype(np.uint8))
+        visual = trimesh.visual.ColorVisuals(vertex_colors=rgba_255(va["color"]).astype(np.uint8))
     elif "color" in fa:
-        visual = trimesh.visual.ColorVisuals(face_colors=np.round(_rgba(fa["color"]) * 255).astype(np.uint8))
+        visual = trimesh.visual.ColorVisuals(face_colors=rgba_255(fa["color"]).astype(np.uint8))
     elif "texcoord" in va:
         visual = trimesh.visual.TextureVisuals(uv=np.array(va["texcoord"], dtype=np.float64))
     return trimesh.Trimesh(

@@ -29,6 +29,7 @@ flipping in 2D and 3D", ch. 4 and 5.3). Here:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -181,6 +182,14 @@ def pinned_halfedges(F: np.ndarray, N: np.ndarray, pinned: np.ndarray) -> np.nda
     return lock
 
 
+class VertexMoves(NamedTuple):
+    """How every vertex may move, as the one-vertex kernels read it (one argument)."""
+
+    kind: np.ndarray  #: (n,) int8, FREE / SLIDE / FIXED
+    prev: np.ndarray  #: (n,) int64, a sliding vertex's neighbours along its curve (-1 otherwise)
+    nxt: np.ndarray
+
+
 @dataclass
 class VertexConstraints:
     """How every vertex may move.
@@ -209,6 +218,11 @@ class VertexConstraints:
     feature: np.ndarray
     on_boundary: np.ndarray
     locked: np.ndarray
+
+    @property
+    def moves(self) -> VertexMoves:
+        """``kind`` and the curve neighbours as one kernel argument."""
+        return VertexMoves(self.kind, self.curve_prev, self.curve_next)
 
     @property
     def n_free(self) -> int:

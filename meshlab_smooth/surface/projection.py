@@ -19,6 +19,7 @@ Closest point on a triangle: C. Ericson, "Real-Time Collision Detection"
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -160,26 +161,21 @@ def walk_to_curve_nb(px, py, pz, seg, V0, S, sptr, sidx, through, max_steps):  #
 
 
 @kernel
-def _project_many_surface(P, feet, V0, F0, vptr, vidx, max_steps, Q, out_feet, settled, d2):  # pragma: no cover
+def _project_many_nb(P, start, I, curve, max_steps, Q, out, settled, d2):  # pragma: no cover - compiled
+    """Walk every point ``P[k]`` from input face ``start[k]`` (from curve segment ``start[k]`` if
+    ``curve``) over the input ``I`` (:class:`InputArrays`): closest points into ``Q``, the faces
+    (segments) reached into ``out``, whether the walk settled, squared distances into ``d2``."""
     for k in range(P.shape[0]):
-        x, y, z, d, f, ok = walk_to_surface_nb(P[k, 0], P[k, 1], P[k, 2], feet[k], V0, F0, vptr, vidx, max_steps)
+        if curve:
+            x, y, z, d, e, ok = walk_to_curve_nb(P[k, 0], P[k, 1], P[k, 2], start[k], I.V0, I.S, I.sptr, I.sidx,
+                                                 I.through, max_steps)
+        else:
+            x, y, z, d, e, ok = walk_to_surface_nb(P[k, 0], P[k, 1], P[k, 2], start[k], I.V0, I.F0, I.vptr, I.vidx,
+                                                   max_steps)
         Q[k, 0] = x
         Q[k, 1] = y
         Q[k, 2] = z
-        out_feet[k] = f
-        settled[k] = ok
-        d2[k] = d
-
-
-@kernel
-def _project_many_curve(P, segs, V0, S, sptr, sidx, through, max_steps, Q, out_segs, settled, d2):  # pragma: no cover
-    for k in range(P.shape[0]):
-        x, y, z, d, s, ok = walk_to_curve_nb(P[k, 0], P[k, 1], P[k, 2], segs[k], V0, S, sptr, sidx, through,
-                                             max_steps)
-        Q[k, 0] = x
-        Q[k, 1] = y
-        Q[k, 2] = z
-        out_segs[k] = s
+        out[k] = e
         settled[k] = ok
         d2[k] = d
 
@@ -193,23 +189,6 @@ SAMPLE_WEIGHTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.
 #: input vertices whose projection is outside a triangle by less than this (in barycentric
 #: coordinates) are sampled at the nearest point of the triangle's edge
 EDGE_BAND = 0.25
-
-
-@kernel
-def _sample_weights(s):  # pragma: no cover - compiled
-    if s == 0:
-        return 1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0
-    if s == 1:
-        return 0.5, 0.5, 0.0
-    if s == 2:
-        return 0.0, 0.5, 0.5
-    if s == 3:
-        return 0.5, 0.0, 0.5
-    if s == 4:
-        return 2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0
-    if s == 5:
-        return 1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0
-    return 1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0
 
 
 @kernel
@@ -239,7 +218,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     worst = 0.0
     f = foot
     for s in range(7):
-        wa, wb, wc = _sample_weights(s)
+        wa, wb, wc = SAMPLE_WEIGHTS[s, 0], SAMPLE_WEIGHTS[s, 1], SAMPLE_WEIGHTS[s, 2]
         px = wa * P[a, 0] + wb * P[b, 0] + wc * P[c, 0]
         py = wa * P[a, 1] + wb * P[b, 1] + wc * P[c, 1]
         pz = wa * P[a, 2] + wb * P[b, 2] + wc * P[c, 2]
@@ -424,6 +403,38 @@ def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps): 
     return out
 
 
+class InputArrays(NamedTuple):
+    """The input surface and its curves as the one-vertex kernels read them (one argument)."""
+
+    V0: np.ndarray  #: (n, 3) input positions
+    F0: np.ndarray  #: (m, 3) input faces
+    vptr: np.ndarray  #: CSR of the input faces around each input vertex
+    vidx: np.ndarray
+    S: np.ndarray  #: (k, 2) curve segments
+    sptr: np.ndarray  #: CSR of the segments at each input vertex
+    sidx: np.ndarray
+    through: np.ndarray  #: (n,) bool, vertices a curve walk may pass
+    max_steps: int  #: walk steps before giving up
+
+
+class DistanceGuard(NamedTuple):
+    """What the flip kernels need to keep new triangles near the input (one argument)."""
+
+    V0: np.ndarray
+    F0: np.ndarray
+    vptr: np.ndarray
+    vidx: np.ndarray
+    feet: np.ndarray  #: (n,) the input face under every current vertex
+    limit: float  #: largest distance; <= 0: no guard
+    max_steps: int
+
+
+def no_distance_guard(n_vertices: int) -> DistanceGuard:
+    """A :class:`DistanceGuard` that never refuses (limit -1) for a mesh of ``n_vertices``."""
+    return DistanceGuard(np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int64), np.zeros(2, dtype=np.int64),
+                         np.zeros(1, dtype=np.int64), np.full(n_vertices, -1, dtype=np.int64), -1.0, 0)
+
+
 class InputSurface:
     """The input mesh as a projection target (positions and faces are copied).
 
@@ -470,10 +481,17 @@ class InputSurface:
             self._face_normals = face_normals(self.V0, self.F0)
         return self._face_normals
 
-    def guard(self, feet: np.ndarray, max_distance: float | None) -> tuple:
-        """Arguments ``(V0, F0, vptr, vidx, feet, limit, max_steps)`` of the flip kernels' distance guard."""
-        return (self.V0, self.F0, self.vptr, self.vidx, feet,
-                -1.0 if max_distance is None else float(max_distance), self.max_steps)
+    def guard(self, feet: np.ndarray, max_distance: float | None) -> DistanceGuard:
+        """The flip kernels' distance guard: within ``max_distance`` (None: no guard) of this surface,
+        with ``feet`` (updated in place by the caller) the input faces under the current vertices."""
+        return DistanceGuard(self.V0, self.F0, self.vptr, self.vidx, feet,
+                             -1.0 if max_distance is None else float(max_distance), self.max_steps)
+
+    @property
+    def arrays(self) -> InputArrays:
+        """This surface and its curves as one argument of the one-vertex kernels."""
+        return InputArrays(self.V0, self.F0, self.vptr, self.vidx, self.S, self.sptr, self.sidx, self.through,
+                           self.max_steps)
 
     def faces_distance(self, P: np.ndarray, F: np.ndarray, faces: np.ndarray, feet: np.ndarray,
                        limit: float = -1.0) -> np.ndarray:
@@ -514,15 +532,9 @@ class InputSurface:
         Returns ``(Q, new_feet, dist)``.
         """
         P = np.ascontiguousarray(P, dtype=np.float64)
-        k = P.shape[0]
-        Q = np.empty((k, 3))
-        nf = np.empty(k, dtype=np.int64)
-        ok = np.empty(k, dtype=np.bool_)
-        d2 = np.empty(k)
-        if k == 0:
-            return Q, nf, d2
-        _project_many_surface(P, np.ascontiguousarray(feet, dtype=np.int64), self.V0, self.F0, self.vptr,
-                              self.vidx, self.max_steps, Q, nf, ok, d2)
+        if P.shape[0] == 0:
+            return np.empty((0, 3)), np.empty(0, dtype=np.int64), np.empty(0)
+        Q, nf, ok, d2 = self._walk(P, feet, False, self.max_steps)
         bad = np.flatnonzero(~ok)
         if bad.size:
             # restart the walk from the best of the nearest input face centroids
@@ -530,39 +542,52 @@ class InputSurface:
             best = cand[:, 0].copy()
             bestd = np.full(bad.size, np.inf)
             for c in range(cand.shape[1]):
-                Qc = np.empty((bad.size, 3))
-                fc = np.empty(bad.size, dtype=np.int64)
-                okc = np.empty(bad.size, dtype=np.bool_)
-                dc = np.empty(bad.size)
-                _project_many_surface(P[bad], cand[:, c].copy(), self.V0, self.F0, self.vptr, self.vidx, 0,
-                                      Qc, fc, okc, dc)
+                _, _, _, dc = self._walk(P[bad], cand[:, c], False, 0)
                 better = dc < bestd
                 best[better] = cand[better, c]
                 bestd[better] = dc[better]
-            Qb = np.empty((bad.size, 3))
-            fb = np.empty(bad.size, dtype=np.int64)
-            okb = np.empty(bad.size, dtype=np.bool_)
-            db = np.empty(bad.size)
-            _project_many_surface(P[bad], best, self.V0, self.F0, self.vptr, self.vidx, 4 * self.max_steps,
-                                  Qb, fb, okb, db)
+            Qb, fb, _, db = self._walk(P[bad], best, False, 4 * self.max_steps)
             take = db < d2[bad]
             Q[bad[take]] = Qb[take]
             nf[bad[take]] = fb[take]
             d2[bad[take]] = db[take]
         return Q, nf, np.sqrt(d2)
 
+    def distances(self, P: np.ndarray, starts: int = 4) -> np.ndarray:
+        """(k,) distance of every point of ``P`` (k, 3) to this surface.
+
+        Each point walks from the faces around its ``starts`` nearest input vertices (k-d tree)
+        and keeps the closest result, so no foot face is needed.
+        """
+        from scipy.spatial import cKDTree
+
+        P = np.ascontiguousarray(P, dtype=np.float64)
+        k = min(int(starts), self.V0.shape[0])
+        _, near = cKDTree(self.V0).query(P, k=k)
+        near = np.asarray(near).reshape(len(P), k)
+        feet = self.initial_feet()
+        best = np.full(len(P), np.inf)
+        for c in range(k):
+            _, _, d = self.project(P, feet[near[:, c]])
+            best = np.minimum(best, d)
+        return best
+
     def project_curve(self, P: np.ndarray, segs: np.ndarray):
         """Closest points on the input curves of points ``P``, walking from segments ``segs``.
 
         Returns ``(Q, new_segs, dist)``. A sliding vertex stays on its own curve.
         """
-        P = np.ascontiguousarray(P, dtype=np.float64)
+        Q, ns, _, d2 = self._walk(np.ascontiguousarray(P, dtype=np.float64), segs, True, 8 * self.max_steps)
+        return Q, ns, np.sqrt(d2)
+
+    def _walk(self, P: np.ndarray, start: np.ndarray, curve: bool, max_steps: int):
+        """``(Q, reached, settled, d2)`` of :func:`_project_many_nb` for the points ``P`` (k, 3)."""
         k = P.shape[0]
         Q = np.empty((k, 3))
-        ns = np.empty(k, dtype=np.int64)
-        ok = np.empty(k, dtype=np.bool_)
+        out = np.empty(k, dtype=np.int64)
+        settled = np.empty(k, dtype=np.bool_)
         d2 = np.empty(k)
         if k:
-            _project_many_curve(P, np.ascontiguousarray(segs, dtype=np.int64), self.V0, self.S, self.sptr,
-                                self.sidx, self.through, 8 * self.max_steps, Q, ns, ok, d2)
-        return Q, ns, np.sqrt(d2)
+            _project_many_nb(P, np.ascontiguousarray(start, dtype=np.int64), self.arrays, bool(curve),
+                             int(max_steps), Q, out, settled, d2)
+        return Q, out, settled, d2

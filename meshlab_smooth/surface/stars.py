@@ -61,6 +61,15 @@ def mean_or_keep(V: np.ndarray, s: np.ndarray, w: np.ndarray, move: np.ndarray |
 
 
 @kernel
+def mean_or_stay_nb(V, v, sx, sy, sz, w):  # pragma: no cover - compiled
+    """``(sx, sy, sz) / w``, or vertex ``v``'s position ``V[v]`` when the weight ``w`` is not positive
+    (the per-vertex twin of :func:`mean_or_keep`)."""
+    if w <= 0.0:
+        return V[v, 0], V[v, 1], V[v, 2]
+    return sx / w, sy / w, sz / w
+
+
+@kernel
 def cross_nb(ux, uy, uz, wx, wy, wz):  # pragma: no cover - compiled
     """Components of the cross product ``u x w``."""
     return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx

@@ -7,14 +7,7 @@ written one layer up, by :mod:`meshlab_smooth.io.volume` (VTK, Gmsh, ...) and
 """
 
 from .generate import check_closed_surface, generate_tet_mesh, tetgen_switches
-from .mesh import (
-    LOCAL_EDGES,
-    LOCAL_FACES,
-    TetMesh,
-    orient3d,
-    signed_volumes,
-    tet_orientation,
-)
+from .mesh import LOCAL_EDGES, LOCAL_FACES, TetMesh, orient3d, signed_volumes, tet_orientation
 from .plots import plot_quality_histograms
 from .quality import (
     METRICS,

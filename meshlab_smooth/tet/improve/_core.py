@@ -23,14 +23,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._kernels import (
-    F1,
-    I1,
-    I2,
-    QUALITY_CODES,
-    signature,
-    tet_quality,
-)
+from meshlab_smooth.tet.improve._kernels import F1, I1, I2, QUALITY_CODES, signature, tet_quality
 from meshlab_smooth.tet.mesh import TetMesh
 
 # vertex classes (VF)

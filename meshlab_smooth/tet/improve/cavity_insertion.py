@@ -38,15 +38,7 @@ from meshlab_smooth.tet.improve._core import (
     new_stamp,
     replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import (
-    B1,
-    F1,
-    I1,
-    I2,
-    P2,
-    signature,
-    tet_quality,
-)
+from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 #: Largest search tree of the cavity program (tets).

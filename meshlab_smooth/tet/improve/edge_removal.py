@@ -23,21 +23,8 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._core import (
-    WorkMesh,
-    edge_ring,
-    find_edge_tet,
-    replace_cavity,
-)
-from meshlab_smooth.tet.improve._kernels import (
-    F1,
-    I1,
-    I2,
-    P2,
-    is_sliver,
-    signature,
-    tet_quality,
-)
+from meshlab_smooth.tet.improve._core import WorkMesh, edge_ring, find_edge_tet, replace_cavity
+from meshlab_smooth.tet.improve._kernels import F1, I1, I2, P2, is_sliver, signature, tet_quality
 
 #: Largest ring (tets around the edge) the dynamic program considers.
 MAX_RING = 32

@@ -31,13 +31,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._core import (
-    WorkMesh,
-    edge_ring,
-    even_pair,
-    neighbor_index,
-    replace_cavity,
-)
+from meshlab_smooth.tet.improve._core import WorkMesh, edge_ring, even_pair, neighbor_index, replace_cavity
 from meshlab_smooth.tet.improve._kernels import (
     B1,
     F1,

@@ -34,15 +34,7 @@ from meshlab_smooth.tet.improve._core import (
     neighbor_index,
     replace_cavity,
 )
-from meshlab_smooth.tet.improve._kernels import (
-    B1,
-    F1,
-    I1,
-    I2,
-    P2,
-    signature,
-    tet_quality,
-)
+from meshlab_smooth.tet.improve._kernels import B1, F1, I1, I2, P2, signature, tet_quality
 from meshlab_smooth.tet.improve.smoothing import optimize_vertex
 
 EDGE_LE = 0      # longest edge of the tet

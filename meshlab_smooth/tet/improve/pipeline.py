@@ -32,17 +32,8 @@ from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
 from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
 from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
-from meshlab_smooth.tet.improve.node_operators import (
-    EDGE_LE,
-    EDGE_LE_LT,
-    contraction_sweep,
-    insertion_sweep,
-)
-from meshlab_smooth.tet.improve.smoothing import (
-    ACCEPT_IMPROVE,
-    M_OPTIMIZE,
-    smooth_sweep,
-)
+from meshlab_smooth.tet.improve.node_operators import EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep
+from meshlab_smooth.tet.improve.smoothing import ACCEPT_IMPROVE, M_OPTIMIZE, smooth_sweep
 from meshlab_smooth.tet.mesh import TetMesh
 
 #: Default quality below which a tet is worked on (combined measure: about 35 deg

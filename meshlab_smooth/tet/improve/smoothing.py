@@ -49,14 +49,9 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._core import (
-    MAX_STAR,
-    V_FIXED,
-    V_INTERIOR,
-    V_SURFACE,
-    WorkMesh,
-    gather_star,
-)
+from meshlab_smooth.tet.improve._core import MAX_STAR, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star
+from meshlab_smooth.tet.improve.methods import (CODES, M_ASPECT, M_CVT, M_LAPLACIAN, M_ODT, M_OPTIMIZE, M_SMART,
+                                                 METHODS)
 from meshlab_smooth.tet.improve._kernels import (
     F1,
     I1,
@@ -68,15 +63,8 @@ from meshlab_smooth.tet.improve._kernels import (
     tet_quality,
     tet_volume,
 )
-from meshlab_smooth.tet.improve.flips import (
-    CRIT_GUARDED,
-    CRIT_VALID,
-    delaunay_flip_queue,
-)
+from meshlab_smooth.tet.improve.flips import CRIT_GUARDED, CRIT_VALID, delaunay_flip_queue
 from meshlab_smooth.tet.mesh import TetMesh
-
-METHODS = ("laplacian", "smart_laplacian", "odt", "cvt", "aspect_ratio", "optimize")
-M_LAPLACIAN, M_SMART, M_ODT, M_CVT, M_ASPECT, M_OPTIMIZE = range(6)
 
 ACCEPT_IMPROVE = 0  # worst star quality must not drop (Algorithm 1 without flips)
 ACCEPT_VALID = 1    # no inverted tet (Algorithm 1 with flips, naive)
@@ -555,7 +543,7 @@ def smooth_work_mesh(wm: WorkMesh, method: str, iterations: int, *, flip: bool =
                      vertices=None) -> dict:
     """:func:`smooth_tet_mesh` on a :class:`WorkMesh` in place (``vertices``: which
     to visit, default all movable ones)."""
-    m = METHODS.index(method)
+    m = CODES[method]
     if flip:
         accept = ACCEPT_VALID if flip_mode == "naive" else ACCEPT_GUARDED
     else:
