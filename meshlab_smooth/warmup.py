@@ -7,8 +7,8 @@ the surface smoothers, in one process.
 
 * :func:`warmup` compiles the groups asked for (default: all) on ``jobs``
   processes at once and returns the seconds each took;
-* :func:`prepare` is what a first smoothing filter calls: when the smoothing
-  kernels are not cached yet, it says so, once ("compiling kernels, first run
+* a first smoothing filter calls :func:`meshlab_smooth.smoothing.first_run.announce_compilation`:
+  when the smoothing kernels are not cached yet, it says so, once ("compiling kernels, first run
   only").
 
 Each group runs the real code on a small mesh the package makes itself, so the
@@ -18,29 +18,24 @@ kernels are compiled for exactly the argument types the filters use.
 from __future__ import annotations
 
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from meshlab_smooth.surface.projection import face_distance_nb, walk_to_surface_nb
-
 from .delaunay import delaunay_2d, delaunay_3d
 from .errors import FilterError
-from .flips.surface_flip import flip_to_delaunay, lawson_nb
+from .flips.surface_flip import flip_to_delaunay
 from .quality.summary import triangle_quality_summary
 from .samples.generators import bumpy_torus_isosurface, square_delaunay
 from .smoothing import smooth_surface
 from .smoothing.methods import METHODS
-from .smoothing.polish import polish_nb
 from .tet.generate import generate_tet_mesh
 from .tet import improve as tet_improve
 
 #: the groups, in the order ``warmup`` lists them
 GROUPS = ("surface-setup", "surface-flips", "surface-methods", "sequential", "planar", "tet", "delaunay")
 
-_NOTICE_GIVEN = False
 
 
 def _tiny_surface():
@@ -103,27 +98,3 @@ def warmup(groups=None, jobs: int | None = None) -> dict[str, float]:
 
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
         return dict(zip(names, pool.map(_compile_group, names)))
-
-
-def smoothing_kernels_cached() -> bool:
-    """True when the kernels of a surface smoothing run are already in numba's disk cache."""
-
-    for d in (lawson_nb, polish_nb, face_distance_nb, walk_to_surface_nb):
-        cache = getattr(d, "_cache", None)
-        try:
-            if not cache._cache_file._load_index():  # empty or stale index (the source changed)
-                return False
-        except Exception:  # numba internals moved: assume cached, say nothing
-            return True
-    return True
-
-
-def prepare(quiet: bool = False) -> None:
-    """Before a smoothing filter: if its kernels are not compiled yet, say so once (on stderr,
-    unless ``quiet``)."""
-    global _NOTICE_GIVEN
-    if _NOTICE_GIVEN or quiet or smoothing_kernels_cached():
-        return
-    _NOTICE_GIVEN = True
-    print("meshlab-smooth: compiling kernels, first run only (about half a minute; 'meshlab-smooth warmup' "
-          "does it ahead)", file=sys.stderr, flush=True)

@@ -145,8 +145,6 @@ def test_degenerate_sets_are_valid_delaunay(method, case):
     p = DEGENERATE[case]()
     res = delaunay_3d(p, method=method)
     check_tetrahedralization(p, res)
-    if method == "flips":
-        assert res.stats["cavity_repairs"] >= 0
 
 
 def test_grid_uses_degenerate_flips_and_matches_cavity_method():
@@ -274,7 +272,7 @@ def test_flip23_with_outer_neighbours():
             # a 2-3 flip is valid whenever the apex segment crosses the face
             kind, _, _ = classify_face(p, tets, nbr, t, i)
             u = nbr[t, i]
-            a, b = tets[t, i], [v for v in tets[u] if v not in tets[t]][0]
+            b = [v for v in tets[u] if v not in tets[t]][0]
             f = [tets[t, k] for k in range(4) if k != i]
             crosses = all(
                 orient3d(*(p[v] for v in [x if x != f[k] else b for x in tets[t]])) == 1 for k in range(3)
@@ -297,7 +295,7 @@ def test_flip44_octahedron():
     ring = np.empty(8, dtype=np.int64)
     assert edge_ring(tets, nbr, 0, slot(tets, 0, 0), slot(tets, 0, 1), ring) == 4
     freed = flip44(tets, nbr, 0, slot(tets, 0, 0), slot(tets, 0, 1), slot(tets, 0, 2), 4)
-    assert freed >= 0
+    assert 0 <= freed < len(tets) and tets[freed, 0] == -2  # four tets in, four out: spare row unused
     live = check_mesh(p, tets, nbr)
     assert simplex_set(tets[live]) == {(0, 2, 3, 4), (1, 2, 3, 4), (0, 2, 4, 5), (1, 2, 4, 5)}
 
@@ -306,7 +304,7 @@ def test_flip22_boundary():
     p = np.array([[0, -1, 0], [0, 1, 0], [1, 0, 0], [0, 0, 1], [-1, 0, 0]], float)
     tets, nbr = build(p, [(0, 1, 2, 3), (0, 1, 3, 4)], spare=1)
     freed = flip22(tets, nbr, 0, slot(tets, 0, 0), slot(tets, 0, 1), slot(tets, 0, 2), 2)
-    assert freed >= 0
+    assert 0 <= freed < len(tets) and tets[freed, 0] == -2
     live = check_mesh(p, tets, nbr)
     assert simplex_set(tets[live]) == {(1, 2, 3, 4), (0, 2, 3, 4)}
     # refuses an interior edge

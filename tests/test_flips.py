@@ -21,6 +21,10 @@ def _ccw(P, T):
     return T
 
 
+def _triangle_set(T):
+    return {tuple(sorted(map(int, t))) for t in T}
+
+
 def _scrambled_triangulation(points: np.ndarray, rng, n_flips: int) -> SurfaceMesh:
     """A valid but non-Delaunay triangulation: Delaunay, then random convex-quad flips."""
     T = _ccw(points, Delaunay(points).simplices.astype(np.int64))
@@ -84,6 +88,9 @@ def test_planar_lawson_reaches_the_exact_delaunay_triangulation(n, seed):
     assert is_delaunay(out)
     assert len(locally_delaunay_planar(out)) == 0
     np.testing.assert_array_equal(out.vertices, s.vertices)
+    # random points are in general position: the Delaunay triangulation is unique, so the
+    # flips must reach Qhull's, computed by other code
+    assert _triangle_set(out.faces) == _triangle_set(Delaunay(pts).simplices)
 
 
 def test_scrambled_mesh_is_not_delaunay_and_flips_raise_min_angle():

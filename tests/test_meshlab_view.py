@@ -62,6 +62,7 @@ def warm_pixels(img: np.ndarray) -> int:
     return int(np.count_nonzero((view[..., 0] > 0.6) & (view[..., 2] < 0.35)))
 
 
+@pytest.mark.slow
 def test_triangle_quality_shows_when_the_file_is_opened(tmp_path):
     ms = mls.MeshSet()
     ms.load_new_mesh(str(TORUS))  # the raw marching-cubes torus: many needles and caps
@@ -77,6 +78,7 @@ def test_triangle_quality_shows_when_the_file_is_opened(tmp_path):
     assert shot[80:600, 0:430].std() > 0.05
 
 
+@pytest.mark.slow
 def test_tet_companion_files_show_the_worst_tets(tmp_path):
     from meshlab_smooth.cli.main import main
 

@@ -274,6 +274,7 @@ def test_broken_project_files_are_named(tmp_path):
         ms.load_project(str(tmp_path / "bad.mlp"))
 
 
+@pytest.mark.slow
 @pytest.mark.shared
 def test_the_cleanup_script_repairs_and_smooths_the_non_manifold_gear(shared_meshes):
     # MeshLab's repairs (non-manifold edges and vertices, orientation) then our smoother: no step fails

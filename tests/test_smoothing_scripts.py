@@ -31,6 +31,7 @@ def mls_load(path):
     return ms
 
 
+@pytest.mark.slow
 def test_shared_bad_meshes(shared_meshes):
     ms = mls.MeshSet()
     ms.load_new_mesh(str(shared_meshes / "bad" / "cycloidal_nonmanifold.ply"))
@@ -80,6 +81,7 @@ def test_shipped_script_runs_on_the_bundled_torus(script):
         assert q > 20.0
 
 
+@pytest.mark.slow
 def test_shipped_tet_script_improves_the_tets_of_the_bundled_torus():
     from meshlab_smooth.tet.quality import quality_summary
 

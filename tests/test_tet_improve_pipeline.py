@@ -30,20 +30,21 @@ def _bufs():
     return np.empty(MAX_STAR, np.int64), np.empty(MAX_STAR), np.empty(MAX_STAR, np.int64)
 
 
-def test_node_operators_counts():
-    # NI: a needle-free flat tet is split into 4 only if that helps; a sliver helps
-    pts = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.87, 0], [0.5, 0.29, 0.05]], float)
-    mesh = TetMesh(pts, [[0, 1, 2, 3]])
-    wm = WorkMesh(mesh)
-    star, qbuf, slots = _bufs()
-    npts = int(wm.cnt[0])
-    r = split_tet(*wm.arrays, 0, wm.qm, 6, star, qbuf, slots)
-    assert r in (0, 4)
-    if r == 0:  # NI cannot beat a sliver (every new tet keeps one of its flat faces): undone
+def test_split_tet_is_undone_when_it_does_not_help():
+    # NI on a lone tet: each of the four new tets keeps one old face and gets an apex at best
+    # as high as the old one's, so the split never raises the star's minimum and is undone
+    for height in (0.05, 0.8):  # a sliver and a well-shaped tet
+        pts = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.87, 0], [0.5, 0.29, height]], float)
+        mesh = TetMesh(pts, [[0, 1, 2, 3]])
+        wm = WorkMesh(mesh)
+        star, qbuf, slots = _bufs()
+        npts = int(wm.cnt[0])
+        assert split_tet(*wm.arrays, 0, wm.qm, 6, star, qbuf, slots) == 0
         assert int(wm.cnt[0]) == npts and wm.n_tets == 1
-    out = wm.to_tetmesh()
-    check_invariants(mesh, out, frozen=False)
-    assert out.n_tets == (4 if r else 1)
+        out = wm.to_tetmesh()
+        check_invariants(mesh, out, frozen=False)
+        assert np.array_equal(np.sort(out.tets[0]), [0, 1, 2, 3])
+        assert np.allclose(out.points, pts)
 
 
 def test_split_edge_and_face(ball):

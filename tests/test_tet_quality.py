@@ -7,6 +7,8 @@ import pytest
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.io.volume import read_tet_mesh
+from meshlab_smooth.tet.improve._kernels import QUALITY_CODES
+from meshlab_smooth.tet.improve._kernels import tet_quality as kernel_quality
 from meshlab_smooth.tet.mesh import LOCAL_EDGES, TetMesh
 from meshlab_smooth.tet.plots import plot_quality_histograms
 from meshlab_smooth.tet.quality import (
@@ -94,6 +96,23 @@ def test_agrees_with_independent_formulas():
     assert np.allclose(q["min_dihedral"], ind["min_dihedral"], atol=1e-6)
     assert np.allclose(q["max_dihedral"], ind["max_dihedral"], atol=1e-6)
     assert np.allclose(q["min_solid_angle"], ind["solid"], atol=1e-8)
+
+
+@pytest.mark.parametrize("measure, column, scale", [
+    ("min_dihedral", "min_dihedral", 1.0 / np.degrees(np.arccos(1.0 / 3.0))),
+    ("solid_angle", "min_solid_angle_normalized", 1.0),
+    ("radius_ratio", "radius_ratio", None),
+])
+def test_improvement_kernel_quality_agrees_with_the_numpy_metrics(measure, column, scale):
+    """The scalar numba kernel the improver ranks tets by is the numpy metric, rescaled."""
+    p, t = random_positive_tets(400, seed=7)
+    ref = tet_quality(p, t, metrics=[column])[column]
+    ref = 1.0 / ref if scale is None else ref * scale
+    got = np.array([kernel_quality(p, *map(int, row), QUALITY_CODES[measure]) for row in t])
+    np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-12)
+    # a reflected tet is invalid for the kernel whatever its shape
+    assert kernel_quality(p, int(t[0, 1]), int(t[0, 0]), int(t[0, 2]), int(t[0, 3]),
+                          QUALITY_CODES[measure]) == -1.0
 
 
 def test_agrees_with_vtk_verdict():

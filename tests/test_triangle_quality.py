@@ -277,3 +277,35 @@ def test_histograms(tmp_path):
         save_quality_histograms(tmp_path / "missing" / "x.png", a)
     with pytest.raises(MeshInputError, match="labels must differ"):
         save_quality_histograms(tmp_path / "x.png", a, a, labels=("same", "same"))
+
+
+def test_agrees_with_vtk_verdict():
+    """Every metric against VTK's Verdict library on random triangles in 3D, needles and
+    caps included."""
+    vtk = pytest.importorskip("vtk")
+    rng = np.random.default_rng(11)
+    n = 300
+    tri = rng.normal(size=(n, 3, 3))
+    tri[: n // 4, 2] = tri[: n // 4, 0] + rng.uniform(0.9, 1.1, (n // 4, 1)) * (tri[: n // 4, 1] - tri[: n // 4, 0]) \
+        + 1e-3 * rng.normal(size=(n // 4, 3))  # caps and needles
+    V, F = tri.reshape(-1, 3), np.arange(3 * n).reshape(n, 3)
+    q = all_triangle_metrics(V, F)
+    names = {
+        "min_angle": vtk.vtkMeshQuality.TriangleMinAngle,
+        "max_angle": vtk.vtkMeshQuality.TriangleMaxAngle,
+        "aspect_ratio": vtk.vtkMeshQuality.TriangleAspectRatio,
+        "radius_ratio": vtk.vtkMeshQuality.TriangleRadiusRatio,
+        "edge_ratio": vtk.vtkMeshQuality.TriangleEdgeRatio,
+        "scaled_jacobian": vtk.vtkMeshQuality.TriangleScaledJacobian,
+        "area": vtk.vtkMeshQuality.TriangleArea,
+    }
+    cell = vtk.vtkTriangle()
+    ref = {k: np.empty(n) for k in names}
+    for j, t in enumerate(F):
+        for i in range(3):
+            cell.GetPoints().SetPoint(i, *V[t[i]])
+            cell.GetPointIds().SetId(i, i)
+        for k, f in names.items():
+            ref[k][j] = f(cell)
+    for k in names:
+        np.testing.assert_allclose(q[k], ref[k], rtol=1e-8, atol=1e-10, err_msg=k)

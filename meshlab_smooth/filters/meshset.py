@@ -27,7 +27,7 @@ import pymeshlab
 from meshlab_smooth.surface.convert import from_pymeshlab, standard_attribute_changes, to_pymeshlab
 from meshlab_smooth.surface.geometry import box_diagonal
 
-from .. import warmup
+from ..smoothing.first_run import announce_compilation
 from ..errors import FilterError, FilterScriptError, MeshLabSmoothError
 from ..io.project import load_project, save_project
 from ..io.surface import MESHLAB_LOCK, load_mesh, save_mesh
@@ -118,7 +118,7 @@ class MeshSet(pymeshlab.MeshSet):
         values = spec.bind(kwargs, diagonal)
         outer = self._depth == 0
         if outer and spec.category in ("smoothing", "flip"):
-            warmup.prepare(quiet=self.quiet)
+            announce_compilation(quiet=self.quiet)
         if outer:
             # no copy up front: a filter computes first and changes the current layer at the
             # end; its first change takes a lossless copy of that layer (changing_current_layer)
