@@ -14,7 +14,7 @@ first), wall clock, through the MeshSet as a user calls it:
   result written back, in place (vertices moved, same faces) and by a rebuild (faces flipped),
   with a second layer in the session.
 
-    .venv/bin/python benchmarks/bench_quality_filters.py [--subdiv 8] [--repeat 3] [--threads N]
+    .venv/bin/python benchmarks/bench_quality_filters.py [--subdiv 8] [--repeat 3]
 
 Prints a table and writes benchmarks/results/quality_filters.json. Targets: each
 per-face filter within 3x the native one; the measures under 0.5 s; the conversion under 0.3 s.
@@ -64,17 +64,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--subdiv", type=int, default=8)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--threads", type=int, help="numba threads (default: every core)")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
-    import numba
     import pymeshlab
 
     import meshlab_smooth as mls
     from meshlab_smooth.quality.triangle import METRICS
 
-    if args.threads:
-        numba.set_num_threads(args.threads)
     V, F = jittered_sphere(args.subdiv)
     ms = mls.MeshSet()
     ms.add_mesh(pymeshlab.Mesh(V, F.astype(np.int32)), "sphere")
@@ -116,7 +112,7 @@ def main() -> None:
     row("conversion: read + write back in place (vertices moved)", write_back(moved, args.repeat))
     row("conversion: read + rebuild (faces changed)", write_back(flipped, args.repeat))
     width = max(len(r["filter"]) for r in rows)
-    print(f"{'filter':{width}s}  seconds  x native    ({F.shape[0]} faces, {numba.get_num_threads()} threads)")
+    print(f"{'filter':{width}s}  seconds  x native    ({F.shape[0]} faces, single-threaded kernels)")
     for r in rows:
         x = "" if r["x_native"] is None else f"{r['x_native']:8.1f}"
         print(f"{r['filter']:{width}s}  {r['seconds']:7.3f}  {x}")
@@ -129,7 +125,7 @@ def main() -> None:
     print("targets:", json.dumps(targets))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({
-        "meta": {"faces": int(F.shape[0]), "vertices": int(V.shape[0]), "threads": numba.get_num_threads(),
+        "meta": {"faces": int(F.shape[0]), "vertices": int(V.shape[0]),
                  "cpus": os.cpu_count(), "machine": platform.machine(), "pymeshlab": pymeshlab.__version__
                  if hasattr(pymeshlab, "__version__") else None, "repeat": args.repeat,
                  "date": time.strftime("%Y-%m-%d")},

@@ -12,3 +12,14 @@ def shared_meshes() -> Path:
     if not path.is_dir():
         pytest.skip("../shared/meshes not found: the shared real meshes are absent on this clone")
     return path
+
+
+@pytest.fixture
+def tet_sphere_meshset():
+    """A MeshSet with pymeshlab's sphere (subdiv 2) filled with tets by TetGen (max volume 0.01)."""
+    from meshlab_smooth import MeshSet
+
+    m = MeshSet()
+    m.create_sphere(subdiv=2)
+    m.generate_tetrahedral_mesh(max_volume=0.01)
+    return m

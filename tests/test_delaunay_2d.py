@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull, Delaunay, cKDTree
+from scipy.spatial import ConvexHull, Delaunay
 
 from meshlab_smooth.delaunay import delaunay_2d
 from meshlab_smooth.delaunay.flips2d import flip22_2d, is_flippable_2d, is_locally_delaunay_2d
 from meshlab_smooth.errors import GeometryError
 from meshlab_smooth.predicates import incircle, orient2d
+
+from _checks import assert_empty_circumballs
 
 METHODS = ["bowyer_watson", "lawson"]
 
@@ -54,23 +56,8 @@ def check_triangulation(points, res, constrained=False):
 
 
 def assert_empty_circles(p, t, kept):
-    """No kept point strictly inside any circumcircle (exact incircle on the
-    candidates a KD-tree returns within the circumradius plus a margin)."""
-    a, b, c = p[t[:, 0]], p[t[:, 1]], p[t[:, 2]]
-    # circumcenters (float, only to choose candidates)
-    d = 2 * (a[:, 0] * (b[:, 1] - c[:, 1]) + b[:, 0] * (c[:, 1] - a[:, 1]) + c[:, 0] * (a[:, 1] - b[:, 1]))
-    a2, b2, c2 = (a**2).sum(1), (b**2).sum(1), (c**2).sum(1)
-    ux = (a2 * (b[:, 1] - c[:, 1]) + b2 * (c[:, 1] - a[:, 1]) + c2 * (a[:, 1] - b[:, 1])) / d
-    uy = (a2 * (c[:, 0] - b[:, 0]) + b2 * (a[:, 0] - c[:, 0]) + c2 * (b[:, 0] - a[:, 0])) / d
-    cen = np.stack([ux, uy], 1)
-    rad = np.linalg.norm(a - cen, axis=1)
-    tree = cKDTree(p[kept])
-    cands = tree.query_ball_point(cen, rad * (1 + 1e-6) + 1e-12)
-    which = np.repeat(np.arange(len(t)), [len(c_) for c_ in cands])
-    pt = kept[np.concatenate([np.asarray(c_, dtype=np.int64) for c_ in cands])]
-    s = incircle(a[which], b[which], c[which], p[pt])
-    bad = np.nonzero(s > 0)[0]
-    assert bad.size == 0, f"triangle {t[which[bad[0]]]} has point {pt[bad[0]]} in its circumcircle"
+    """No kept point strictly inside any circumcircle (exact incircle)."""
+    assert_empty_circumballs(p, t, kept, incircle, "triangle")
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial import ConvexHull, Delaunay, cKDTree
+from scipy.spatial import ConvexHull, Delaunay
 
 from meshlab_smooth.delaunay import delaunay_3d
 from meshlab_smooth.delaunay.flips3d import (
@@ -25,6 +25,8 @@ from meshlab_smooth.delaunay.flips3d import (
 )
 from meshlab_smooth.errors import GeometryError
 from meshlab_smooth.predicates import insphere, orient3d
+
+from _checks import assert_empty_circumballs
 
 METHODS = ["bowyer_watson", "flips"]
 
@@ -68,19 +70,8 @@ def check_tetrahedralization(p, res, empty_spheres=True):
 
 
 def assert_empty_spheres(p, t, kept):
-    a, b, c, d = (p[t[:, k]] for k in range(4))
-    # circumcentres (float; only to pick candidates for the exact test)
-    m = np.stack([b - a, c - a, d - a], 1)
-    rhs = 0.5 * np.stack([((b - a) ** 2).sum(1), ((c - a) ** 2).sum(1), ((d - a) ** 2).sum(1)], 1)
-    cen = a + np.linalg.solve(m, rhs[..., None])[..., 0]
-    rad = np.linalg.norm(a - cen, axis=1)
-    tree = cKDTree(p[kept])
-    cands = tree.query_ball_point(cen, rad * (1 + 1e-6) + 1e-12)
-    which = np.repeat(np.arange(len(t)), [len(c_) for c_ in cands])
-    pt = kept[np.concatenate([np.asarray(c_, dtype=np.int64) for c_ in cands])]
-    s = insphere(a[which], b[which], c[which], d[which], p[pt])
-    bad = np.nonzero(s > 0)[0]
-    assert bad.size == 0, f"tet {t[which[bad[0]]]} has point {pt[bad[0]]} inside its circumsphere"
+    """No kept point strictly inside any circumsphere (exact insphere)."""
+    assert_empty_circumballs(p, t, kept, insphere, "tet")
 
 
 @pytest.mark.parametrize("method", METHODS)

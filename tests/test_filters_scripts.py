@@ -15,10 +15,7 @@ from meshlab_smooth.filters.params import Param
 from meshlab_smooth.filters.registry import register_filter
 from meshlab_smooth.samples import pymeshlab_sample_path
 
-
-def _arrays(ms):
-    m = ms.current_mesh()
-    return np.array(m.vertex_matrix()), np.array(m.face_matrix())
+from _checks import assert_same_layer
 
 
 def test_native_filters_work_untouched():
@@ -26,10 +23,7 @@ def test_native_filters_work_untouched():
     for ms in (ours, plain):
         ms.create_sphere(subdiv=2)
         ms.apply_coord_laplacian_smoothing(stepsmoothnum=2)
-    v1, f1 = _arrays(ours)
-    v2, f2 = _arrays(plain)
-    np.testing.assert_array_equal(f1, f2)
-    np.testing.assert_allclose(v1, v2)
+    assert_same_layer(ours, plain, atol=1e-7)
     assert ours.get_geometric_measures()["surface_area"] == pytest.approx(
         plain.get_geometric_measures()["surface_area"])
 
@@ -113,10 +107,7 @@ def test_saved_mixed_script_reloads_and_reproduces(tmp_path):
     replay = MeshSet()
     replay.load_filter_script(script)
     replay.apply_filter_script()
-    v1, f1 = _arrays(ms)
-    v2, f2 = _arrays(replay)
-    np.testing.assert_array_equal(f1, f2)
-    np.testing.assert_allclose(v1, v2, atol=1e-12)
+    assert_same_layer(ms, replay)
     np.testing.assert_allclose(replay.current_mesh().vertex_scalar_array(),
                                ms.current_mesh().vertex_scalar_array())
 
@@ -129,10 +120,7 @@ def test_plain_pymeshlab_script_runs_unchanged():
     ours = MeshSet()
     ours.load_filter_script(script)
     ours.apply_filter_script()
-    v1, f1 = _arrays(plain)
-    v2, f2 = _arrays(ours)
-    np.testing.assert_array_equal(f1, f2)
-    np.testing.assert_allclose(v1, v2)
+    assert_same_layer(plain, ours, atol=1e-7)
 
 
 def test_script_saved_by_plain_pymeshlab_with_quality(tmp_path):

@@ -88,21 +88,24 @@ def test_laplacian_is_neighbour_mean_and_average_circumcenter_is_plain_mean():
                                atol=1e-14)
 
 
-@pytest.mark.parametrize("method", [m for m in METHODS if m != "aspect_ratio"])
-def test_regular_star_center_is_a_fixed_point(method):
+def _hexagon_star_target(method, center):
+    """(star, target) of the centre vertex of a regular hexagon star with that centre at ``center``."""
     ang = np.linspace(0, 2 * np.pi, 6, endpoint=False)
-    V, F = _star_mesh(np.c_[np.cos(ang), np.sin(ang)], (0.0, 0.0))
+    V, F = _star_mesh(np.c_[np.cos(ang), np.sin(ang)], center)
     N = build_adjacency(_surface(V, F))[1]
     T = TARGETS[method](V, F, N=N, normals=vertex_normals(V, F), open_star=np.r_[False, np.ones(6, bool)])
+    return V, T
+
+
+@pytest.mark.parametrize("method", [m for m in METHODS if m != "aspect_ratio"])
+def test_regular_star_center_is_a_fixed_point(method):
+    _, T = _hexagon_star_target(method, (0.0, 0.0))
     np.testing.assert_allclose(T[0], [0, 0, 0], atol=1e-12)
 
 
 @pytest.mark.parametrize("method", [m for m in METHODS if m != "aspect_ratio"])
 def test_targets_pull_an_offset_vertex_back_towards_the_center(method):
-    ang = np.linspace(0, 2 * np.pi, 6, endpoint=False)
-    V, F = _star_mesh(np.c_[np.cos(ang), np.sin(ang)], (0.3, 0.1))
-    N = build_adjacency(_surface(V, F))[1]
-    T = TARGETS[method](V, F, N=N, normals=vertex_normals(V, F), open_star=np.r_[False, np.ones(6, bool)])
+    V, T = _hexagon_star_target(method, (0.3, 0.1))
     assert np.linalg.norm(T[0, :2]) < np.linalg.norm(V[0, :2])
 
 

@@ -12,11 +12,8 @@ from meshlab_smooth.tet.quality import METRICS, tet_quality
 
 
 @pytest.fixture
-def ms():
-    m = MeshSet()
-    m.create_sphere(subdiv=2)
-    m.generate_tetrahedral_mesh(max_volume=0.01)
-    return m
+def ms(tet_sphere_meshset):
+    return tet_sphere_meshset
 
 
 def test_generate_adds_boundary_layer_and_attaches_tets():

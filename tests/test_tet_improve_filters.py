@@ -16,11 +16,8 @@ NAMES = ["apply_tet_laplacian_smoothing", "apply_tet_smart_laplacian_smoothing",
 
 
 @pytest.fixture
-def ms():
-    m = MeshSet()
-    m.create_sphere(subdiv=2)
-    m.generate_tetrahedral_mesh(max_volume=0.01)
-    return m
+def ms(tet_sphere_meshset):
+    return tet_sphere_meshset
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -21,6 +21,8 @@ from meshlab_smooth.tet.quality import (
     tet_quality,
 )
 
+from _checks import verdict_values
+
 T1 = np.array([[0, 1, 2, 3]])
 REGULAR = np.array([[1, 1, 1], [-1, 1, -1], [1, -1, -1], [-1, -1, 1.0]])  # positive
 CORNER = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]])
@@ -125,26 +127,17 @@ def test_agrees_with_vtk_verdict():
         "aspect_gamma": vtk.vtkMeshQuality.TetAspectGamma,
         "scaled_jacobian": vtk.vtkMeshQuality.TetScaledJacobian,
         "volume": vtk.vtkMeshQuality.TetVolume,
+        "verdict_min_angle": vtk.vtkMeshQuality.TetMinAngle,
     }
-    cell = vtk.vtkTetra()
-    ref = {k: [] for k in names}
-    for t in tets:
-        for i in range(4):
-            cell.GetPoints().SetPoint(i, *pts[t[i]])
-            cell.GetPointIds().SetId(i, i)
-        for k, f in names.items():
-            ref[k].append(f(cell))
+    ref = verdict_values(vtk.vtkTetra(), pts, tets, names)
     for k in names:
-        assert np.allclose(q[k], ref[k], rtol=1e-10, atol=1e-12), k
+        if k in q:
+            assert np.allclose(q[k], ref[k], rtol=1e-10, atol=1e-12), k
     # Verdict's TetMinAngle takes acos of face normals that are not consistently
     # oriented (ab x bc and ad x cd point inward, ab x ad and bc x cd outward), so
     # at edges 0-2 and 1-3 it sees 180 - angle: it is min(D01, 180 - D02, D03, D12,
     # 180 - D13, D23), not the minimum dihedral. That still checks all six angles.
-    mins = []
-    for t in tets:
-        for i in range(4):
-            cell.GetPoints().SetPoint(i, *pts[t[i]])
-        mins.append(vtk.vtkMeshQuality.TetMinAngle(cell))
+    mins = ref["verdict_min_angle"]
     D = dihedral_angles(pts, tets)
     verdict_style = np.minimum.reduce([D[:, 0], 180 - D[:, 1], D[:, 2], D[:, 3], 180 - D[:, 4], D[:, 5]])
     assert np.allclose(verdict_style, mins, rtol=1e-9)

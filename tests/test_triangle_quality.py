@@ -24,6 +24,8 @@ from meshlab_smooth.quality import (
 )
 from meshlab_smooth.quality import triangle as tq
 
+from _checks import verdict_values
+
 S3 = math.sqrt(3.0)
 S2 = math.sqrt(2.0)
 
@@ -299,13 +301,6 @@ def test_agrees_with_vtk_verdict():
         "scaled_jacobian": vtk.vtkMeshQuality.TriangleScaledJacobian,
         "area": vtk.vtkMeshQuality.TriangleArea,
     }
-    cell = vtk.vtkTriangle()
-    ref = {k: np.empty(n) for k in names}
-    for j, t in enumerate(F):
-        for i in range(3):
-            cell.GetPoints().SetPoint(i, *V[t[i]])
-            cell.GetPointIds().SetId(i, i)
-        for k, f in names.items():
-            ref[k][j] = f(cell)
+    ref = verdict_values(vtk.vtkTriangle(), V, F, names)
     for k in names:
         np.testing.assert_allclose(q[k], ref[k], rtol=1e-8, atol=1e-10, err_msg=k)

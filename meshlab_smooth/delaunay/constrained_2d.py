@@ -36,25 +36,24 @@ def _hkey(u, v, n):
 
 
 @kernel
-def _hset_add(keys, key):
+def _hset_slot(keys, key):
+    """Slot of ``key`` in the open-addressing set ``keys`` (-1 = empty), or the empty slot it
+    would take."""
     mask = keys.shape[0] - 1
     h = (key * np.int64(-7046029254386353131)) >> 20 & mask
-    while keys[h] != -1:
-        if keys[h] == key:
-            return
+    while keys[h] != -1 and keys[h] != key:
         h = (h + 1) & mask
-    keys[h] = key
+    return h
+
+
+@kernel
+def _hset_add(keys, key):
+    keys[_hset_slot(keys, key)] = key
 
 
 @kernel
 def _hset_has(keys, key):
-    mask = keys.shape[0] - 1
-    h = (key * np.int64(-7046029254386353131)) >> 20 & mask
-    while keys[h] != -1:
-        if keys[h] == key:
-            return True
-        h = (h + 1) & mask
-    return False
+    return keys[_hset_slot(keys, key)] == key
 
 
 @kernel

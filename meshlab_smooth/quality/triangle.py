@@ -221,15 +221,8 @@ def triangle_quality(vertices, faces, metric: str) -> np.ndarray:
 
 
 def all_triangle_metrics(vertices, faces) -> dict[str, np.ndarray]:
-    """Every metric of :data:`METRICS` at once (one pass over the faces).
-
-    Parameters
-    ----------
-    vertices : array_like (n, 3) or (n, 2)
-        Vertex positions.
-    faces : array_like of int (m, 3)
-        Triangles.
-    """
+    """Every metric of :data:`METRICS` at once (one pass over the faces); ``vertices`` and
+    ``faces`` as in :func:`triangle_quality`."""
     out, _ = _compute(vertices, faces)
     return {name: out[k] for k, name in enumerate(ROWS)}
 

@@ -83,18 +83,17 @@ class Topology:
 
     def check(self, name: str = "mesh") -> "Topology":
         """Raise :class:`MeshInputError` for non-manifold or inconsistently oriented input; return self."""
-        if self.nonmanifold_edges.shape[0]:
-            ids = ", ".join(f"{u}-{w}" for u, w in self.nonmanifold_edges[:5])
-            raise MeshInputError(
-                f"{name}: non-manifold: {self.nonmanifold_edges.shape[0]} edges are shared by more than two "
-                f"faces (first edges as vertex pairs: {ids}); repair them first (MeshLab: "
-                "meshing_repair_non_manifold_edges, or the shipped filters/surface_cleanup.mlx)")
-        if self.inconsistent_edges.shape[0]:
-            ids = ", ".join(f"{u}-{w}" for u, w in self.inconsistent_edges[:5])
-            raise MeshInputError(
-                f"{name}: faces are not consistently oriented: {self.inconsistent_edges.shape[0]} edges are used "
-                f"twice in the same direction (first: {ids}); re-orient the faces first "
-                "(MeshLab: meshing_re_orient_faces_coherently)")
+        for edges, what, fix in (
+            (self.nonmanifold_edges, "non-manifold: {n} edges are shared by more than two faces",
+             "repair them first (MeshLab: meshing_repair_non_manifold_edges, or the shipped "
+             "filters/surface_cleanup.mlx)"),
+            (self.inconsistent_edges, "faces are not consistently oriented: {n} edges are used twice in "
+             "the same direction", "re-orient the faces first (MeshLab: meshing_re_orient_faces_coherently)"),
+        ):
+            if edges.shape[0]:
+                ids = ", ".join(f"{u}-{w}" for u, w in edges[:5])
+                raise MeshInputError(f"{name}: {what.format(n=edges.shape[0])} (first edges as vertex pairs: "
+                                     f"{ids}); {fix}")
         if self.nonmanifold_vertices.size:
             ids = first_ids(self.nonmanifold_vertices)
             raise MeshInputError(
