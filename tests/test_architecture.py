@@ -17,7 +17,7 @@ LAYERS = {
     "jit": 1, "errors": 1, "predicates": 1,
     "surface": 2,
     "flips": 3, "delaunay": 3,
-    "smoothing": 4, "tet": 4,
+    "smoothing": 4, "remeshing": 4, "tet": 4,
     "quality": 5,
     "io": 6, "samples": 6,
     "filters": 7,

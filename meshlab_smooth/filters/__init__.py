@@ -15,6 +15,7 @@ FILTER_MODULES = [
     "meshlab_smooth.filters.delaunay_filters",
     "meshlab_smooth.filters.tet_filters",
     "meshlab_smooth.filters.smoothing_filters",
+    "meshlab_smooth.filters.remeshing_filters",
     "meshlab_smooth.filters.tet_improvement_filters",
 ]
 

@@ -85,7 +85,8 @@ def _selection(ms, selected: bool):
     return sel
 
 
-def _summary(surface) -> dict:
+def quality_summary_fields(surface) -> dict:
+    """The few quality figures a filter result reports before and after (smallest angle, p1, ...)."""
     q = triangle_quality_summary(surface)
     m = q["metrics"]
     return {
@@ -127,8 +128,8 @@ def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feat
     }
     if held_back:
         result["flips_held_back"] = held_back
-    result.update({f"before_{k}": v for k, v in _summary(surface).items()})
-    result.update({f"after_{k}": v for k, v in _summary(out).items()})
+    result.update({f"before_{k}": v for k, v in quality_summary_fields(surface).items()})
+    result.update({f"after_{k}": v for k, v in quality_summary_fields(out).items()})
     result["layer_id"] = ms.commit_surface(out, surface)
     return result
 
@@ -218,7 +219,7 @@ def meshing_edge_flip_by_delaunay(ms, *, dihedral_angle, feature_angle, max_dist
         surface, dihedral_angle=dihedral_angle, feature_angle=None if feature_angle >= 180.0 else feature_angle,
         max_distance=max_distance if max_distance > 0 else None, selected=_selection(ms, selected), name=name)
     result = {"flips": n, "held_vertices": int(held_vertices(surface).sum())}
-    result.update({f"before_{k}": v for k, v in _summary(surface).items()})
-    result.update({f"after_{k}": v for k, v in _summary(out).items()})
+    result.update({f"before_{k}": v for k, v in quality_summary_fields(surface).items()})
+    result.update({f"after_{k}": v for k, v in quality_summary_fields(out).items()})
     result["layer_id"] = ms.commit_surface(out, surface)
     return result

@@ -60,7 +60,7 @@ from meshlab_smooth.surface.projection import (
 )
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
-from meshlab_smooth.surface.topology import Topology, has_edge_nb
+from meshlab_smooth.surface.topology import Topology, has_edge_nb, replace_neighbor_nb
 from meshlab_smooth.surface.vectors import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
 
 #: default largest angle (degrees) between the normals of the two triangles of a flipped edge
@@ -228,17 +228,6 @@ def flip_test_nb(f, i, V, P2, M, R, buf):  # pragma: no cover - compiled
 
 
 @kernel
-def _replace_neighbor(F, N, h, old, new, u, w):  # pragma: no cover - compiled
-    """In face ``h``, the half-edge ``u -> w`` now borders ``new`` instead of ``old``."""
-    if h < 0:
-        return
-    for p in range(3):
-        if N[h, p] == old and F[h, p] == u and F[h, (p + 1) % 3] == w:
-            N[h, p] = new
-            return
-
-
-@kernel
 def flip_edge_nb(f, i, j, M):  # pragma: no cover - compiled
     """Flip half-edge ``(f, i)`` of ``M`` (:class:`FlipMesh`) whose twin is slot ``j`` of
     ``g = N[f, i]``, in place.
@@ -278,8 +267,8 @@ def flip_edge_nb(f, i, j, M):  # pragma: no cover - compiled
     locked[g, 0] = l_db
     locked[g, 1] = l_bc
     locked[g, 2] = False
-    _replace_neighbor(F, N, h_ad, g, f, d, a)
-    _replace_neighbor(F, N, h_bc, f, g, c, b)
+    replace_neighbor_nb(F, N, h_ad, g, f, d, a)
+    replace_neighbor_nb(F, N, h_bc, f, g, c, b)
     if vf[a] == g:
         vf[a] = f
     if vf[b] == f:

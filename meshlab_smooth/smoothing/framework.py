@@ -483,7 +483,9 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     else:
         _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats)
     if polish:
-        stats["polish"] = polish_worst(run, delaunay_flips=delaunay_flips)
+        stats["polish"] = polish_worst(run.V, run.state, run.input, run.cons.moves, run.feet, run.segs,
+                                       project=run.project, max_distance=run.max_distance, allowed=run.allowed,
+                                       delaunay_flips=delaunay_flips)
     out = work.copy()
     out.vertices = run.output_vertices(work)
     if not np.array_equal(run.state.F, work.faces):

@@ -157,14 +157,29 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
     return moved, nflips
 
 
-def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, delaunay_flips: bool = True,
+def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, max_distance: float | None,
+                 allowed=None, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, delaunay_flips: bool = True,
                  directions: int = 12, max_iter: int = 40) -> dict:
     """Polish the vertices of every face whose smallest angle is under ``angle`` degrees.
 
     Parameters
     ----------
-    run : framework ``_Run``
-        The smoothing state (positions, connectivity, constraints, input surface); updated in place.
+    V : (n, 3) array
+        Positions, moved in place.
+    state : :class:`~meshlab_smooth.flips.surface_flip.FlipState`
+        Connectivity and flip rules, changed in place by the flips.
+    surface_input : :class:`~meshlab_smooth.surface.projection.InputSurface`
+        The surface the vertices stay on.
+    moves : :class:`~meshlab_smooth.surface.features.VertexMoves`
+        How every vertex may move.
+    feet, segs : (n,) int arrays
+        Input faces and curve segments under the vertices, updated in place.
+    project : bool
+        Project moved vertices onto ``surface_input`` (curved meshes).
+    max_distance : float or None
+        Sampled distance limit to the input (None: none).
+    allowed : (n,) bool array or None, default None
+        Only edges with an allowed endpoint flip; None: all.
     angle : float, default 40
         Degrees; faces under it are polished.
     sweeps : int, default 4
@@ -178,16 +193,15 @@ def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, dela
 
     Returns ``{"sweeps", "moved", "flips"}``.
     """
-    st = run.state
-    inp = run.input
-    n = run.V.shape[0]
-    allowed = np.ones(n, dtype=bool) if run.allowed is None else run.allowed
+    st = state
+    n = V.shape[0]
+    allowed = np.ones(n, dtype=bool) if allowed is None else allowed
     limit = math.sin(math.radians(angle))
     total_moved = 0
     total_flips = 0
     done = 0
     for _ in range(sweeps):
-        q = sin_min_angle(run.V, st.F)
+        q = sin_min_angle(V, st.F)
         bad = np.flatnonzero(q < limit)
         if bad.size == 0:
             break
@@ -195,12 +209,12 @@ def polish_worst(run, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, dela
         verts = st.F[bad].reshape(-1)
         _, first = np.unique(verts, return_index=True)
         cands = verts[np.sort(first)]  # vertices of the worst faces first
-        cands = cands[run.kind[cands] != FIXED]
+        cands = cands[moves.kind[cands] != FIXED]
         if cands.size == 0:
             break
         moved, nflips = polish_nb(
-            np.ascontiguousarray(cands, dtype=np.int64), run.V, st.mesh, st.rules(allowed), run.cons.moves,
-            run.project, inp.arrays, run.feet, run.segs, -1.0 if run.max_distance is None else run.max_distance,
+            np.ascontiguousarray(cands, dtype=np.int64), V, st.mesh, st.rules(allowed), moves,
+            project, surface_input.arrays, feet, segs, -1.0 if max_distance is None else max_distance,
             bool(delaunay_flips), int(directions), int(max_iter), 50 * max(n, 1))
         done += 1
         total_moved += int(moved)

@@ -403,6 +403,21 @@ def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps): 
     return out
 
 
+@kernel
+def _min_distance_nb(P, best, ptr, idx, V0, F0):  # pragma: no cover - compiled
+    """min(best, exact distance to the candidate faces ``idx[ptr[k]:ptr[k+1]]``) for every point."""
+    out = best.copy()
+    for k in range(P.shape[0]):
+        b2 = out[k] * out[k]
+        for t in range(ptr[k], ptr[k + 1]):
+            f = idx[t]
+            _, _, _, d2 = closest_point_triangle(P[k, 0], P[k, 1], P[k, 2], V0, F0[f, 0], F0[f, 1], F0[f, 2])
+            if d2 < b2:
+                b2 = d2
+        out[k] = math.sqrt(b2)
+    return out
+
+
 class InputArrays(NamedTuple):
     """The input surface and its curves as the one-vertex kernels read them (one argument)."""
 
@@ -473,6 +488,7 @@ class InputSurface:
         self.through = np.ascontiguousarray(curve_through, dtype=np.bool_)
         self._tree = None
         self._face_normals = None
+        self._groups = None
 
     @property
     def face_normals(self) -> np.ndarray:
@@ -554,14 +570,20 @@ class InputSurface:
         return Q, nf, np.sqrt(d2)
 
     def distances(self, P: np.ndarray, starts: int = 4) -> np.ndarray:
-        """(k,) distance of every point of ``P`` (k, 3) to this surface.
+        """(k,) exact distance of every point of ``P`` (k, 3) to this surface.
 
-        Each point walks from the faces around its ``starts`` nearest input vertices (k-d tree)
-        and keeps the closest result, so no foot face is needed.
+        Each point first walks from the faces around its ``starts`` nearest input vertices (k-d
+        tree); the closest result bounds the distance from above. A greedy walk can stop on the
+        wrong side of a thin part (a CAD plate's top face seen from the bottom), so every face
+        that may still be closer is then tested too: faces are grouped by the radius of their
+        bounding sphere (powers of two) and a face is a candidate when its centroid is within
+        the bound plus its group's radius.
         """
         from scipy.spatial import cKDTree
 
         P = np.ascontiguousarray(P, dtype=np.float64)
+        if P.shape[0] == 0:
+            return np.empty(0)
         k = min(int(starts), self.V0.shape[0])
         _, near = cKDTree(self.V0).query(P, k=k)
         near = np.asarray(near).reshape(len(P), k)
@@ -570,7 +592,32 @@ class InputSurface:
         for c in range(k):
             _, _, d = self.project(P, feet[near[:, c]])
             best = np.minimum(best, d)
+        for faces, tree, radius in self._radius_groups():
+            for lo in range(0, len(P), 65536):  # chunks bound the candidate lists' memory
+                chunk = slice(lo, lo + 65536)
+                lists = tree.query_ball_point(P[chunk], best[chunk] + radius)
+                counts = np.fromiter((len(x) for x in lists), np.int64, len(lists))
+                if counts.sum() == 0:
+                    continue
+                ptr = np.zeros(len(lists) + 1, np.int64)
+                np.cumsum(counts, out=ptr[1:])
+                idx = faces[np.fromiter((i for x in lists for i in x), np.int64, int(ptr[-1]))]
+                best[chunk] = _min_distance_nb(P[chunk], best[chunk], ptr, idx, self.V0, self.F0)
         return best
+
+    def _radius_groups(self):
+        """[(faces, centroid tree, radius bound)] of the input faces grouped by bounding radius."""
+        if self._groups is None:
+            from scipy.spatial import cKDTree
+
+            cen = self.V0[self.F0].mean(axis=1)
+            rad = np.linalg.norm(self.V0[self.F0] - cen[:, None, :], axis=2).max(axis=1)
+            exp = np.ceil(np.log2(np.maximum(rad, np.finfo(float).tiny))).astype(np.int64)
+            self._groups = []
+            for e in np.unique(exp):
+                faces = np.flatnonzero(exp == e).astype(np.int64)
+                self._groups.append((faces, cKDTree(cen[faces]), float(np.ldexp(1.0, int(e)))))
+        return self._groups
 
     def project_curve(self, P: np.ndarray, segs: np.ndarray):
         """Closest points on the input curves of points ``P``, walking from segments ``segs``.

@@ -179,6 +179,18 @@ def local_index(F, f, v):  # pragma: no cover - compiled
 
 
 @kernel
+def replace_neighbor_nb(F, N, h, old, new, u, w):  # pragma: no cover - compiled
+    """In face ``h``, the half-edge ``u -> w`` now borders ``new`` instead of ``old`` (nothing if
+    ``h`` is -1)."""
+    if h < 0:
+        return
+    for p in range(3):
+        if N[h, p] == old and F[h, p] == u and F[h, (p + 1) % 3] == w:
+            N[h, p] = new
+            return
+
+
+@kernel
 def star_nb(v, F, N, vf, out):  # pragma: no cover - compiled
     """Faces around vertex ``v`` in counter-clockwise order, written to ``out``.
 

@@ -1,0 +1,310 @@
+"""Quality remeshing: change the vertex set where smoothing alone cannot reach.
+
+CAD exports and scans carry triangles no vertex move can fix (slivers from a hole's rim to a
+plate's edge, caps and needles between feature curves). Each iteration here
+
+1. splits edges longer than 4/3 of their target length, new points on the input surface or
+   exactly on the input's feature and boundary curves;
+2. collapses edges shorter than 4/5 of it where topology, features, quality and distance allow
+   (:mod:`meshlab_smooth.remeshing.edge_ops`);
+3. restores the Delaunay property by flips and moves every vertex to its ODT point with
+   immediate flips (the thesis's Algorithm 1 with Algorithm 2, T. Prasad, "A comparative study of
+   mesh smoothing methods with flipping in 2D and 3D", Rutgers-Camden 2018), projected back onto
+   the input surface or curve;
+
+and the worst faces are polished at the end (:mod:`meshlab_smooth.smoothing.polish`). Target
+lengths are adaptive by default (:mod:`meshlab_smooth.remeshing.sizing`) or one given length.
+
+Features: edges sharper than ``feature_angle`` and boundary edges stay on the input's curves
+(new curve points are projected onto them, a curve vertex leaves only along its curve, and only
+while the shortened curve stays within ``curve_tolerance`` of the input curve); corners (curve
+ends, vertices where other than two curve edges meet, turns sharper than ``corner_angle``) never
+move. Every change is checked: no inverted, folded (``max_normal_angle`` from the input normal) or
+degenerate face, manifold with the same genus and boundary loops, orientation kept, and with
+``max_distance`` every collapsed, flipped or moved face stays that close to the input.
+
+The iteration scheme is M. Botsch and L. Kobbelt's, "A remeshing approach to multiresolution
+modeling", SGP 2004; the operators are H. Hoppe et al.'s, "Mesh optimization", SIGGRAPH 1993.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from meshlab_smooth.errors import FilterError
+from meshlab_smooth.flips.surface_flip import DEFAULT_MAX_NORMAL_ANGLE, FlipState, robust_face_normals
+from meshlab_smooth.remeshing.edge_ops import collapse_pass_nb, split_pass_nb
+from meshlab_smooth.remeshing.sizing import GRADATION, adaptive_lengths
+from meshlab_smooth.smoothing.framework import check_input
+from meshlab_smooth.smoothing.methods import CODES
+from meshlab_smooth.smoothing.polish import polish_worst
+from meshlab_smooth.smoothing.sequential import sweep_nb
+from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, SLIDE, VertexMoves, vertex_constraints
+from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
+from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.surface.operators import compact, editable_mesh
+from meshlab_smooth.surface.projection import InputSurface
+from meshlab_smooth.surface.topology import Topology
+
+#: defaults as fractions of the bounding-box diagonal
+APPROX_ERROR = 2e-4
+MIN_LENGTH = 2.5e-3
+MAX_LENGTH = 5e-2
+MAX_DISTANCE = 5e-4
+CURVE_TOLERANCE = 5e-5
+#: degrees; a curve turning more than this at a vertex makes it a corner
+CORNER_ANGLE = 30.0
+#: split above and collapse below these multiples of the target length (Botsch and Kobbelt)
+SPLIT_RATIO = 4.0 / 3.0
+COLLAPSE_RATIO = 4.0 / 5.0
+#: ODT sweeps (with immediate flips) per iteration, and in the last one
+SMOOTHING_SWEEPS = 3
+FINAL_SWEEPS = 20
+
+
+def _reference_normals(V: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """(m, 3) the normal every face is checked against: its own where it agrees with a neighbour's
+    (a CAD sliver on a flat face: exact), the robust one elsewhere (a marching-cubes needle's own
+    normal is noise)."""
+    own = face_normals(V, F)
+    robust = robust_face_normals(V, F)
+    g = np.maximum(N, 0)
+    cos = np.stack([np.einsum("ij,ij->i", own, own[g[:, i]]) for i in range(3)], axis=1)
+    agree = ((N >= 0) & (cos > math.cos(math.radians(AGREE_ANGLE)))).any(axis=1)
+    agree &= np.linalg.norm(own, axis=1) > 0.5
+    return np.where(agree[:, None], own, robust)
+
+
+def _vertex_faces(F: np.ndarray, n: int) -> np.ndarray:
+    vf = np.full(n, -1, np.int64)
+    vf[F.reshape(-1)] = np.repeat(np.arange(F.shape[0], dtype=np.int64), 3)
+    return vf
+
+
+def _curve_neighbors(F: np.ndarray, N: np.ndarray, locked: np.ndarray, kind: np.ndarray):
+    """(prev, next) curve neighbours of every sliding vertex (-1 elsewhere; a sliding vertex
+    without exactly two becomes FIXED, in ``kind``)."""
+    n = kind.shape[0]
+    f, i = np.nonzero((N < 0) | (locked & (N > np.arange(F.shape[0])[:, None])))
+    a, b = F[f, i], F[f, (i + 1) % 3]
+    ends = np.r_[a, b]
+    other = np.r_[b, a]
+    order = np.argsort(ends, kind="stable")
+    ends, other = ends[order], other[order]
+    deg = np.bincount(ends, minlength=n)
+    first = np.searchsorted(ends, np.arange(n))
+    prev = np.full(n, -1, np.int64)
+    nxt = np.full(n, -1, np.int64)
+    slide = np.flatnonzero((kind == SLIDE) & (deg == 2))
+    prev[slide] = other[first[slide]]
+    nxt[slide] = other[first[slide] + 1]
+    kind[(kind == SLIDE) & (deg != 2)] = FIXED
+    return prev, nxt
+
+
+def _grown(a: np.ndarray, rows: int, fill) -> np.ndarray:
+    out = np.full((a.shape[0] + rows,) + a.shape[1:], fill, dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, approx_error: float | None = None,
+                   min_length: float | None = None, max_length: float | None = None, input_resolution: float = 0.5,
+                   iterations: int = 8,
+                   feature_angle: float | None = 60.0, corner_angle: float = CORNER_ANGLE,
+                   max_distance: float | None = None, curve_tolerance: float | None = None,
+                   max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE, smoothing_sweeps: int = SMOOTHING_SWEEPS,
+                   final_sweeps: int = FINAL_SWEEPS, polish: bool = True, seed: int = 0, progress: bool = False, name: str = "mesh"):
+    """Remesh ``surface`` for triangle quality; return ``(new_surface, stats)``.
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        Manifold, consistently oriented input without zero-area faces; not modified.
+    target_length : float or None, default None
+        One target edge length (absolute) everywhere. None: adaptive, from the curvature.
+    approx_error : float or None, default None
+        Adaptive sizing: wanted distance between an edge and the surface under it (absolute;
+        default 2e-4 of the bounding-box diagonal).
+    min_length, max_length : float or None, default None
+        Bounds of the adaptive target length (absolute; defaults 2.5e-3 and 5e-2 of the diagonal).
+    input_resolution : float, default 0.5
+        Adaptive sizing: keep target lengths above this times the input's local edge length
+        (:func:`meshlab_smooth.remeshing.sizing.adaptive_lengths`; 0: no floor).
+    iterations : int, default 8
+        Split, collapse, flip and smooth rounds.
+    feature_angle : float or None, default 60
+        Degrees; sharper edges are feature curves and stay exact. None: no features.
+    corner_angle : float, default 30
+        Degrees; curve vertices where the curve turns more than this are corners (never move).
+    max_distance : float or None, default None
+        Largest sampled distance of any changed face from the input (absolute; default 5e-4 of
+        the diagonal).
+    curve_tolerance : float or None, default None
+        Largest distance of a shortened curve edge from the input curve (absolute; default 5e-5
+        of the diagonal).
+    max_normal_angle : float, default 60
+        Degrees; no face turns further than this from the input normal under it.
+    smoothing_sweeps : int, default 3
+        ODT sweeps with flips per iteration.
+    final_sweeps : int, default 20
+        ODT sweeps with flips in the last iteration.
+    polish : bool, default True
+        Polish the worst faces at the end.
+    seed : int, default 0
+        Vertex order of the smoothing sweeps.
+    progress : bool, default False
+        Print one line per iteration.
+    name : str, default "mesh"
+        How the mesh is called in error messages.
+
+    Returns
+    -------
+    new_surface : SurfaceMesh
+        The remeshed surface. Input vertices that survive keep their order and come first; a
+        new vertex takes the attributes of the nearest corner of the input face under it, every
+        face those of the input face it descends from (per-wedge texture coordinates are dropped:
+        ``stats["dropped"]``).
+    stats : dict
+        Per-iteration splits, collapses, faces and smallest angle; seconds; vertex counts by kind;
+        ``vertex_origin`` (the input vertex whose attributes every vertex took) and ``face_origin``
+        (the input face of every face).
+    """
+    t0 = time.perf_counter()
+    if iterations < 0:
+        raise FilterError(f"iterations must be >= 0, got {iterations}")
+    for label, value in (("target_length", target_length), ("approx_error", approx_error),
+                         ("min_length", min_length), ("max_length", max_length),
+                         ("max_distance", max_distance), ("curve_tolerance", curve_tolerance)):
+        if value is not None and not (value > 0 and math.isfinite(value)):
+            raise FilterError(f"{label} must be a positive length or None, got {value}")
+    topology = check_input(surface, name=name)
+    if topology is None or surface.nonmanifold_vertices.size or surface.nonmanifold_edges.size:
+        raise FilterError(f"{name}: remeshing needs a manifold, consistently oriented mesh; repair it "
+                          "first (MeshLab: meshing_repair_non_manifold_edges / _vertices, "
+                          "meshing_re_orient_faces_coherently)")
+    diag = surface.bounding_box_diagonal
+    frame = surface.planar_frame()
+    planar = frame is not None
+    if planar:
+        origin, normal, u, v = frame
+        D = surface.vertices - origin
+        W = np.c_[D @ u, D @ v, np.zeros(surface.n_vertices)]
+        work = SurfaceMesh(W, surface.faces)
+    else:
+        work = surface
+    V0, F0 = work.vertices, topology.F
+    cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
+                              topology=topology)
+    inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE)
+    limit = float(max_distance) if max_distance is not None else MAX_DISTANCE * diag
+    curve_tol = float(curve_tolerance) if curve_tolerance is not None else CURVE_TOLERANCE * diag
+    if target_length is not None:
+        h_in = np.full(V0.shape[0], float(target_length))
+    else:
+        eps = approx_error if approx_error is not None else APPROX_ERROR * diag
+        lo = min_length if min_length is not None else MIN_LENGTH * diag
+        hi = max_length if max_length is not None else MAX_LENGTH * diag
+        if lo > hi:
+            raise FilterError(f"min_length {lo} is larger than max_length {hi}")
+        h_in = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution)
+    cos_ref = math.cos(math.radians(max_normal_angle))
+    rng = np.random.default_rng(seed)
+
+    # the state carried from one round to the next
+    V = V0.copy()
+    F, N, vf = topology.F.copy(), topology.N.copy(), topology.vf.copy()
+    locked = cons.locked.copy()
+    RN = _reference_normals(V0, F0, topology.N)
+    kind = cons.kind.copy()
+    feet = inp.initial_feet()
+    segs = inp.initial_segments()
+    vsrc = np.arange(V.shape[0], dtype=np.int64)
+    face_origin = np.arange(F.shape[0], dtype=np.int64)
+    rounds = []
+    for it in range(iterations):
+        h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], h_in[F0[np.maximum(feet, 0)]].mean(axis=1))
+        spare = max(V.shape[0], 1024)
+        M = editable_mesh(V, F, N, vf, locked, RN, spare)
+        kind_c, h_c = _grown(kind, spare, FIXED), _grown(h, spare, 0.0)
+        feet_c, segs_c, vsrc_c = _grown(feet, spare, -1), _grown(segs, spare, -1), _grown(vsrc, spare, -1)
+        splits = 0
+        for _ in range(4):
+            s, full = split_pass_nb(M, h_c, kind_c, feet_c, segs_c, vsrc_c, inp.arrays, SPLIT_RATIO, cos_ref,
+                                    planar)
+            splits += int(s)
+            if s == 0 or full:
+                break
+        collapses = int(collapse_pass_nb(M, h_c, kind_c, feet_c, segs_c, inp.arrays, COLLAPSE_RATIO, SPLIT_RATIO,
+                                         cos_ref, curve_tol, limit))
+        C = compact(M)
+        keep = C.vertex_source
+        V, F, N, locked, RN = C.V, C.F, C.N, C.locked, C.RN
+        kind, feet, segs, vsrc = kind_c[keep], feet_c[keep], segs_c[keep], vsrc_c[keep]
+        face_origin = face_origin[C.origin]
+        vf = _vertex_faces(F, V.shape[0])
+        last = it == iterations - 1
+        flips = _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar,
+                        final_sweeps if last else smoothing_sweeps, rng, polish and last)
+        F, N, locked, RN = flips["F"], flips["N"], flips["locked"], flips["RN"]
+        vf = flips["vf"]
+        q = sin_min_angle(V, F)
+        rounds.append({"splits": splits, "collapses": collapses, "flips": flips["count"],
+                       "faces": int(F.shape[0]), "min_angle": float(np.degrees(np.arcsin(q.min()))),
+                       "under_20": int((q < math.sin(math.radians(20.0))).sum())})
+        if progress:
+            r = rounds[-1]
+            print(f"remeshing {it + 1}/{iterations}: {r['splits']} splits, {r['collapses']} collapses, "
+                  f"{r['flips']} flips, {r['faces']} faces, min angle {r['min_angle']:.2f} deg, "
+                  f"{r['under_20']} under 20 deg", flush=True)
+    if planar:
+        origin, normal, u, v = frame
+        V = origin + V[:, :1] * u + V[:, 1:2] * v
+    out, dropped, vertex_origin = _with_attributes(surface, V, F, vsrc, feet, F0, face_origin)
+    stats = {"vertex_origin": vertex_origin, "face_origin": face_origin,"iterations": rounds, "seconds": time.perf_counter() - t0, "input_faces": int(surface.n_faces),
+             "faces": int(F.shape[0]), "vertices": int(V.shape[0]), "dropped": dropped,
+             "fixed_vertices": int((cons.kind == FIXED).sum()), "feature_edges": cons.n_feature_edges,
+             "max_distance": limit, "curve_tolerance": curve_tol}
+    return out, stats
+
+
+def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish):
+    """Delaunay flips, then ``sweeps`` ODT sweeps with immediate flips (and the polish), in place
+    on ``V``, ``feet`` and ``segs``; returns the new connectivity."""
+    n = V.shape[0]
+    st = FlipState(SurfaceMesh(V, F), planar=planar, locked=locked, reference_normals=RN,
+                   guard=inp.guard(feet, limit), topology=Topology(F, n))
+    count = st.flip(V)
+    prev, nxt = _curve_neighbors(st.F, st.N, st.locked, kind)
+    moves = VertexMoves(kind, prev, nxt)
+    movable = np.flatnonzero(kind != FIXED)
+    allowed = np.ones(n, dtype=bool)
+    for _ in range(sweeps):
+        order = np.ascontiguousarray(rng.permutation(movable), dtype=np.int64)
+        _, _, nflips, _ = sweep_nb(order, CODES["odt"], False, True, V, st.mesh, st.rules(allowed), moves,
+                                   not planar, inp.arrays, feet, segs, limit, 50 * max(n, 1))
+        count += int(nflips)
+    if polish:
+        count += polish_worst(V, st, inp, moves, feet, segs, project=not planar, max_distance=limit)["flips"]
+    return {"F": st.F, "N": st.N, "vf": st.vf, "locked": st.locked, "RN": st.RN, "count": count}
+
+
+def _with_attributes(surface: SurfaceMesh, V, F, vsrc, feet, F0, face_origin):
+    """The result as a SurfaceMesh with the input's attributes carried (see remesh_surface)."""
+    src = vsrc.copy()
+    new = np.flatnonzero(src < 0)
+    if new.size:
+        corners = F0[feet[new]]
+        d = np.linalg.norm(surface.vertices[corners] - V[new][:, None, :], axis=2)
+        src[new] = corners[np.arange(new.size), d.argmin(axis=1)]
+    vattrs = {k: np.asarray(a)[src] for k, a in surface.vertex_attributes.items()}
+    fattrs, dropped = {}, []
+    for k, a in surface.face_attributes.items():
+        if k == "wedge_texcoord":
+            dropped.append(k)
+            continue
+        fattrs[k] = np.asarray(a)[face_origin]
+    return SurfaceMesh(V, F, vertex_attributes=vattrs, face_attributes=fattrs), dropped, src

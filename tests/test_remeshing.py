@@ -1,0 +1,148 @@
+"""Quality remeshing: CAD-like slivers removed, features and boundaries exact, topology and distance kept."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from meshlab_smooth import MeshSet
+from meshlab_smooth.errors import FilterError, MeshInputError
+from meshlab_smooth.quality.triangle import triangle_quality
+from meshlab_smooth.remeshing import remesh_surface
+from meshlab_smooth.samples import square_delaunay
+from meshlab_smooth.surface import SurfaceMesh
+from meshlab_smooth.surface.features import vertex_constraints
+from meshlab_smooth.surface.projection import InputSurface
+from meshlab_smooth.surface.topology import Topology
+
+
+def _cylinder(sections=48):
+    """A CAD-style cylinder: fan caps and one quad per side strip (needles of about 1.9 deg)."""
+    c = trimesh.creation.cylinder(0.5, 2.0, sections=sections)
+    return SurfaceMesh(np.asarray(c.vertices, float), np.asarray(c.faces, np.int64))
+
+
+def _euler(s):
+    return s.n_vertices - s.edges.shape[0] + s.n_faces
+
+
+@pytest.fixture(scope="module")
+def cylinder():
+    s = _cylinder()
+    out, stats = remesh_surface(s)
+    return s, out, stats
+
+
+def test_cylinder_slivers_are_gone(cylinder):
+    s, out, stats = cylinder
+    q0 = triangle_quality(s.vertices, s.faces, "min_angle")
+    q = triangle_quality(out.vertices, out.faces, "min_angle")
+    assert q0.min() < 3.0
+    assert q.min() >= 20.0 and np.percentile(q, 1) >= 25.0
+    assert stats["faces"] == out.n_faces and out.n_faces < 20 * s.n_faces
+
+
+def test_cylinder_topology_orientation_and_distance(cylinder):
+    s, out, _ = cylinder
+    Topology(out.faces, out.n_vertices).check()  # manifold and consistently oriented
+    assert _euler(out) == _euler(s) == 2 and len(out.boundary_loops) == 0
+    # outward normals still point outward: the signed volume keeps its sign
+    vol = lambda m: np.einsum("ij,ij->i", m.vertices[m.faces[:, 0]],  # noqa: E731
+                              np.cross(m.vertices[m.faces[:, 1]], m.vertices[m.faces[:, 2]])).sum() / 6
+    assert vol(out) > 0 and vol(s) > 0
+    D = s.bounding_box_diagonal
+    assert InputSurface(s.vertices, s.faces).distances(out.vertices).max() <= 1e-12 * D
+    assert InputSurface(out.vertices, out.faces).distances(s.vertices).max() <= 1e-3 * D
+
+
+def test_cylinder_rims_stay_exactly_on_the_input_rims(cylinder):
+    s, out, _ = cylinder
+    rims_in = vertex_constraints(s, feature_angle=60.0).curve_edges
+    rims_out = vertex_constraints(out, feature_angle=60.0).curve_edges
+    assert len(rims_out) >= len(rims_in) // 2
+    pts = out.vertices[np.unique(rims_out)]
+    curve = InputSurface(s.vertices, s.faces, rims_in)
+    _, _, d = curve.project_curve(pts, _nearest_segments(s.vertices, rims_in, pts))
+    assert d.max() <= 1e-12 * s.bounding_box_diagonal  # on the input's polyline, not just near it
+    # and every input rim vertex turned corner is still there: a 48-gon turns 7.5 deg per vertex,
+    # under the 30 deg corner angle, so none is a corner and rim vertices may go; the rims keep
+    # their height and radius
+    assert np.allclose(np.abs(pts[:, 2]), 1.0)
+
+
+def _nearest_segments(V, S, P):
+    mid = 0.5 * (V[S[:, 0]] + V[S[:, 1]])
+    return np.argmin(np.linalg.norm(P[:, None, :] - mid[None, :, :], axis=2), axis=1)
+
+
+def test_planar_square_stays_planar_with_its_boundary():
+    s = square_delaunay(n_interior=60, n_per_side=6)
+    out, _ = remesh_surface(s)
+    assert np.all(out.vertices[:, 2] == 0.0)
+    q = triangle_quality(out.vertices, out.faces, "min_angle")
+    assert q.min() >= 30.0
+    # boundary vertices on the unit square's sides, its four corners kept
+    b = out.vertices[out.boundary_vertices]
+    on_side = np.isclose(b[:, 0], 0) | np.isclose(b[:, 0], 1) | np.isclose(b[:, 1], 0) | np.isclose(b[:, 1], 1)
+    assert on_side.all()
+    for corner in ([0, 0], [1, 0], [1, 1], [0, 1]):
+        assert np.any(np.all(np.isclose(out.vertices[:, :2], corner), axis=1))
+    assert len(out.boundary_loops) == 1 and _euler(out) == 1
+
+
+def test_attributes_follow_the_input():
+    s = _cylinder(24)
+    color = np.tile([0.2, 0.4, 0.6, 1.0], (s.n_faces, 1))
+    color[s.face_normals[:, 2] > 0.9] = [1.0, 0.0, 0.0, 1.0]  # the top cap red
+    s.set_face_attribute("color", color)
+    out, stats = remesh_surface(s, iterations=3)
+    red = np.all(out.face_attributes["color"] == [1.0, 0.0, 0.0, 1.0], axis=1)
+    n = out.face_normals
+    assert np.all(n[red, 2] > 0.99) and np.all(n[~red, 2] < 0.99)
+    assert stats["face_origin"].shape == (out.n_faces,)
+
+
+def test_bad_input_and_parameters():
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0.0]])
+    F = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])  # edge 0-1 in three faces
+    with pytest.raises((FilterError, MeshInputError), match="manifold"):
+        remesh_surface(SurfaceMesh(V, F))
+    s = _cylinder(12)
+    with pytest.raises(FilterError, match="target_length"):
+        remesh_surface(s, target_length=-1.0)
+    with pytest.raises(FilterError, match="min_length"):
+        remesh_surface(s, min_length=1.0, max_length=0.1)
+    zero = SurfaceMesh(np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0.0]]), np.array([[0, 1, 2]]))
+    with pytest.raises(MeshInputError, match="zero-area"):
+        remesh_surface(zero)
+
+
+def test_filter_rebuilds_only_the_current_layer_and_replays(tmp_path):
+    ms = MeshSet()
+    ms.create_sphere(subdiv=2)  # layer 0 stays as it is
+    before = ms.current_mesh().vertex_matrix().copy()
+    ms.add_surface(_cylinder(), "cylinder")
+    ms.clear_filter_script()
+    r = ms.meshing_quality_remeshing()
+    assert r["before_min_angle"] < 3.0 and r["after_min_angle"] >= 20.0
+    assert ms.current_mesh().face_number() == r["faces"]
+    np.testing.assert_array_equal(ms.mesh(0).vertex_matrix(), before)
+    script = tmp_path / "remesh.mlx"
+    ms.save_filter_script(script)
+    assert "Quality Remeshing" in script.read_text()
+    replay = MeshSet()
+    replay.add_surface(_cylinder(), "cylinder")
+    replay.load_filter_script(script)
+    replay.apply_filter_script()
+    np.testing.assert_allclose(replay.current_mesh().vertex_matrix(), ms.current_mesh().vertex_matrix())
+
+
+def test_failing_filter_leaves_the_layer_as_it_was():
+    ms = MeshSet()
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0.0]])
+    F = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])
+    ms.add_surface(SurfaceMesh(V, F), "bad")
+    with pytest.raises(Exception, match="manifold"):
+        ms.meshing_quality_remeshing()
+    np.testing.assert_array_equal(ms.current_mesh().face_matrix(), F)
