@@ -140,6 +140,29 @@ def _set_locked(F, locked, h, u, w, value):  # pragma: no cover - compiled
 
 
 @kernel
+def _split_half_nb(M, f, i, m, new, twin_first, twin_second, lock):  # pragma: no cover - compiled
+    """Face ``f = (u, w, o)`` from slot ``i``, split at vertex ``m`` of edge u-w: ``f`` becomes
+    ``(u, m, o)`` and row ``new`` ``(m, w, o)``; ``twin_first`` / ``twin_second`` are the faces
+    across u-m and m-w, ``lock`` the lock of both halves."""
+    F, N, locked, RN, origin, vf = M.F, M.N, M.locked, M.RN, M.origin, M.vf
+    i1, i2 = (i + 1) % 3, (i + 2) % 3
+    u, w, o = F[f, i], F[f, i1], F[f, i2]
+    h_wo, h_ou = N[f, i1], N[f, i2]
+    l_wo, l_ou = locked[f, i1], locked[f, i2]
+    F[f, 0], F[f, 1], F[f, 2] = u, m, o
+    N[f, 0], N[f, 1], N[f, 2] = twin_first, new, h_ou
+    locked[f, 0], locked[f, 1], locked[f, 2] = lock, False, l_ou
+    F[new, 0], F[new, 1], F[new, 2] = m, w, o
+    N[new, 0], N[new, 1], N[new, 2] = twin_second, h_wo, f
+    locked[new, 0], locked[new, 1], locked[new, 2] = lock, l_wo, False
+    RN[new, 0], RN[new, 1], RN[new, 2] = RN[f, 0], RN[f, 1], RN[f, 2]
+    origin[new] = origin[f]
+    replace_neighbor_nb(F, N, h_wo, f, new, o, w)
+    if vf[w] == f:
+        vf[w] = new
+
+
+@kernel
 def split_edge_nb(M, f, i, x, y, z):  # pragma: no cover - compiled
     """Split the edge of half-edge ``(f, i)`` at a new vertex placed at ``(x, y, z)``.
 
@@ -147,15 +170,13 @@ def split_edge_nb(M, f, i, x, y, z):  # pragma: no cover - compiled
     becomes ``(b, m, d)`` and ``(m, a, d)``. The two halves keep the edge's lock, the new spokes
     are unlocked; new faces copy their parent's reference normal and origin. Returns the new
     vertex, or -1 (nothing changed) when the spare rows are used up."""
-    F, N, vf, locked, RN, origin, cnt = M.F, M.N, M.vf, M.locked, M.RN, M.origin, M.cnt
+    F, N, cnt = M.F, M.N, M.cnt
     g = N[f, i]
     need = 2 if g >= 0 else 1
     if cnt[0] >= M.V.shape[0] or cnt[1] + need > F.shape[0]:
         return -1
-    i1, i2 = (i + 1) % 3, (i + 2) % 3
-    a, b, c = F[f, i], F[f, i1], F[f, i2]
-    h_bc, h_ca = N[f, i1], N[f, i2]
-    l_ab, l_bc, l_ca = locked[f, i], locked[f, i1], locked[f, i2]
+    lock = M.locked[f, i]
+    j = local_index(F, g, F[f, (i + 1) % 3]) if g >= 0 else -1  # g = (b, a, d) from slot j
     m = cnt[0]
     cnt[0] += 1
     M.V[m, 0], M.V[m, 1], M.V[m, 2] = x, y, z
@@ -165,37 +186,10 @@ def split_edge_nb(M, f, i, x, y, z):  # pragma: no cover - compiled
     if g >= 0:
         g2 = cnt[1]
         cnt[1] += 1
-    # f = (a, m, c), f2 = (m, b, c)
-    F[f, 0], F[f, 1], F[f, 2] = a, m, c
-    N[f, 0], N[f, 1], N[f, 2] = g2, f2, h_ca
-    locked[f, 0], locked[f, 1], locked[f, 2] = l_ab, False, l_ca
-    F[f2, 0], F[f2, 1], F[f2, 2] = m, b, c
-    N[f2, 0], N[f2, 1], N[f2, 2] = g, h_bc, f
-    locked[f2, 0], locked[f2, 1], locked[f2, 2] = l_ab, l_bc, False
-    RN[f2, 0], RN[f2, 1], RN[f2, 2] = RN[f, 0], RN[f, 1], RN[f, 2]
-    origin[f2] = origin[f]
-    replace_neighbor_nb(F, N, h_bc, f, f2, c, b)
-    if vf[b] == f:
-        vf[b] = f2
-    vf[m] = f
+    _split_half_nb(M, f, i, m, f2, g2, g, lock)
     if g >= 0:
-        j = local_index(F, g, b)  # g = (b, a, d) from slot j
-        j1, j2 = (j + 1) % 3, (j + 2) % 3
-        d = F[g, j2]
-        h_ad, h_db = N[g, j1], N[g, j2]
-        l_ad, l_db = locked[g, j1], locked[g, j2]
-        # g = (b, m, d), g2 = (m, a, d)
-        F[g, 0], F[g, 1], F[g, 2] = b, m, d
-        N[g, 0], N[g, 1], N[g, 2] = f2, g2, h_db
-        locked[g, 0], locked[g, 1], locked[g, 2] = l_ab, False, l_db
-        F[g2, 0], F[g2, 1], F[g2, 2] = m, a, d
-        N[g2, 0], N[g2, 1], N[g2, 2] = f, h_ad, g
-        locked[g2, 0], locked[g2, 1], locked[g2, 2] = l_ab, l_ad, False
-        RN[g2, 0], RN[g2, 1], RN[g2, 2] = RN[g, 0], RN[g, 1], RN[g, 2]
-        origin[g2] = origin[g]
-        replace_neighbor_nb(F, N, h_ad, g, g2, d, a)
-        if vf[a] == g:
-            vf[a] = g2
+        _split_half_nb(M, g, j, m, g2, f2, f, lock)
+    M.vf[m] = f
     return m
 
 
