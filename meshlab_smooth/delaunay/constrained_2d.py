@@ -21,6 +21,7 @@ import numpy as np
 from meshlab_smooth.jit import kernel
 
 from ..errors import GeometryError
+from ..surface.topology import local_index
 from .core2d import DEAD, GHOST, ghost_slot, incircle_tri, orient_pts
 from .flips2d import flip22_2d, slot_towards
 
@@ -63,9 +64,7 @@ def _find_edge(tri, nbr, vt, u, v):
     t0 = vt[u]
     t = t0
     while True:
-        k = 0
-        while tri[t, k] != u:
-            k += 1
+        k = local_index(tri, t, u)
         x = tri[t, (k + 1) % 3]
         y = tri[t, (k + 2) % 3]
         if x == v:
@@ -106,9 +105,7 @@ def _crossings(pts, tri, nbr, vt, cons, a, b, cu, cv):
     t = t0
     found = -1
     while True:
-        k = 0
-        while tri[t, k] != a:
-            k += 1
+        k = local_index(tri, t, a)
         x = tri[t, (k + 1) % 3]
         y = tri[t, (k + 2) % 3]
         if x != GHOST and y != GHOST:
@@ -130,9 +127,7 @@ def _crossings(pts, tri, nbr, vt, cons, a, b, cu, cv):
         return _CROSS, 0, b  # cannot happen for a segment inside the hull
     nc = 0
     t = found
-    k = 0
-    while tri[t, k] != a:
-        k += 1
+    k = local_index(tri, t, a)
     x = tri[t, (k + 1) % 3]
     y = tri[t, (k + 2) % 3]
     while True:

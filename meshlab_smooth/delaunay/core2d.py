@@ -27,6 +27,7 @@ import numpy as np
 from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import incircle_sos_nb, orient2d_nb
+from ..surface.topology import local_index
 
 GHOST = -1
 DEAD = -2
@@ -35,13 +36,7 @@ DEAD = -2
 @kernel
 def ghost_slot(tri, t):
     """Slot of the ghost vertex in triangle t, or -1 for a real triangle."""
-    if tri[t, 0] == GHOST:
-        return 0
-    if tri[t, 1] == GHOST:
-        return 1
-    if tri[t, 2] == GHOST:
-        return 2
-    return -1
+    return local_index(tri, t, GHOST)
 
 
 @kernel

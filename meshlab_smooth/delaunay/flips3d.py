@@ -126,6 +126,13 @@ def _outer23(tets, nbr, t, u, a, b, fsk, ak, am, al):
 
 
 @kernel
+def _link_back(nbr, x, slot, t):
+    """Tet ``x`` (if any: -1 is the outside) now has ``t`` across its face ``slot``."""
+    if x >= 0:
+        nbr[x, slot] = t
+
+
+@kernel
 def flip32(tets, nbr, t, i, j):
     """3-2 flip removing the edge (tets[t, i], tets[t, j]) of degree 3.
 
@@ -177,18 +184,12 @@ def flip32(tets, nbr, t, i, j):
     nbr[u1, j] = t
     nbr[u1, k] = c2
     nbr[u1, l] = d2
-    if na >= 0:
-        nbr[na, ba] = t
-    if nb >= 0:
-        nbr[nb, bb] = u1
-    if c1 >= 0:
-        nbr[c1, bc1] = t
-    if c2 >= 0:
-        nbr[c2, bc2] = u1
-    if d1 >= 0:
-        nbr[d1, bd1] = t
-    if d2 >= 0:
-        nbr[d2, bd2] = u1
+    _link_back(nbr, na, ba, t)
+    _link_back(nbr, nb, bb, u1)
+    _link_back(nbr, c1, bc1, t)
+    _link_back(nbr, c2, bc2, u1)
+    _link_back(nbr, d1, bd1, t)
+    _link_back(nbr, d2, bd2, u1)
     for s in range(4):
         tets[u2, s] = DEAD
         nbr[u2, s] = -1

@@ -97,9 +97,7 @@ def angle_based_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cov
     if is_open or count < 3:
         return laplacian_target_nb(v, V, F, star, count, is_open, nrm)
     nx, ny, nz = nrm[0], nrm[1], nrm[2]
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    sx = sy = sz = 0.0
     prev_a, _ = opposite_edge_nb(F, star[count - 1], v)
     for t in range(count):
         a, b = opposite_edge_nb(F, star[t], v)

@@ -66,9 +66,7 @@ def aspect_ratio_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no co
     """Per-vertex :func:`aspect_ratio_targets` (with the default ratio 1.5)."""
     lmin = np.inf
     lmax = 0.0
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    sx = sy = sz = 0.0
     for t in range(count):
         a, b = opposite_edge_nb(F, star[t], v)
         ux, uy, uz, wx, wy, wz, nx, ny, nz, _ = corner_frame_nb(V, v, a, b, nrm)

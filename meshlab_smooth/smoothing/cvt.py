@@ -108,10 +108,7 @@ def _dual_piece_nb(px, py, pz, hx, hy, hz, cx, cy, cz):  # pragma: no cover - co
 def cvt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`cvt_targets`."""
     px, py, pz = V[v, 0], V[v, 1], V[v, 2]
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    w = 0.0
+    sx = sy = sz = w = 0.0
     for t in range(count):
         f = star[t]
         x, y, z, _ = circumcenter_nb(V, F[f, 0], F[f, 1], F[f, 2])
@@ -131,9 +128,7 @@ def cvt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - com
 @kernel
 def average_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`average_circumcenter_targets`."""
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    sx = sy = sz = 0.0
     for t in range(count):
         f = star[t]
         x, y, z, _ = circumcenter_nb(V, F[f, 0], F[f, 1], F[f, 2])

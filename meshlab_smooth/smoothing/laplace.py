@@ -39,9 +39,7 @@ def laplacian_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = 
 @kernel
 def laplacian_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`laplacian_targets` over the ordered ``star`` faces of ``v``."""
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    sx = sy = sz = 0.0
     for t in range(count):
         f = star[t]
         for k in range(3):

@@ -70,10 +70,7 @@ def weighted_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeomet
 @kernel
 def weighted_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - compiled
     """Per-vertex :func:`weighted_circumcenter_targets`."""
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    w = 0.0
+    sx = sy = sz = w = 0.0
     for t in range(count):
         f = star[t]
         x, y, z, ta = circumcenter_nb(V, F[f, 0], F[f, 1], F[f, 2])
@@ -115,9 +112,7 @@ def odt_target_nb(v, V, F, star, count, is_open, nrm):  # pragma: no cover - com
     """Per-vertex :func:`odt_targets` over the ordered ``star`` faces of ``v``."""
     if is_open:
         return weighted_circumcenter_target_nb(v, V, F, star, count, is_open, nrm)
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    sx = sy = sz = 0.0
     area = 0.0
     for t in range(count):
         a, b = opposite_edge_nb(F, star[t], v)

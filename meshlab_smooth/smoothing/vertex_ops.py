@@ -31,9 +31,7 @@ from meshlab_smooth.surface.topology import star_nb
 @kernel
 def star_normal_nb(v, V, F, star, count):  # pragma: no cover - compiled
     """Area-weighted unit normal of the star of ``v``."""
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    sx = sy = sz = 0.0
     for t in range(count):
         f = star[t]
         ux, uy, uz, wx, wy, wz = edge_vectors_nb(V, F[f, 0], F[f, 1], F[f, 2])

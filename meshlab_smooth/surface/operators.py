@@ -35,7 +35,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.geometry import move_breaks_face
-from meshlab_smooth.surface.topology import local_index, replace_neighbor_nb, star_nb
+from meshlab_smooth.surface.topology import append_unique_nb, local_index, replace_neighbor_nb, star_nb
 
 #: ``vf`` value of a vertex that a collapse removed (``-1`` stays "unreferenced from the start")
 REMOVED = -2
@@ -200,17 +200,8 @@ def _neighbors(v, F, star, count, out):  # pragma: no cover - compiled
     for t in range(count):
         f = star[t]
         for s in range(3):
-            x = F[f, s]
-            if x == v:
-                continue
-            seen = False
-            for q in range(k):
-                if out[q] == x:
-                    seen = True
-                    break
-            if not seen:
-                out[k] = x
-                k += 1
+            if F[f, s] != v:
+                k = append_unique_nb(out, k, F[f, s])
     return k
 
 

@@ -179,6 +179,17 @@ def local_index(F, f, v):  # pragma: no cover - compiled
 
 
 @kernel
+def append_unique_nb(buf, k, x):  # pragma: no cover - compiled
+    """Append ``x`` to the first ``k`` entries of ``buf`` unless it is among them; returns the new
+    count."""
+    for q in range(k):
+        if buf[q] == x:
+            return k
+    buf[k] = x
+    return k + 1
+
+
+@kernel
 def replace_neighbor_nb(F, N, h, old, new, u, w):  # pragma: no cover - compiled
     """In face ``h``, the half-edge ``u -> w`` now borders ``new`` instead of ``old`` (nothing if
     ``h`` is -1)."""

@@ -49,6 +49,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
+from meshlab_smooth.surface.topology import append_unique_nb
 from meshlab_smooth.tet.improve._core import MAX_STAR, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star
 from meshlab_smooth.tet.improve.methods import (CODES, M_ASPECT, M_CVT, M_LAPLACIAN, M_ODT, M_OPTIMIZE, M_SMART,
                                                  METHODS)
@@ -177,15 +178,7 @@ def smoothing_target(P, T, v, star, ns, method, x):
             t = star[k]
             for i in range(4):
                 w = T[t, i]
-                if w == v:
-                    continue
-                dup = False
-                for j in range(nn):
-                    if seen[j] == w:
-                        dup = True
-                        break
-                if not dup:
-                    seen[nn] = w
+                if w != v and append_unique_nb(seen, nn, w) > nn:
                     nn += 1
                     x += P[w]
         if nn == 0:
