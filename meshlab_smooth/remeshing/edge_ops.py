@@ -37,6 +37,11 @@ from meshlab_smooth.surface.projection import face_far_nb, walk_to_curve_nb, wal
 from meshlab_smooth.surface.topology import local_index, star_nb
 
 
+#: a split's new faces keep at least this share of the split face's smallest-angle sine (halving
+#: an angle keeps about half of it)
+SPLIT_QUALITY_FLOOR = 0.25
+
+
 @kernel
 def _len2(V, a, b):  # pragma: no cover - compiled
     dx, dy, dz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
@@ -148,6 +153,14 @@ def split_pass_nb(M, h, kind, feet, segs, vsrc, I, hi, cos_ref, planar):  # prag
             if ok and g >= 0:
                 ok = (_tri_ok(V, b, m, d, RN[g, 0], RN[g, 1], RN[g, 2], cos_ref)
                       and _tri_ok(V, m, a, d, RN[g, 0], RN[g, 1], RN[g, 2], cos_ref))
+            if ok:
+                # no new face much worse than the one it splits: a point projected onto a
+                # feature line next to a vertex on that line would make a flat triangle
+                floor = SPLIT_QUALITY_FLOOR * _sin_min(V, a, b, c)
+                ok = _sin_min(V, a, m, c) >= floor and _sin_min(V, m, b, c) >= floor
+                if ok and g >= 0:
+                    floor = SPLIT_QUALITY_FLOOR * _sin_min(V, b, a, d)
+                    ok = _sin_min(V, b, m, d) >= floor and _sin_min(V, m, a, d) >= floor
             if not ok:
                 continue
             m = split_edge_nb(M, f, i, px, py, pz)
