@@ -248,7 +248,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         vf = _vertex_faces(F, V.shape[0])
         last = it == iterations - 1
         flips = _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar,
-                        final_sweeps if last else smoothing_sweeps, rng, polish and last)
+                        final_sweeps if last else smoothing_sweeps, rng, polish and last, max_normal_angle)
         F, N, locked, RN = flips["F"], flips["N"], flips["locked"], flips["RN"]
         vf = flips["vf"]
         q = sin_min_angle(V, F)
@@ -271,12 +271,12 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     return out, stats
 
 
-def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish):
+def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish, max_normal_angle):
     """Delaunay flips, then ``sweeps`` ODT sweeps with immediate flips (and the polish), in place
     on ``V``, ``feet`` and ``segs``; returns the new connectivity."""
     n = V.shape[0]
     st = FlipState(SurfaceMesh(V, F), planar=planar, locked=locked, reference_normals=RN,
-                   guard=inp.guard(feet, limit), topology=Topology(F, n))
+                   max_normal_angle=max_normal_angle, guard=inp.guard(feet, limit), topology=Topology(F, n))
     count = st.flip(V)
     prev, nxt = _curve_neighbors(st.F, st.N, st.locked, kind)
     moves = VertexMoves(kind, prev, nxt)
