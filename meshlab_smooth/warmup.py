@@ -27,6 +27,7 @@ from .delaunay import delaunay_2d, delaunay_3d
 from .errors import FilterError
 from .flips.surface_flip import flip_to_delaunay
 from .quality.summary import triangle_quality_summary
+from .remeshing import remesh_surface
 from .samples.generators import bumpy_torus_isosurface, square_delaunay
 from .smoothing import smooth_surface
 from .smoothing.methods import METHODS
@@ -34,7 +35,8 @@ from .tet.generate import generate_tet_mesh
 from .tet import improve as tet_improve
 
 #: the groups, in the order ``warmup`` lists them
-GROUPS = ("surface-setup", "surface-flips", "surface-methods", "sequential", "planar", "tet", "delaunay")
+GROUPS = ("surface-setup", "surface-flips", "surface-methods", "sequential", "planar", "remeshing", "tet",
+          "delaunay")
 
 
 
@@ -69,6 +71,8 @@ def _compile_group(name: str) -> float:
         smooth_surface(_tiny_surface(), method="odt", iterations=1, schedule="sequential", polish=False)
     elif name == "planar":
         smooth_surface(square_delaunay(n_interior=30, n_per_side=4), method="odt", iterations=2)
+    elif name == "remeshing":
+        remesh_surface(_tiny_surface(), iterations=1, final_sweeps=1)
     elif name == "tet":
         import trimesh
 
