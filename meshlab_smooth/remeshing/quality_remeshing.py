@@ -45,7 +45,7 @@ from meshlab_smooth.smoothing.sequential import sweep_nb
 from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, SLIDE, VertexMoves, vertex_constraints
 from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
 from meshlab_smooth.surface.mesh import SurfaceMesh
-from meshlab_smooth.surface.operators import compact, editable_mesh
+from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows
 from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.topology import Topology
 
@@ -78,12 +78,6 @@ def _reference_normals(V: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarra
     return np.where(agree[:, None], own, robust)
 
 
-def _vertex_faces(F: np.ndarray, n: int) -> np.ndarray:
-    vf = np.full(n, -1, np.int64)
-    vf[F.reshape(-1)] = np.repeat(np.arange(F.shape[0], dtype=np.int64), 3)
-    return vf
-
-
 def _curve_neighbors(F: np.ndarray, N: np.ndarray, locked: np.ndarray, kind: np.ndarray):
     """(prev, next) curve neighbours of every sliding vertex (-1 elsewhere; a sliding vertex
     without exactly two becomes FIXED, in ``kind``)."""
@@ -105,19 +99,14 @@ def _curve_neighbors(F: np.ndarray, N: np.ndarray, locked: np.ndarray, kind: np.
     return prev, nxt
 
 
-def _grown(a: np.ndarray, rows: int, fill) -> np.ndarray:
-    out = np.full((a.shape[0] + rows,) + a.shape[1:], fill, dtype=a.dtype)
-    out[: a.shape[0]] = a
-    return out
-
-
 def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, approx_error: float | None = None,
                    min_length: float | None = None, max_length: float | None = None, input_resolution: float = 0.5,
                    iterations: int = 8,
                    feature_angle: float | None = 60.0, corner_angle: float = CORNER_ANGLE,
                    max_distance: float | None = None, curve_tolerance: float | None = None,
                    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE, smoothing_sweeps: int = SMOOTHING_SWEEPS,
-                   final_sweeps: int = FINAL_SWEEPS, polish: bool = True, seed: int = 0, progress: bool = False, name: str = "mesh"):
+                   final_sweeps: int = FINAL_SWEEPS, polish: bool = True, seed: int = 0, progress: bool = False,
+                   name: str = "mesh"):
     """Remesh ``surface`` for triangle quality; return ``(new_surface, stats)``.
 
     Parameters
@@ -229,8 +218,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], h_in[F0[np.maximum(feet, 0)]].mean(axis=1))
         spare = max(V.shape[0], 1024)
         M = editable_mesh(V, F, N, vf, locked, RN, spare)
-        kind_c, h_c = _grown(kind, spare, FIXED), _grown(h, spare, 0.0)
-        feet_c, segs_c, vsrc_c = _grown(feet, spare, -1), _grown(segs, spare, -1), _grown(vsrc, spare, -1)
+        kind_c, h_c = grown_rows(kind, spare, FIXED), grown_rows(h, spare, 0.0)
+        feet_c, segs_c, vsrc_c = grown_rows(feet, spare, -1), grown_rows(segs, spare, -1), grown_rows(vsrc, spare, -1)
         splits = 0
         for _ in range(4):
             s, full = split_pass_nb(M, h_c, kind_c, feet_c, segs_c, vsrc_c, inp.arrays, SPLIT_RATIO, cos_ref,
@@ -242,10 +231,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
                                          cos_ref, curve_tol, limit))
         C = compact(M)
         keep = C.vertex_source
-        V, F, N, locked, RN = C.V, C.F, C.N, C.locked, C.RN
+        V, F, locked, RN = C.V, C.F, C.locked, C.RN
         kind, feet, segs, vsrc = kind_c[keep], feet_c[keep], segs_c[keep], vsrc_c[keep]
         face_origin = face_origin[C.origin]
-        vf = _vertex_faces(F, V.shape[0])
         last = it == iterations - 1
         flips = _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar,
                         final_sweeps if last else smoothing_sweeps, rng, polish and last, max_normal_angle)
@@ -264,7 +252,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         origin, normal, u, v = frame
         V = origin + V[:, :1] * u + V[:, 1:2] * v
     out, dropped, vertex_origin = _with_attributes(surface, V, F, vsrc, feet, F0, face_origin)
-    stats = {"vertex_origin": vertex_origin, "face_origin": face_origin,"iterations": rounds, "seconds": time.perf_counter() - t0, "input_faces": int(surface.n_faces),
+    stats = {"vertex_origin": vertex_origin, "face_origin": face_origin, "iterations": rounds,
+             "seconds": time.perf_counter() - t0, "input_faces": int(surface.n_faces),
              "faces": int(F.shape[0]), "vertices": int(V.shape[0]), "dropped": dropped,
              "fixed_vertices": int((cons.kind == FIXED).sum()), "feature_edges": cons.n_feature_edges,
              "max_distance": limit, "curve_tolerance": curve_tol}

@@ -75,22 +75,24 @@ def editable_mesh(V, F, N, vf, locked, RN, spare_vertices: int, spare_faces: int
     n, m = V.shape[0], F.shape[0]
     sv = max(int(spare_vertices), 0)
     sf = 2 * sv if spare_faces is None else max(int(spare_faces), 0)
-
-    def grown(a, rows, fill, dtype):
-        out = np.full((a.shape[0] + rows,) + a.shape[1:], fill, dtype=dtype)
-        out[: a.shape[0]] = a
-        return out
-
     return EditableMesh(
-        V=grown(np.asarray(V, np.float64), sv, 0.0, np.float64),
-        F=grown(np.asarray(F, np.int64), sf, -1, np.int64),
-        N=grown(np.asarray(N, np.int64), sf, -1, np.int64),
-        vf=grown(np.asarray(vf, np.int64), sv, -1, np.int64),
-        locked=grown(np.asarray(locked, bool), sf, False, bool),
-        RN=grown(np.asarray(RN, np.float64), sf, 0.0, np.float64),
-        origin=grown(np.arange(m, dtype=np.int64), sf, -1, np.int64),
+        V=grown_rows(np.asarray(V, np.float64), sv, 0.0),
+        F=grown_rows(np.asarray(F, np.int64), sf, -1),
+        N=grown_rows(np.asarray(N, np.int64), sf, -1),
+        vf=grown_rows(np.asarray(vf, np.int64), sv, -1),
+        locked=grown_rows(np.asarray(locked, bool), sf, False),
+        RN=grown_rows(np.asarray(RN, np.float64), sf, 0.0),
+        origin=grown_rows(np.arange(m, dtype=np.int64), sf, -1),
         cnt=np.array([n, m], np.int64),
     )
+
+
+def grown_rows(a: np.ndarray, rows: int, fill) -> np.ndarray:
+    """A copy of ``a`` with ``rows`` spare rows set to ``fill`` at the end (same dtype): the
+    per-vertex and per-face arrays that travel with an :class:`EditableMesh`."""
+    out = np.full((a.shape[0] + rows,) + a.shape[1:], fill, dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
 
 
 class CompactMesh(NamedTuple):
