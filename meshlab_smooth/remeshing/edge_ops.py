@@ -40,6 +40,9 @@ from meshlab_smooth.surface.topology import local_index, star_nb
 #: a split's new faces keep at least this share of the split face's smallest-angle sine (halving
 #: an angle keeps about half of it)
 SPLIT_QUALITY_FLOOR = 0.25
+#: a collapse may lower the smallest angle of the faces it changes, but not below this sine
+#: (about 15 degrees; the smoothing that follows raises it) nor below the smallest there was
+COLLAPSE_QUALITY_FLOOR = math.sin(math.radians(15.0))
 
 
 @kernel
@@ -98,16 +101,38 @@ def _curve_point(px, py, pz, a, b, kind, segs, vsrc, I):  # pragma: no cover - c
 
 
 @kernel
+def _find_half_edge(a, b, F, N, vf, star):  # pragma: no cover - compiled
+    """The half-edge ``(f, i)`` from ``a`` to ``b`` or, failing that, from ``b`` to ``a``;
+    ``(-1, -1)`` when ``a`` and ``b`` are no longer neighbours."""
+    count, _ = star_nb(a, F, N, vf, star)
+    for t in range(count):
+        f = star[t]
+        k = local_index(F, f, a)
+        if F[f, (k + 1) % 3] == b:
+            return f, k
+        if F[f, (k + 2) % 3] == b:
+            return f, (k + 2) % 3
+    return -1, -1
+
+
+@kernel
 def split_pass_nb(M, h, kind, feet, segs, vsrc, I, hi, cos_ref, planar):  # pragma: no cover - compiled
-    """Split every edge longer than ``hi`` x its target (see the module docstring); new vertices
-    get their kind, size, foot and segment. Returns (splits, full): full when the spare rows ran out."""
+    """Split the edges longer than ``hi`` x their target at the start of the pass, longest first
+    (see the module docstring); new vertices get their kind, size, foot and segment. Returns
+    (splits, full): full when the spare rows ran out."""
     F, N, locked, RN, cnt = M.F, M.N, M.locked, M.RN, M.cnt
     V = M.V
     splits = 0
-    f = 0
-    while f < cnt[1]:
+    # the edges of the pass's start only, longest first (M.-C. Rivara's longest-edge bisection,
+    # which keeps angles bounded): splitting the new spokes of a needle at once would split it
+    # again and again without the flips that repair it in between
+    m0 = cnt[1]
+    ea = np.empty(3 * m0, np.int64)
+    eb = np.empty(3 * m0, np.int64)
+    excess = np.empty(3 * m0)
+    n_long = 0
+    for f in range(m0):
         if F[f, 0] < 0:
-            f += 1
             continue
         for i in range(3):
             g = N[f, i]
@@ -115,64 +140,76 @@ def split_pass_nb(M, h, kind, feet, segs, vsrc, I, hi, cos_ref, planar):  # prag
                 continue  # each interior edge from its lower face
             a, b = F[f, i], F[f, (i + 1) % 3]
             he = 0.5 * (h[a] + h[b])
-            if _len2(V, a, b) <= (hi * he) ** 2:
+            l2 = _len2(V, a, b)
+            if l2 > (hi * he) ** 2:
+                ea[n_long], eb[n_long], excess[n_long] = a, b, l2 / (he * he)
+                n_long += 1
+    star = np.empty(MAX_STAR, np.int64)
+    for e in np.argsort(-excess[:n_long]):
+        a, b = ea[e], eb[e]
+        f, i = _find_half_edge(a, b, F, N, M.vf, star)
+        if f < 0:
+            continue  # (splits remove no other edge: kept for safety)
+        a, b = F[f, i], F[f, (i + 1) % 3]
+        g = N[f, i]
+        he = 0.5 * (h[a] + h[b])
+        if _len2(V, a, b) <= (hi * he) ** 2:
+            continue
+        px = 0.5 * (V[a, 0] + V[b, 0])
+        py = 0.5 * (V[a, 1] + V[b, 1])
+        pz = 0.5 * (V[a, 2] + V[b, 2])
+        curve = g < 0 or locked[f, i]
+        seg = -1
+        foot = feet[a]
+        if curve:
+            x, y, z, _, seg = _curve_point(px, py, pz, a, b, kind, segs, vsrc, I)
+            if seg < 0:
                 continue
-            px = 0.5 * (V[a, 0] + V[b, 0])
-            py = 0.5 * (V[a, 1] + V[b, 1])
-            pz = 0.5 * (V[a, 2] + V[b, 2])
-            curve = g < 0 or locked[f, i]
-            seg = -1
-            foot = feet[a]
-            if curve:
-                x, y, z, _, seg = _curve_point(px, py, pz, a, b, kind, segs, vsrc, I)
-                if seg < 0:
-                    continue
-                if not planar:
-                    _, _, _, _, foot, _ = walk_to_surface_nb(x, y, z, feet[a], I.V0, I.F0, I.vptr, I.vidx,
-                                                             I.max_steps)
-                px, py, pz = x, y, z
-            elif not planar:
-                x, y, z, d2, foot, _ = walk_to_surface_nb(px, py, pz, feet[a], I.V0, I.F0, I.vptr, I.vidx,
-                                                          I.max_steps)
-                x2, y2, z2, d2b, foot_b, _ = walk_to_surface_nb(px, py, pz, feet[b], I.V0, I.F0, I.vptr,
-                                                                I.vidx, I.max_steps)
-                if d2b < d2:
-                    x, y, z, foot = x2, y2, z2, foot_b
-                px, py, pz = x, y, z
-            # the new faces must be usable: check them before splitting
-            c = F[f, (i + 2) % 3]
-            d = -1
-            if g >= 0:
-                d = F[g, (local_index(F, g, b) + 2) % 3]
-            m = cnt[0]
-            if m >= V.shape[0]:
-                return splits, True
-            V[m, 0], V[m, 1], V[m, 2] = px, py, pz
-            ok = (_tri_ok(V, a, m, c, RN[f, 0], RN[f, 1], RN[f, 2], cos_ref)
-                  and _tri_ok(V, m, b, c, RN[f, 0], RN[f, 1], RN[f, 2], cos_ref))
+            if not planar:
+                _, _, _, _, foot, _ = walk_to_surface_nb(x, y, z, feet[a], I.V0, I.F0, I.vptr, I.vidx,
+                                                         I.max_steps)
+            px, py, pz = x, y, z
+        elif not planar:
+            x, y, z, d2, foot, _ = walk_to_surface_nb(px, py, pz, feet[a], I.V0, I.F0, I.vptr, I.vidx,
+                                                      I.max_steps)
+            x2, y2, z2, d2b, foot_b, _ = walk_to_surface_nb(px, py, pz, feet[b], I.V0, I.F0, I.vptr,
+                                                            I.vidx, I.max_steps)
+            if d2b < d2:
+                x, y, z, foot = x2, y2, z2, foot_b
+            px, py, pz = x, y, z
+        # the new faces must be usable: check them before splitting
+        c = F[f, (i + 2) % 3]
+        d = -1
+        if g >= 0:
+            d = F[g, (local_index(F, g, b) + 2) % 3]
+        m = cnt[0]
+        if m >= V.shape[0]:
+            return splits, True
+        V[m, 0], V[m, 1], V[m, 2] = px, py, pz
+        ok = (_tri_ok(V, a, m, c, RN[f, 0], RN[f, 1], RN[f, 2], cos_ref)
+              and _tri_ok(V, m, b, c, RN[f, 0], RN[f, 1], RN[f, 2], cos_ref))
+        if ok and g >= 0:
+            ok = (_tri_ok(V, b, m, d, RN[g, 0], RN[g, 1], RN[g, 2], cos_ref)
+                  and _tri_ok(V, m, a, d, RN[g, 0], RN[g, 1], RN[g, 2], cos_ref))
+        if ok:
+            # no new face much worse than the one it splits: a point projected onto a
+            # feature line next to a vertex on that line would make a flat triangle
+            floor = SPLIT_QUALITY_FLOOR * _sin_min(V, a, b, c)
+            ok = _sin_min(V, a, m, c) >= floor and _sin_min(V, m, b, c) >= floor
             if ok and g >= 0:
-                ok = (_tri_ok(V, b, m, d, RN[g, 0], RN[g, 1], RN[g, 2], cos_ref)
-                      and _tri_ok(V, m, a, d, RN[g, 0], RN[g, 1], RN[g, 2], cos_ref))
-            if ok:
-                # no new face much worse than the one it splits: a point projected onto a
-                # feature line next to a vertex on that line would make a flat triangle
-                floor = SPLIT_QUALITY_FLOOR * _sin_min(V, a, b, c)
-                ok = _sin_min(V, a, m, c) >= floor and _sin_min(V, m, b, c) >= floor
-                if ok and g >= 0:
-                    floor = SPLIT_QUALITY_FLOOR * _sin_min(V, b, a, d)
-                    ok = _sin_min(V, b, m, d) >= floor and _sin_min(V, m, a, d) >= floor
-            if not ok:
-                continue
-            m = split_edge_nb(M, f, i, px, py, pz)
-            if m < 0:
-                return splits, True
-            kind[m] = SLIDE if curve else FREE
-            h[m] = he
-            feet[m] = foot
-            segs[m] = seg
-            vsrc[m] = -1
-            splits += 1
-        f += 1
+                floor = SPLIT_QUALITY_FLOOR * _sin_min(V, b, a, d)
+                ok = _sin_min(V, b, m, d) >= floor and _sin_min(V, m, a, d) >= floor
+        if not ok:
+            continue
+        m = split_edge_nb(M, f, i, px, py, pz)
+        if m < 0:
+            return splits, True
+        kind[m] = SLIDE if curve else FREE
+        h[m] = he
+        feet[m] = foot
+        segs[m] = seg
+        vsrc[m] = -1
+        splits += 1
     return splits, False
 
 
@@ -256,7 +293,7 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
         if limit > 0.0 and face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr,
                                        I.vidx, limit, I.max_steps):
             return False
-    return new_min >= old_min
+    return new_min >= min(old_min, COLLAPSE_QUALITY_FLOOR)
 
 
 @kernel

@@ -37,7 +37,7 @@ import numpy as np
 from meshlab_smooth.errors import FilterError
 from meshlab_smooth.flips.surface_flip import DEFAULT_MAX_NORMAL_ANGLE, FlipState, robust_face_normals
 from meshlab_smooth.remeshing.edge_ops import collapse_pass_nb, split_pass_nb
-from meshlab_smooth.remeshing.sizing import GRADATION, adaptive_lengths
+from meshlab_smooth.remeshing.sizing import GRADATION, adaptive_lengths, expected_vertex_count
 from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.smoothing.methods import CODES
 from meshlab_smooth.smoothing.polish import polish_worst
@@ -45,7 +45,7 @@ from meshlab_smooth.smoothing.sequential import sweep_nb
 from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, SLIDE, VertexMoves, vertex_constraints
 from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
 from meshlab_smooth.surface.mesh import SurfaceMesh
-from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows
+from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows, more_rows
 from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.topology import Topology
 
@@ -60,6 +60,10 @@ CORNER_ANGLE = 30.0
 #: split above and collapse below these multiples of the target length (Botsch and Kobbelt)
 SPLIT_RATIO = 4.0 / 3.0
 COLLAPSE_RATIO = 4.0 / 5.0
+#: split passes per iteration (each halves the edges still too long)
+SPLIT_PASSES = 4
+#: an iteration's splits stop at this multiple of the vertex count the target lengths ask for
+SPLIT_BUDGET = 2
 #: ODT sweeps (with immediate flips) per iteration, and in the last one
 SMOOTHING_SWEEPS = 3
 FINAL_SWEEPS = 20
@@ -216,15 +220,28 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     rounds = []
     for it in range(iterations):
         h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], h_in[F0[np.maximum(feet, 0)]].mean(axis=1))
+        # splits stop at a multiple of the vertex count the sizes ask for: never millions of
+        # triangles to repair one sliver
+        cap = V.shape[0] + SPLIT_BUDGET * expected_vertex_count(V, F, h) + 1024
         spare = max(V.shape[0], 1024)
         M = editable_mesh(V, F, N, vf, locked, RN, spare)
         kind_c, h_c = grown_rows(kind, spare, FIXED), grown_rows(h, spare, 0.0)
         feet_c, segs_c, vsrc_c = grown_rows(feet, spare, -1), grown_rows(segs, spare, -1), grown_rows(vsrc, spare, -1)
-        splits = 0
-        for _ in range(4):
+        splits = passes = 0
+        while passes < SPLIT_PASSES:
             s, full = split_pass_nb(M, h_c, kind_c, feet_c, segs_c, vsrc_c, inp.arrays, SPLIT_RATIO, cos_ref,
                                     planar)
             splits += int(s)
+            if full and M.cnt[0] < cap:  # out of spare rows: grow them and finish the pass (an
+                # unsplit long curve edge would leave the faces along it to the smoothing, which
+                # flattens them)
+                spare = max(min(int(M.cnt[0]), cap - int(M.cnt[0])), 1024)
+                M = more_rows(M, spare)
+                kind_c, h_c = grown_rows(kind_c, spare, FIXED), grown_rows(h_c, spare, 0.0)
+                feet_c, segs_c = grown_rows(feet_c, spare, -1), grown_rows(segs_c, spare, -1)
+                vsrc_c = grown_rows(vsrc_c, spare, -1)
+                continue
+            passes += 1
             if s == 0 or full:
                 break
         collapses = int(collapse_pass_nb(M, h_c, kind_c, feet_c, segs_c, inp.arrays, COLLAPSE_RATIO, SPLIT_RATIO,

@@ -8,7 +8,8 @@ Dunyach et al., "Adaptive remeshing for real-time mesh deformation", Eurographic
 The curvature at an input vertex is the largest bend of the surface across its smooth edges: the
 angle between the two face normals over the distance between the face centroids. Feature and
 boundary edges are left out (their curves are kept exactly, they need no sampling); so are edges
-of needles and caps, whose normals are noise. The sizes are then limited to
+of needles and caps, whose normals are noise, unless they share a plane with a neighbour (the
+thin strips CAD exporters put on cylinders). The sizes are then limited to
 ``[min_length, max_length]``, optionally kept above a fraction of the input's local edge length
 (``input_resolution``: refining a coarse scan far below its own resolution samples its facets, not
 the surface), and made to vary slowly (``h_v <= h_u + gradation * |uv|``), so that
@@ -19,10 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
+from meshlab_smooth.surface.geometry import face_areas, face_normals, sin_min_angle
 
 #: edges of faces whose smallest angle is below this (degrees) do not measure curvature
 NOISY_FACE_ANGLE = 10.0
+#: ... unless they lie within this (degrees) of a neighbour's plane
+COPLANAR_ANGLE = 0.5
 #: default slope of the size field: neighbouring sizes differ by at most this times their distance
 GRADATION = 0.5
 
@@ -40,7 +43,11 @@ def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edges: np.
     m = F.shape[0]
     fn = face_normals(V, F)
     cen = V[F].mean(axis=1)
-    trusted = sin_min_angle(V, F) >= np.sin(np.radians(NOISY_FACE_ANGLE))
+    # a thin face's normal is noise unless it shares its plane with a neighbour (a CAD strip on a
+    # cylinder: two thin triangles per facet, their normal exact)
+    g_all = np.maximum(N, 0)
+    coplanar = ((N >= 0) & (np.einsum("ijk,ik->ij", fn[g_all], fn) > np.cos(np.radians(COPLANAR_ANGLE)))).any(axis=1)
+    trusted = (sin_min_angle(V, F) >= np.sin(np.radians(NOISY_FACE_ANGLE))) | coplanar
     f, i = np.nonzero((N > np.arange(m)[:, None]) & ~curve_half_edges)
     g = N[f, i]
     ok = trusted[f] & trusted[g]
@@ -111,8 +118,16 @@ def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edg
 def _area_length(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """(n,) edge length of the equilateral triangle with the mean area of the faces at every vertex:
     the input's resolution there (a sliver is thin, not long, so CAD slivers do not inflate it)."""
-    area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    area = face_areas(V, F)
     total = np.bincount(F.reshape(-1), np.repeat(area, 3), minlength=V.shape[0])
     count = np.bincount(F.reshape(-1), minlength=V.shape[0])
     mean = np.where(count > 0, total / np.maximum(count, 1), 0.0)
     return np.sqrt(4.0 * mean / np.sqrt(3.0))
+
+
+def expected_vertex_count(V: np.ndarray, F: np.ndarray, h: np.ndarray) -> int:
+    """Vertices of a mesh of equilateral triangles with side ``h`` (per vertex) over the surface
+    ``(V, F)``: about half its faces, each face's area over that of the triangle of its mean size."""
+    hf = h[F].mean(axis=1)
+    faces = face_areas(V, F) / (np.sqrt(3.0) / 4.0 * np.maximum(hf, 1e-300) ** 2)
+    return int(np.ceil(0.5 * faces.sum()))

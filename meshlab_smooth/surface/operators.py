@@ -95,6 +95,15 @@ def grown_rows(a: np.ndarray, rows: int, fill) -> np.ndarray:
     return out
 
 
+def more_rows(M: EditableMesh, spare_vertices: int) -> EditableMesh:
+    """A copy of ``M`` with ``spare_vertices`` more vertex rows and twice as many more face rows
+    (the mesh in use unchanged): when a pass ran out of spare rows."""
+    sv = max(int(spare_vertices), 0)
+    return EditableMesh(V=grown_rows(M.V, sv, 0.0), F=grown_rows(M.F, 2 * sv, -1), N=grown_rows(M.N, 2 * sv, -1),
+                        vf=grown_rows(M.vf, sv, -1), locked=grown_rows(M.locked, 2 * sv, False),
+                        RN=grown_rows(M.RN, 2 * sv, 0.0), origin=grown_rows(M.origin, 2 * sv, -1), cnt=M.cnt.copy())
+
+
 class CompactMesh(NamedTuple):
     """The live part of an :class:`EditableMesh`, renumbered (:func:`compact`)."""
 
