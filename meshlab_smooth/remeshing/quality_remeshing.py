@@ -37,7 +37,13 @@ import numpy as np
 from meshlab_smooth.errors import FilterError
 from meshlab_smooth.flips.surface_flip import DEFAULT_MAX_NORMAL_ANGLE, FlipState, robust_face_normals
 from meshlab_smooth.remeshing.edge_ops import collapse_pass_nb, split_pass_nb
-from meshlab_smooth.remeshing.sizing import GRADATION, adaptive_lengths, expected_vertex_count
+from meshlab_smooth.remeshing.sizing import (
+    GRADATION,
+    SizeField,
+    adaptive_lengths,
+    expected_vertex_count,
+    fixed_curve_spacing,
+)
 from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.smoothing.methods import CODES
 from meshlab_smooth.smoothing.polish import polish_worst
@@ -64,9 +70,12 @@ COLLAPSE_RATIO = 4.0 / 5.0
 SPLIT_PASSES = 4
 #: an iteration's splits stop at this multiple of the vertex count the target lengths ask for
 SPLIT_BUDGET = 2
+#: an iteration whose splits and collapses change fewer than this share of the vertices makes
+#: the next one the last
+SETTLED_SHARE = 0.01
 #: ODT sweeps (with immediate flips) per iteration, and in the last one
 SMOOTHING_SWEEPS = 3
-FINAL_SWEEPS = 20
+FINAL_SWEEPS = 5
 
 
 def _reference_normals(V: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -103,6 +112,23 @@ def _curve_neighbors(F: np.ndarray, N: np.ndarray, locked: np.ndarray, kind: np.
     return prev, nxt
 
 
+def _curve_bends(V: np.ndarray, topology: Topology, locked: np.ndarray, kind: np.ndarray,
+                 curve_tol: float) -> np.ndarray:
+    """Sliding input vertices where the input curve bends by more than ``curve_tol``: the distance
+    from the vertex to the chord of its two curve neighbours. Sliding such a vertex along the curve
+    would cut the bend (a polygonal hole rim: every input vertex), so it stays where it is."""
+    probe = kind.copy()
+    prev, nxt = _curve_neighbors(topology.F, topology.N, locked, probe)
+    v = np.flatnonzero((probe == SLIDE) & (prev >= 0))
+    a, b = V[prev[v]], V[nxt[v]]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", V[v] - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0.0, 1.0)
+    dev = np.linalg.norm(V[v] - (a + t[:, None] * ab), axis=1)
+    out = np.zeros(kind.shape[0], dtype=bool)
+    out[v[dev > curve_tol]] = True
+    return out
+
+
 def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, approx_error: float | None = None,
                    min_length: float | None = None, max_length: float | None = None, input_resolution: float = 0.5,
                    iterations: int = 8,
@@ -128,7 +154,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         Adaptive sizing: keep target lengths above this times the input's local edge length
         (:func:`meshlab_smooth.remeshing.sizing.adaptive_lengths`; 0: no floor).
     iterations : int, default 8
-        Split, collapse, flip and smooth rounds.
+        Most split, collapse, flip and smooth rounds (the round after one that changed fewer than
+        1% of the vertices is the last).
     feature_angle : float or None, default 60
         Degrees; sharper edges are feature curves and stay exact. None: no features.
     corner_angle : float, default 30
@@ -143,7 +170,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         Degrees; no face turns further than this from the input normal under it.
     smoothing_sweeps : int, default 3
         ODT sweeps with flips per iteration.
-    final_sweeps : int, default 20
+    final_sweeps : int, default 5
         ODT sweeps with flips in the last iteration.
     polish : bool, default True
         Polish the worst faces at the end.
@@ -192,9 +219,12 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     V0, F0 = work.vertices, topology.F
     cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
                               topology=topology)
-    inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE)
     limit = float(max_distance) if max_distance is not None else MAX_DISTANCE * diag
     curve_tol = float(curve_tolerance) if curve_tolerance is not None else CURVE_TOLERANCE * diag
+    kind = cons.kind.copy()
+    kind[_curve_bends(V0, topology, cons.locked, kind, curve_tol)] = FIXED
+    n_fixed = int((kind == FIXED).sum())
+    inp = InputSurface(V0, F0, cons.curve_edges, curve_through=kind == SLIDE)
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))
     else:
@@ -203,7 +233,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         hi = max_length if max_length is not None else MAX_LENGTH * diag
         if lo > hi:
             raise FilterError(f"min_length {lo} is larger than max_length {hi}")
-        h_in = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution)
+        h_in = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
+                                upper=fixed_curve_spacing(V0, cons.curve_edges, kind == FIXED))
+    size_at = SizeField(V0, h_in, GRADATION)
     cos_ref = math.cos(math.radians(max_normal_angle))
     rng = np.random.default_rng(seed)
 
@@ -212,14 +244,14 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     F, N, vf = topology.F.copy(), topology.N.copy(), topology.vf.copy()
     locked = cons.locked.copy()
     RN = _reference_normals(V0, F0, topology.N)
-    kind = cons.kind.copy()
     feet = inp.initial_feet()
     segs = inp.initial_segments()
     vsrc = np.arange(V.shape[0], dtype=np.int64)
     face_origin = np.arange(F.shape[0], dtype=np.int64)
     rounds = []
+    settled = False
     for it in range(iterations):
-        h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], h_in[F0[np.maximum(feet, 0)]].mean(axis=1))
+        h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], size_at(V))
         # splits stop at a multiple of the vertex count the sizes ask for: never millions of
         # triangles to repair one sliver
         cap = V.shape[0] + SPLIT_BUDGET * expected_vertex_count(V, F, h) + 1024
@@ -251,7 +283,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         V, F, locked, RN = C.V, C.F, C.locked, C.RN
         kind, feet, segs, vsrc = kind_c[keep], feet_c[keep], segs_c[keep], vsrc_c[keep]
         face_origin = face_origin[C.origin]
-        last = it == iterations - 1
+        # once the splits and collapses have (nearly) stopped, the next round is the last
+        last = it == iterations - 1 or settled
+        settled = splits + collapses <= SETTLED_SHARE * V.shape[0]
         flips = _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar,
                         final_sweeps if last else smoothing_sweeps, rng, polish and last, max_normal_angle)
         F, N, locked, RN = flips["F"], flips["N"], flips["locked"], flips["RN"]
@@ -265,6 +299,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
             print(f"remeshing {it + 1}/{iterations}: {r['splits']} splits, {r['collapses']} collapses, "
                   f"{r['flips']} flips, {r['faces']} faces, min angle {r['min_angle']:.2f} deg, "
                   f"{r['under_20']} under 20 deg", flush=True)
+        if last:
+            break
     if planar:
         origin, normal, u, v = frame
         V = origin + V[:, :1] * u + V[:, 1:2] * v
@@ -272,7 +308,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     stats = {"vertex_origin": vertex_origin, "face_origin": face_origin, "iterations": rounds,
              "seconds": time.perf_counter() - t0, "input_faces": int(surface.n_faces),
              "faces": int(F.shape[0]), "vertices": int(V.shape[0]), "dropped": dropped,
-             "fixed_vertices": int((cons.kind == FIXED).sum()), "feature_edges": cons.n_feature_edges,
+             "fixed_vertices": n_fixed, "feature_edges": cons.n_feature_edges,
              "max_distance": limit, "curve_tolerance": curve_tol}
     return out, stats
 

@@ -6,7 +6,7 @@ The chord of length ``h`` across a surface of curvature radius ``r`` deviates fr
 Dunyach et al., "Adaptive remeshing for real-time mesh deformation", Eurographics 2013).
 
 The curvature at an input vertex is the largest bend of the surface across its smooth edges: the
-angle between the two face normals over the distance between the face centroids. Feature and
+angle between the two face normals over the distance between the face centroids across the edge. Feature and
 boundary edges are left out (their curves are kept exactly, they need no sampling); so are edges
 of needles and caps, whose normals are noise, unless they share a plane with a neighbour (the
 thin strips CAD exporters put on cylinders). The sizes are then limited to
@@ -19,6 +19,7 @@ one tiny feature does not leave a cliff of sizes around it.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from meshlab_smooth.surface.geometry import face_areas, face_normals, sin_min_angle
 
@@ -30,8 +31,14 @@ COPLANAR_ANGLE = 0.5
 GRADATION = 0.5
 
 
-def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edges: np.ndarray) -> np.ndarray:
-    """(n,) largest curvature (1 / length) of the surface at every vertex across smooth edges.
+def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray,
+              curve_half_edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest curvature (1 / length) of the surface at every vertex across smooth edges, and the
+    spacing it was measured at: ``(k, spacing)``, both (n,).
+
+    ``spacing`` is the smallest, over the bent edges at the vertex, of sqrt(3) times the distance
+    between the two face centroids across the edge (the edge length, for equilateral faces; the facet width, for
+    the thin strips of a CAD cylinder); inf where nothing bends.
 
     Parameters
     ----------
@@ -42,24 +49,40 @@ def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edges: np.
     """
     m = F.shape[0]
     fn = face_normals(V, F)
-    cen = V[F].mean(axis=1)
     # a thin face's normal is noise unless it shares its plane with a neighbour (a CAD strip on a
-    # cylinder: two thin triangles per facet, their normal exact)
+    # cylinder: two thin triangles per facet, their normal exact); such a normal belongs to the
+    # facet, so it sits at the area centroid of the face and its coplanar neighbours
     g_all = np.maximum(N, 0)
-    coplanar = ((N >= 0) & (np.einsum("ijk,ik->ij", fn[g_all], fn) > np.cos(np.radians(COPLANAR_ANGLE)))).any(axis=1)
+    same_plane = (N >= 0) & (np.einsum("ijk,ik->ij", fn[g_all], fn) > np.cos(np.radians(COPLANAR_ANGLE)))
+    coplanar = same_plane.any(axis=1)
+    area = face_areas(V, F)
+    centroid = V[F].mean(axis=1)
+    weight = np.where(same_plane, area[g_all], 0.0)
+    cen = (area[:, None] * centroid + np.einsum("ij,ijk->ik", weight, centroid[g_all])) / (
+        area + weight.sum(axis=1))[:, None]
+    cen = np.where(np.isfinite(cen), cen, centroid)
     trusted = (sin_min_angle(V, F) >= np.sin(np.radians(NOISY_FACE_ANGLE))) | coplanar
     f, i = np.nonzero((N > np.arange(m)[:, None]) & ~curve_half_edges)
     g = N[f, i]
     ok = trusted[f] & trusted[g]
     f, i, g = f[ok], i[ok], g[ok]
     cosang = np.clip(np.einsum("ij,ij->i", fn[f], fn[g]), -1.0, 1.0)
-    dist = np.linalg.norm(cen[f] - cen[g], axis=1)
+    # the centroids' distance across the edge, not along it (a CAD strip's two triangles on either
+    # side of a long edge have their centroids a third of its length apart along it)
+    e = V[F[f, (i + 1) % 3]] - V[F[f, i]]
+    e /= np.maximum(np.linalg.norm(e, axis=1), 1e-300)[:, None]
+    dc = cen[f] - cen[g]
+    dist = np.linalg.norm(dc - np.einsum("ij,ij->i", dc, e)[:, None] * e, axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         k = np.where(dist > 0, np.arccos(cosang) / dist, 0.0)
     out = np.zeros(V.shape[0])
     np.maximum.at(out, F[f, i], k)
     np.maximum.at(out, F[f, (i + 1) % 3], k)
-    return out
+    spacing = np.full(V.shape[0], np.inf)
+    bent = k > 0
+    np.minimum.at(spacing, F[f[bent], i[bent]], np.sqrt(3.0) * dist[bent])
+    np.minimum.at(spacing, F[f[bent], (i[bent] + 1) % 3], np.sqrt(3.0) * dist[bent])
+    return out, spacing
 
 
 def graded(h: np.ndarray, edges: np.ndarray, V: np.ndarray, gradation: float = GRADATION,
@@ -81,7 +104,8 @@ def graded(h: np.ndarray, edges: np.ndarray, V: np.ndarray, gradation: float = G
 
 def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edges: np.ndarray,
                      approx_error: float, min_length: float, max_length: float,
-                     gradation: float = GRADATION, input_resolution: float = 0.0) -> np.ndarray:
+                     gradation: float = GRADATION, input_resolution: float = 0.0,
+                     upper: np.ndarray | None = None) -> np.ndarray:
     """(n,) target edge length at every input vertex (see the module docstring).
 
     Parameters
@@ -95,11 +119,14 @@ def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edg
     gradation : float, default 0.5
         Largest slope of the size field.
     input_resolution : float, default 0
-        Keep every length above this times the input's local edge length (the equilateral edge of
-        the mean area of the faces at the vertex, which CAD slivers do not inflate). 0: no floor.
-        About 0.5 steadies coarse marching-cubes scans; on CAD exports it costs quality.
+        Keep every length above this times the spacing at which the input's curvature was measured
+        there (:func:`curvature`): curvature read off a coarse scan's facets is not resolved
+        finer than the facets. 0: no floor.
+    upper : (n,) array or None, default None
+        Per-vertex upper bounds applied after ``min_length`` and before the grading (see
+        :func:`fixed_curve_spacing`).
     """
-    k = curvature(V, F, N, curve_half_edges)
+    k, spacing = curvature(V, F, N, curve_half_edges)
     eps = float(approx_error)
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(k > 0, 1.0 / k, np.inf)
@@ -110,19 +137,27 @@ def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edg
     edges = np.c_[F[f, i], F[f, (i + 1) % 3]]
     # refining far below the input's own resolution samples its facets, not the surface
     if input_resolution > 0:
-        h = np.maximum(h, input_resolution * _area_length(V, F))
+        h = np.maximum(h, input_resolution * np.where(np.isfinite(spacing), spacing, 0.0))
     h = np.clip(np.where(np.isfinite(h), h, max_length), min_length, max_length)
+    if upper is not None:  # below min_length too: faces along a fine chain need its spacing
+        h = np.minimum(h, upper)
     return graded(h, edges, V, gradation)
 
 
-def _area_length(V: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(n,) edge length of the equilateral triangle with the mean area of the faces at every vertex:
-    the input's resolution there (a sliver is thin, not long, so CAD slivers do not inflate it)."""
-    area = face_areas(V, F)
-    total = np.bincount(F.reshape(-1), np.repeat(area, 3), minlength=V.shape[0])
-    count = np.bincount(F.reshape(-1), minlength=V.shape[0])
-    mean = np.where(count > 0, total / np.maximum(count, 1), 0.0)
-    return np.sqrt(4.0 * mean / np.sqrt(3.0))
+def fixed_curve_spacing(V: np.ndarray, curve_edges: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """(n,) the longest curve edge between two fixed vertices at every vertex (inf elsewhere).
+
+    Such an edge can only be split, never coarsened, so the faces along it need edges of about its
+    length: a finely tessellated bend of a feature curve sets the size next to it."""
+    out = np.full(V.shape[0], np.inf)
+    e = curve_edges[fixed[curve_edges[:, 0]] & fixed[curve_edges[:, 1]]]
+    if e.size:
+        length = np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1)
+        longest = np.zeros(V.shape[0])
+        np.maximum.at(longest, e[:, 0], length)
+        np.maximum.at(longest, e[:, 1], length)
+        out = np.where(longest > 0, longest, np.inf)
+    return out
 
 
 def expected_vertex_count(V: np.ndarray, F: np.ndarray, h: np.ndarray) -> int:
@@ -131,3 +166,26 @@ def expected_vertex_count(V: np.ndarray, F: np.ndarray, h: np.ndarray) -> int:
     hf = h[F].mean(axis=1)
     faces = face_areas(V, F) / (np.sqrt(3.0) / 4.0 * np.maximum(hf, 1e-300) ** 2)
     return int(np.ceil(0.5 * faces.sum()))
+
+
+class SizeField:
+    """Target length anywhere: ``h(x) = min_k (h_k + gradation |x - p_k|)`` over the input vertices
+    ``p_k`` nearest to ``x``, whose sizes ``h_k`` came from :func:`adaptive_lengths`.
+
+    A new vertex thus feels a small size at a nearby curve even when the input face under it is a
+    long CAD sliver whose corners are far away."""
+
+    #: input vertices consulted per point
+    NEIGHBORS = 16
+
+    def __init__(self, points: np.ndarray, sizes: np.ndarray, gradation: float = GRADATION):
+        self.points = np.asarray(points, float)
+        self.sizes = np.asarray(sizes, float)
+        self.gradation = float(gradation)
+        self.tree = cKDTree(self.points)
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        k = min(self.NEIGHBORS, self.points.shape[0])
+        d, i = self.tree.query(np.asarray(X, float), k=k)
+        d, i = d.reshape(len(X), k), i.reshape(len(X), k)
+        return (self.sizes[i] + self.gradation * d).min(axis=1)
