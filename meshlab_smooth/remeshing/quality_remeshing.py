@@ -227,15 +227,16 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     inp = InputSurface(V0, F0, cons.curve_edges, curve_through=kind == SLIDE)
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))
+        h_face = np.full(F0.shape[0], float(target_length))
     else:
         eps = approx_error if approx_error is not None else APPROX_ERROR * diag
         lo = min_length if min_length is not None else MIN_LENGTH * diag
         hi = max_length if max_length is not None else MAX_LENGTH * diag
         if lo > hi:
             raise FilterError(f"min_length {lo} is larger than max_length {hi}")
-        h_in = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
+        h_in, h_face = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
                                 upper=fixed_curve_spacing(V0, cons.curve_edges, kind == FIXED))
-    size_at = SizeField(V0, h_in, GRADATION)
+    size_at = SizeField(V0, h_in, h_face, GRADATION)
     cos_ref = math.cos(math.radians(max_normal_angle))
     rng = np.random.default_rng(seed)
 
@@ -251,7 +252,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     rounds = []
     settled = False
     for it in range(iterations):
-        h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], size_at(V))
+        h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], size_at(V, feet))
         # splits stop at a multiple of the vertex count the sizes ask for: never millions of
         # triangles to repair one sliver
         cap = V.shape[0] + SPLIT_BUDGET * expected_vertex_count(V, F, h) + 1024

@@ -18,6 +18,8 @@ one tiny feature does not leave a cliff of sizes around it.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -31,12 +33,20 @@ COPLANAR_ANGLE = 0.5
 GRADATION = 0.5
 
 
-def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray,
-              curve_half_edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Largest curvature (1 / length) of the surface at every vertex across smooth edges, and the
-    spacing it was measured at: ``(k, spacing)``, both (n,).
+class Curvature(NamedTuple):
+    """What :func:`curvature` measures."""
 
-    ``spacing`` is the smallest, over the bent edges at the vertex, of sqrt(3) times the distance
+    vertex: np.ndarray  #: (n,) largest curvature (1 / length) across the smooth edges at each vertex
+    spacing: np.ndarray  #: (n,) the spacing it was measured at (inf where nothing bends)
+    face: np.ndarray  #: (m,) largest curvature across each face's own edges
+    face_spacing: np.ndarray  #: (m,) the spacing that was measured at
+
+
+def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edges: np.ndarray) -> Curvature:
+    """Largest curvature (1 / length) of the surface at every vertex and face across smooth edges,
+    and the spacing it was measured at.
+
+    The spacing is the smallest, over the bent edges at the vertex, of sqrt(3) times the distance
     between the two face centroids across the edge (the edge length, for equilateral faces; the facet width, for
     the thin strips of a CAD cylinder); inf where nothing bends.
 
@@ -82,7 +92,13 @@ def curvature(V: np.ndarray, F: np.ndarray, N: np.ndarray,
     bent = k > 0
     np.minimum.at(spacing, F[f[bent], i[bent]], np.sqrt(3.0) * dist[bent])
     np.minimum.at(spacing, F[f[bent], (i[bent] + 1) % 3], np.sqrt(3.0) * dist[bent])
-    return out, spacing
+    per_face = np.zeros(m)
+    np.maximum.at(per_face, f, k)
+    np.maximum.at(per_face, g, k)
+    face_spacing = np.full(m, np.inf)
+    np.minimum.at(face_spacing, f[bent], np.sqrt(3.0) * dist[bent])
+    np.minimum.at(face_spacing, g[bent], np.sqrt(3.0) * dist[bent])
+    return Curvature(out, spacing, per_face, face_spacing)
 
 
 def graded(h: np.ndarray, edges: np.ndarray, V: np.ndarray, gradation: float = GRADATION,
@@ -105,8 +121,11 @@ def graded(h: np.ndarray, edges: np.ndarray, V: np.ndarray, gradation: float = G
 def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edges: np.ndarray,
                      approx_error: float, min_length: float, max_length: float,
                      gradation: float = GRADATION, input_resolution: float = 0.0,
-                     upper: np.ndarray | None = None) -> np.ndarray:
-    """(n,) target edge length at every input vertex (see the module docstring).
+                     upper: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Target edge lengths (see the module docstring): ``(per_vertex, per_face)``.
+
+    ``per_vertex`` (n,) is the graded size at every input vertex; ``per_face`` (m,) the size the
+    curvature of the face's own edges asks for all over it (not graded, no ``upper``), which :class:`SizeField` reads where the corners are far.
 
     Parameters
     ----------
@@ -126,22 +145,27 @@ def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edg
         Per-vertex upper bounds applied after ``min_length`` and before the grading (see
         :func:`fixed_curve_spacing`).
     """
-    k, spacing = curvature(V, F, N, curve_half_edges)
+    c = curvature(V, F, N, curve_half_edges)
     eps = float(approx_error)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(k > 0, 1.0 / k, np.inf)
-        h2 = 6.0 * eps * r - 3.0 * eps * eps
-        h = np.sqrt(np.maximum(h2, 0.0))
+
+    def size(k, spacing):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(k > 0, 1.0 / k, np.inf)
+            h = np.sqrt(np.maximum(6.0 * eps * r - 3.0 * eps * eps, 0.0))
+        # refining far below the input's own resolution samples its facets, not the surface
+        if input_resolution > 0:
+            h = np.maximum(h, input_resolution * np.where(np.isfinite(spacing), spacing, 0.0))
+        return np.clip(np.where(np.isfinite(h), h, max_length), min_length, max_length)
+
     once = N > np.arange(F.shape[0])[:, None]
     f, i = np.nonzero(once | (N < 0))
     edges = np.c_[F[f, i], F[f, (i + 1) % 3]]
-    # refining far below the input's own resolution samples its facets, not the surface
-    if input_resolution > 0:
-        h = np.maximum(h, input_resolution * np.where(np.isfinite(spacing), spacing, 0.0))
-    h = np.clip(np.where(np.isfinite(h), h, max_length), min_length, max_length)
+    h = size(c.vertex, c.spacing)
+    # a face's own bends hold all along it (a cylinder's long strip)
+    per_face = size(c.face, c.face_spacing)
     if upper is not None:  # below min_length too: faces along a fine chain need its spacing
         h = np.minimum(h, upper)
-    return graded(h, edges, V, gradation)
+    return graded(h, edges, V, gradation), per_face
 
 
 def fixed_curve_spacing(V: np.ndarray, curve_edges: np.ndarray, fixed: np.ndarray) -> np.ndarray:
@@ -169,23 +193,28 @@ def expected_vertex_count(V: np.ndarray, F: np.ndarray, h: np.ndarray) -> int:
 
 
 class SizeField:
-    """Target length anywhere: ``h(x) = min_k (h_k + gradation |x - p_k|)`` over the input vertices
-    ``p_k`` nearest to ``x``, whose sizes ``h_k`` came from :func:`adaptive_lengths`.
+    """Target length anywhere on the input: ``h(x) = min(face_size[f], min_k (h_k + gradation
+    |x - p_k|))`` for a point ``x`` over input face ``f``, over the input vertices ``p_k``
+    nearest to ``x`` (sizes from :func:`adaptive_lengths`).
 
     A new vertex thus feels a small size at a nearby curve even when the input face under it is a
-    long CAD sliver whose corners are far away."""
+    long CAD sliver whose corners are far away, and the curvature of a long cylinder strip all
+    along it."""
 
     #: input vertices consulted per point
     NEIGHBORS = 16
 
-    def __init__(self, points: np.ndarray, sizes: np.ndarray, gradation: float = GRADATION):
+    def __init__(self, points: np.ndarray, sizes: np.ndarray, face_sizes: np.ndarray,
+                 gradation: float = GRADATION):
         self.points = np.asarray(points, float)
         self.sizes = np.asarray(sizes, float)
+        self.face_sizes = np.asarray(face_sizes, float)
         self.gradation = float(gradation)
         self.tree = cKDTree(self.points)
 
-    def __call__(self, X: np.ndarray) -> np.ndarray:
+    def __call__(self, X: np.ndarray, feet: np.ndarray) -> np.ndarray:
         k = min(self.NEIGHBORS, self.points.shape[0])
         d, i = self.tree.query(np.asarray(X, float), k=k)
         d, i = d.reshape(len(X), k), i.reshape(len(X), k)
-        return (self.sizes[i] + self.gradation * d).min(axis=1)
+        cone = (self.sizes[i] + self.gradation * d).min(axis=1)
+        return np.minimum(cone, np.where(feet >= 0, self.face_sizes[np.maximum(feet, 0)], np.inf))
