@@ -22,6 +22,10 @@ Scripts:
   odt, cvt, average_circumcenter, aspect_ratio, angle_based, smart_laplacian and
   tangential_laplacian;
 * ``delaunay_flips.mlx``: the standalone surface Delaunay flip filter;
+* ``cad_cleanup.mlx``: the same repair, then quality remeshing
+  (``meshing_quality_remeshing`` at its defaults: sizes from the curvature, features and
+  boundaries exact, every length a fraction of the diagonal) where smoothing cannot reach (CAD
+  exports: slivers between feature curves), then the per-face min-angle quality;
 * ``tet_improvement.mlx``: the surface cleanup above, then TetGen (thesis mode: no
   quality switches) on the cleaned surface, our combined tet improvement and the
   tet quality summary (the boundary surface is the new current layer, the tet mesh
@@ -61,7 +65,7 @@ def _fresh() -> mls.MeshSet:
     return ms
 
 
-def _cleanup(ms: mls.MeshSet) -> None:
+def _repair(ms: mls.MeshSet) -> None:
     # no Merge Close Vertices: a script stores its threshold as an absolute length, which is
     # wrong for a mesh of another size (the smoothers hold near-duplicates instead)
     ms.apply_filter("meshing_remove_duplicate_vertices")
@@ -73,7 +77,20 @@ def _cleanup(ms: mls.MeshSet) -> None:
     # removing faces can leave new non-manifold vertices: split those too
     ms.apply_filter("meshing_repair_non_manifold_vertices")
     ms.apply_filter("meshing_re_orient_faces_coherently")
+
+
+def _cleanup(ms: mls.MeshSet) -> None:
+    _repair(ms)
     ms.apply_filter("apply_coord_odt_smoothing")
+
+
+def write_cad_cleanup(path: Path) -> None:
+    # every length of the remeshing is "auto" (0 = a fraction of the diagonal): scale-free
+    ms = _fresh()
+    _repair(ms)
+    ms.apply_filter("meshing_quality_remeshing")
+    ms.apply_filter("compute_scalar_by_triangle_quality_per_face", metric="min_angle")
+    ms.save_filter_script(str(path))
 
 
 def write_cleanup(path: Path) -> None:
@@ -111,6 +128,9 @@ def write_all(folder: Path = HERE) -> list[Path]:
     ms.apply_filter("meshing_edge_flip_by_delaunay")
     path = folder / "delaunay_flips.mlx"
     ms.save_filter_script(str(path))
+    out.append(path)
+    path = folder / "cad_cleanup.mlx"
+    write_cad_cleanup(path)
     out.append(path)
     path = folder / "tet_improvement.mlx"
     write_tet_improvement(path)

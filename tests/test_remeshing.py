@@ -40,7 +40,8 @@ def test_cylinder_slivers_are_gone(cylinder):
     q = triangle_quality(out.vertices, out.faces, "min_angle")
     assert q0.min() < 3.0
     assert q.min() >= 20.0 and np.percentile(q, 1) >= 25.0
-    assert stats["faces"] == out.n_faces and out.n_faces < 20 * s.n_faces
+    # as many faces as the sizes ask for (the curvature of r = 0.5 at 2e-4 of the diagonal), not more
+    assert stats["faces"] == out.n_faces and out.n_faces <= 1.5 * stats["expected_faces"]
 
 
 def test_cylinder_topology_orientation_and_distance(cylinder):
@@ -146,3 +147,22 @@ def test_failing_filter_leaves_the_layer_as_it_was():
     with pytest.raises(Exception, match="manifold"):
         ms.meshing_quality_remeshing()
     np.testing.assert_array_equal(ms.current_mesh().face_matrix(), F)
+
+
+def test_shipped_cad_cleanup_script_on_a_cad_export(tmp_path):
+    # a plate-like box written as binary STL (every vertex repeated per face, as CAD exporters
+    # do): the script's repair merges them, the remeshing removes the 100-long slivers
+    from pathlib import Path
+
+    box = trimesh.creation.box([100.0, 60.0, 8.0])
+    path = tmp_path / "plate.stl"
+    box.export(path)
+    ms = MeshSet()
+    ms.load_new_mesh(str(path))
+    ms.load_filter_script(str(Path(__file__).resolve().parents[1] / "filters" / "cad_cleanup.mlx"))
+    ms.apply_filter_script()
+    m = ms.current_mesh()
+    V, F = m.vertex_matrix(), m.face_matrix()
+    assert triangle_quality(V, F, "min_angle").min() >= 30.0
+    assert np.linalg.norm(V[None] - box.vertices[:, None], axis=2).min(axis=1).max() == 0.0  # corners kept
+    assert path.read_bytes() == box.export(file_type="stl")  # the input file is not touched

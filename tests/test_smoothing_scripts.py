@@ -59,7 +59,7 @@ def test_shared_bad_meshes(shared_meshes):
 def test_shipped_scripts_exist():
     names = {p.name for p in SCRIPTS}
     assert "surface_cleanup.mlx" in names and "delaunay_flips.mlx" in names
-    assert "tet_improvement.mlx" in names
+    assert "tet_improvement.mlx" in names and "cad_cleanup.mlx" in names
     for method in SMOOTHERS:
         assert f"{method}_smoothing.mlx" in names
 
@@ -75,7 +75,7 @@ def test_shipped_script_runs_on_the_bundled_torus(script):
     assert np.all(np.isfinite(V))
     q0, q = min_angle(V0, F0).min(), min_angle(V, F).min()
     assert q >= q0
-    if script.name != "surface_cleanup.mlx":
+    if script.name not in ("surface_cleanup.mlx", "cad_cleanup.mlx"):
         assert V.shape == V0.shape and F.shape == F0.shape
     if script.name != "delaunay_flips.mlx":
         assert q > 20.0

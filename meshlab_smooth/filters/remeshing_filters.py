@@ -29,7 +29,8 @@ def _auto(value: float) -> float | None:
     display_name="Remeshing: Quality Remeshing (Split, Collapse, ODT with Flips)",
     description="Change the vertex set where smoothing cannot reach (CAD exports, scans): split edges longer "
     "than 4/3 of their target length, collapse edges shorter than 4/5 of it, restore the Delaunay property by "
-    "flips and move the vertices to their ODT points with immediate flips, projected onto the input surface; "
+    "flips and move the vertices towards their ODT points where no triangle around them gets worse, projected "
+    "onto the input surface; "
     "the worst triangles are polished at the end. Target lengths follow the curvature (approximation error, "
     "bounded below and above) or are one given length. Edges sharper than the feature angle and boundary "
     "edges stay exactly on the input's curves, corners never move; every collapse, flip and move keeps the "

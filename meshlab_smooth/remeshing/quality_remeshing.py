@@ -7,10 +7,10 @@ plate's edge, caps and needles between feature curves). Each iteration here
    exactly on the input's feature and boundary curves;
 2. collapses edges shorter than 4/5 of it where topology, features, quality and distance allow
    (:mod:`meshlab_smooth.remeshing.edge_ops`);
-3. restores the Delaunay property by flips and moves every vertex to its ODT point with
-   immediate flips (the thesis's Algorithm 1 with Algorithm 2, T. Prasad, "A comparative study of
-   mesh smoothing methods with flipping in 2D and 3D", Rutgers-Camden 2018), projected back onto
-   the input surface or curve;
+3. restores the Delaunay property by flips and moves every vertex towards its ODT point where
+   that does not lower the smallest angle around it (the thesis's smart variant of Algorithm 1,
+   T. Prasad, "A comparative study of mesh smoothing methods with flipping in 2D and 3D",
+   Rutgers-Camden 2018), projected back onto the input surface or curve;
 
 and the worst faces are polished at the end (:mod:`meshlab_smooth.smoothing.polish`). Target
 lengths are adaptive by default (:mod:`meshlab_smooth.remeshing.sizing`) or one given length.
@@ -41,7 +41,6 @@ from meshlab_smooth.remeshing.sizing import (
     GRADATION,
     SizeField,
     adaptive_lengths,
-    expected_vertex_count,
     fixed_curve_spacing,
 )
 from meshlab_smooth.smoothing.framework import check_input
@@ -73,7 +72,7 @@ SPLIT_BUDGET = 2
 #: an iteration whose splits and collapses change fewer than this share of the vertices makes
 #: the next one the last
 SETTLED_SHARE = 0.01
-#: ODT sweeps (with immediate flips) per iteration, and in the last one
+#: smart ODT sweeps per iteration, and in the last one
 SMOOTHING_SWEEPS = 3
 FINAL_SWEEPS = 5
 
@@ -169,9 +168,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     max_normal_angle : float, default 60
         Degrees; no face turns further than this from the input normal under it.
     smoothing_sweeps : int, default 3
-        ODT sweeps with flips per iteration.
+        Smart ODT sweeps per iteration.
     final_sweeps : int, default 5
-        ODT sweeps with flips in the last iteration.
+        Smart ODT sweeps in the last iteration.
     polish : bool, default True
         Polish the worst faces at the end.
     seed : int, default 0
@@ -237,6 +236,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         h_in, h_face = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
                                 upper=fixed_curve_spacing(V0, cons.curve_edges, kind == FIXED))
     size_at = SizeField(V0, h_in, h_face, GRADATION)
+    expected_faces = size_at.expected_faces(V0, F0)
     cos_ref = math.cos(math.radians(max_normal_angle))
     rng = np.random.default_rng(seed)
 
@@ -255,7 +255,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], size_at(V, feet))
         # splits stop at a multiple of the vertex count the sizes ask for: never millions of
         # triangles to repair one sliver
-        cap = V.shape[0] + SPLIT_BUDGET * expected_vertex_count(V, F, h) + 1024
+        cap = V.shape[0] + SPLIT_BUDGET * expected_faces // 2 + 1024
         spare = max(V.shape[0], 1024)
         M = editable_mesh(V, F, N, vf, locked, RN, spare)
         kind_c, h_c = grown_rows(kind, spare, FIXED), grown_rows(h, spare, 0.0)
@@ -308,14 +308,14 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     out, dropped, vertex_origin = _with_attributes(surface, V, F, vsrc, feet, F0, face_origin)
     stats = {"vertex_origin": vertex_origin, "face_origin": face_origin, "iterations": rounds,
              "seconds": time.perf_counter() - t0, "input_faces": int(surface.n_faces),
-             "faces": int(F.shape[0]), "vertices": int(V.shape[0]), "dropped": dropped,
+             "faces": int(F.shape[0]), "expected_faces": expected_faces, "vertices": int(V.shape[0]), "dropped": dropped,
              "fixed_vertices": n_fixed, "feature_edges": cons.n_feature_edges,
              "max_distance": limit, "curve_tolerance": curve_tol}
     return out, stats
 
 
 def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish, max_normal_angle):
-    """Delaunay flips, then ``sweeps`` ODT sweeps with immediate flips (and the polish), in place
+    """Delaunay flips, then ``sweeps`` smart ODT sweeps (and the polish), in place
     on ``V``, ``feet`` and ``segs``; returns the new connectivity."""
     n = V.shape[0]
     st = FlipState(SurfaceMesh(V, F), planar=planar, locked=locked, reference_normals=RN,
@@ -327,7 +327,9 @@ def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng,
     allowed = np.ones(n, dtype=bool)
     for _ in range(sweeps):
         order = np.ascontiguousarray(rng.permutation(movable), dtype=np.int64)
-        _, _, nflips, _ = sweep_nb(order, CODES["odt"], False, True, V, st.mesh, st.rules(allowed), moves,
+        # smart moves (no star gets worse) without immediate flips: the round's flips and the
+        # polish restore Delaunay; flipping after every move cost four times the sweep's time
+        _, _, nflips, _ = sweep_nb(order, CODES["odt"], True, False, V, st.mesh, st.rules(allowed), moves,
                                    not planar, inp.arrays, feet, segs, limit, 50 * max(n, 1))
         count += int(nflips)
     if polish:

@@ -184,14 +184,6 @@ def fixed_curve_spacing(V: np.ndarray, curve_edges: np.ndarray, fixed: np.ndarra
     return out
 
 
-def expected_vertex_count(V: np.ndarray, F: np.ndarray, h: np.ndarray) -> int:
-    """Vertices of a mesh of equilateral triangles with side ``h`` (per vertex) over the surface
-    ``(V, F)``: about half its faces, each face's area over that of the triangle of its mean size."""
-    hf = h[F].mean(axis=1)
-    faces = face_areas(V, F) / (np.sqrt(3.0) / 4.0 * np.maximum(hf, 1e-300) ** 2)
-    return int(np.ceil(0.5 * faces.sum()))
-
-
 class SizeField:
     """Target length anywhere on the input: ``h(x) = min(face_size[f], min_k (h_k + gradation
     |x - p_k|))`` for a point ``x`` over input face ``f``, over the input vertices ``p_k``
@@ -218,3 +210,8 @@ class SizeField:
         d, i = d.reshape(len(X), k), i.reshape(len(X), k)
         cone = (self.sizes[i] + self.gradation * d).min(axis=1)
         return np.minimum(cone, np.where(feet >= 0, self.face_sizes[np.maximum(feet, 0)], np.inf))
+
+    def expected_faces(self, V: np.ndarray, F: np.ndarray) -> int:
+        """Faces of a mesh of equilateral triangles of these sizes over the input ``(V, F)``."""
+        h = self(V[F].mean(axis=1), np.arange(F.shape[0]))
+        return int(np.ceil((face_areas(V, F) / (np.sqrt(3.0) / 4.0 * np.maximum(h, 1e-300) ** 2)).sum()))
