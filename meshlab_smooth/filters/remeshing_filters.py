@@ -48,9 +48,11 @@ def _auto(value: float) -> float | None:
         Param.abs_perc("max_length", pymeshlab.PercentageValue(0.0), "Max edge length",
                        "Adaptive sizing: largest target edge length. 0: 5% of the diagonal."),
         Param.float("input_resolution", 0.5, "Input resolution floor",
-                    "Keep target lengths above this times the input's local edge length (coarse scans are "
-                    "not refined into their own facets). 0: no floor.", minimum=0.0),
-        Param.int("iterations", 8, "Iterations", "Split, collapse, flip and smooth rounds.", minimum=0),
+                    "Keep target lengths above this times the spacing at which the input's curvature was "
+                    "measured (its facet width: coarse scans are not refined into their own facets). 0: no "
+                    "floor.", minimum=0.0),
+        Param.int("iterations", 8, "Iterations", "Most split, collapse, flip and smooth rounds (the one after a round "
+                  "that changed under 1% of the vertices is the last).", minimum=0),
         Param.float("feature_angle", 60.0, "Feature angle (deg)",
                     "Edges whose faces' normals differ by more than this are feature curves and stay exact. "
                     "180 disables features.", minimum=0.0, maximum=180.0),

@@ -18,8 +18,9 @@ lengths are adaptive by default (:mod:`meshlab_smooth.remeshing.sizing`) or one 
 Features: edges sharper than ``feature_angle`` and boundary edges stay on the input's curves
 (new curve points are projected onto them, a curve vertex leaves only along its curve, and only
 while the shortened curve stays within ``curve_tolerance`` of the input curve); corners (curve
-ends, vertices where other than two curve edges meet, turns sharper than ``corner_angle``) never
-move. Every change is checked: no inverted, folded (``max_normal_angle`` from the input normal) or
+ends, vertices where other than two curve edges meet, turns sharper than ``corner_angle``, and
+input curve vertices where the curve bends by more than ``curve_tolerance``: sliding them would
+cut the bend) never move. Every change is checked: no inverted, folded (``max_normal_angle`` from the input normal) or
 degenerate face, manifold with the same genus and boundary loops, orientation kept, and with
 ``max_distance`` every collapsed, flipped or moved face stays that close to the input.
 
@@ -150,8 +151,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     min_length, max_length : float or None, default None
         Bounds of the adaptive target length (absolute; defaults 2.5e-3 and 5e-2 of the diagonal).
     input_resolution : float, default 0.5
-        Adaptive sizing: keep target lengths above this times the input's local edge length
-        (:func:`meshlab_smooth.remeshing.sizing.adaptive_lengths`; 0: no floor).
+        Adaptive sizing: keep target lengths above this times the spacing at which the input's
+        curvature was measured, its facet width (:func:`meshlab_smooth.remeshing.sizing.adaptive_lengths`;
+        0: no floor).
     iterations : int, default 8
         Most split, collapse, flip and smooth rounds (the round after one that changed fewer than
         1% of the vertices is the last).
