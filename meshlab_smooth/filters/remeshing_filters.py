@@ -63,7 +63,8 @@ def _auto(value: float) -> float | None:
                        "Largest sampled distance of any changed face from the input surface. 0: 0.05% of the "
                        "diagonal."),
         Param.bool("polish", True, "Polish the worst triangles",
-                   "Finish with a local max-min-angle optimisation of the vertices of triangles under 40 deg."),
+                   "Finish with a local max-min-angle optimisation of the vertices of the triangles within "
+                   "15 deg of the smallest angle or in the lowest 3% (and under 40 deg)."),
     ],
 )
 def meshing_quality_remeshing(ms, *, target_length, approx_error, min_length, max_length, input_resolution,

@@ -46,7 +46,7 @@ from meshlab_smooth.remeshing.sizing import (
 )
 from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.smoothing.methods import CODES
-from meshlab_smooth.smoothing.polish import polish_worst
+from meshlab_smooth.smoothing.polish import DEFAULT_POLISH_ANGLE, polish_worst
 from meshlab_smooth.smoothing.sequential import sweep_nb
 from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, SLIDE, VertexMoves, vertex_constraints
 from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
@@ -76,6 +76,11 @@ SETTLED_SHARE = 0.01
 #: smart ODT sweeps per iteration, and in the last one
 SMOOTHING_SWEEPS = 3
 FINAL_SWEEPS = 5
+#: the polish treats the faces within this many degrees of the smallest angle or in this lowest
+#: percentage of the faces (under 40 degrees), in up to POLISH_SWEEPS passes
+POLISH_MARGIN = 15.0
+POLISH_SHARE = 3.0
+POLISH_SWEEPS = 8
 
 
 def _reference_normals(V: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -174,7 +179,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     final_sweeps : int, default 5
         Smart ODT sweeps in the last iteration.
     polish : bool, default True
-        Polish the worst faces at the end.
+        Polish the worst faces at the end (those within 15 degrees of the smallest angle or in the
+        lowest 3%, under 40 degrees).
     seed : int, default 0
         Vertex order of the smoothing sweeps.
     progress : bool, default False
@@ -335,7 +341,12 @@ def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng,
                                    not planar, inp.arrays, feet, segs, limit, 50 * max(n, 1))
         count += int(nflips)
     if polish:
-        count += polish_worst(V, st, inp, moves, feet, segs, project=not planar, max_distance=limit)["flips"]
+        # only the worst few percent of the faces: a remeshed CAD part has thousands under 40 deg,
+        # and polishing them all cost most of the run for little
+        q = np.degrees(np.arcsin(np.minimum(sin_min_angle(V, st.F), 1.0)))
+        angle = min(DEFAULT_POLISH_ANGLE, max(q.min() + POLISH_MARGIN, np.percentile(q, POLISH_SHARE)))
+        count += polish_worst(V, st, inp, moves, feet, segs, project=not planar, max_distance=limit,
+                              angle=angle, sweeps=POLISH_SWEEPS)["flips"]
     return {"F": st.F, "N": st.N, "vf": st.vf, "locked": st.locked, "RN": st.RN, "count": count}
 
 
