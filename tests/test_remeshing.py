@@ -166,3 +166,19 @@ def test_shipped_cad_cleanup_script_on_a_cad_export(tmp_path):
     assert triangle_quality(V, F, "min_angle").min() >= 30.0
     assert np.linalg.norm(V[None] - box.vertices[:, None], axis=2).min(axis=1).max() == 0.0  # corners kept
     assert path.read_bytes() == box.export(file_type="stl")  # the input file is not touched
+
+
+def test_dropped_texture_coordinates_are_said():
+    # the pymeshlab wheel's textured bunny: remeshing cannot carry per-wedge coordinates onto new
+    # faces; the filter warns (the CLI prints it) and the result names what went
+    from pathlib import Path
+
+    import pymeshlab
+
+    bunny = Path(pymeshlab.__file__).parent / "tests" / "sample_meshes" / "bunny10k_textured.obj"
+    ms = MeshSet()
+    ms.load_new_mesh(str(bunny))
+    assert ms.current_mesh().has_wedge_tex_coord()
+    with pytest.warns(UserWarning, match="wedge_texcoord dropped"):
+        r = ms.meshing_quality_remeshing(iterations=2)
+    assert r["dropped"] == "wedge_texcoord" and r["after_min_angle"] > r["before_min_angle"]

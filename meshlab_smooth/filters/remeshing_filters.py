@@ -10,6 +10,8 @@ failure leaves the layer as it was.
 
 from __future__ import annotations
 
+import warnings
+
 import pymeshlab
 
 from ..errors import FilterError
@@ -81,6 +83,9 @@ def meshing_quality_remeshing(ms, *, target_length, approx_error, min_length, ma
               "iterations": len(stats["iterations"]), "seconds": stats["seconds"]}
     if stats["dropped"]:
         result["dropped"] = ", ".join(stats["dropped"])
+        # said where the user sees it: a texture that silently went would be data loss
+        warnings.warn(f"{name}: remeshing makes new faces, which per-wedge data cannot follow: "
+                      f"{result['dropped']} dropped (apply_coord_odt_smoothing keeps them)", stacklevel=2)
     result.update({f"before_{k}": v for k, v in quality_summary_fields(surface).items()})
     result.update({f"after_{k}": v for k, v in quality_summary_fields(out).items()})
     if result["after_min_angle"] < result["before_min_angle"]:
