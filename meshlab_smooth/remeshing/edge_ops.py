@@ -34,7 +34,7 @@ from meshlab_smooth.surface.features import FIXED, FREE, SLIDE
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, sin_min_angle_nb
 from meshlab_smooth.surface.operators import MAX_STAR, collapse_edge_nb, split_edge_nb
 from meshlab_smooth.surface.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
-from meshlab_smooth.surface.topology import local_index, star_nb
+from meshlab_smooth.surface.topology import find_half_edge_nb, local_index, star_nb
 
 
 #: a split's new faces keep at least this share of the split face's smallest-angle sine (halving
@@ -101,21 +101,6 @@ def _curve_point(px, py, pz, a, b, kind, segs, vsrc, I):  # pragma: no cover - c
 
 
 @kernel
-def _find_half_edge(a, b, F, N, vf, star):  # pragma: no cover - compiled
-    """The half-edge ``(f, i)`` from ``a`` to ``b`` or, failing that, from ``b`` to ``a``;
-    ``(-1, -1)`` when ``a`` and ``b`` are no longer neighbours."""
-    count, _ = star_nb(a, F, N, vf, star)
-    for t in range(count):
-        f = star[t]
-        k = local_index(F, f, a)
-        if F[f, (k + 1) % 3] == b:
-            return f, k
-        if F[f, (k + 2) % 3] == b:
-            return f, (k + 2) % 3
-    return -1, -1
-
-
-@kernel
 def split_pass_nb(M, h, kind, feet, segs, vsrc, I, hi, cos_ref, planar):  # pragma: no cover - compiled
     """Split the edges longer than ``hi`` x their target at the start of the pass, longest first
     (see the module docstring); new vertices get their kind, size, foot and segment. Returns
@@ -147,9 +132,9 @@ def split_pass_nb(M, h, kind, feet, segs, vsrc, I, hi, cos_ref, planar):  # prag
     star = np.empty(MAX_STAR, np.int64)
     for e in np.argsort(-excess[:n_long]):
         a, b = ea[e], eb[e]
-        f, i = _find_half_edge(a, b, F, N, M.vf, star)
+        f, i = find_half_edge_nb(a, b, F, N, M.vf, star)
         if f < 0:
-            continue  # (splits remove no other edge: kept for safety)
+            continue  # a star too long to walk
         a, b = F[f, i], F[f, (i + 1) % 3]
         g = N[f, i]
         he = 0.5 * (h[a] + h[b])

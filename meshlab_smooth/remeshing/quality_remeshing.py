@@ -266,8 +266,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         cap = V.shape[0] + SPLIT_BUDGET * expected_faces // 2 + 1024
         spare = max(V.shape[0], 1024)
         M = editable_mesh(V, F, N, vf, locked, RN, spare)
-        kind_c, h_c = grown_rows(kind, spare, FIXED), grown_rows(h, spare, 0.0)
-        feet_c, segs_c, vsrc_c = grown_rows(feet, spare, -1), grown_rows(segs, spare, -1), grown_rows(vsrc, spare, -1)
+        kind_c, h_c, feet_c, segs_c, vsrc_c = _vertex_rows(spare, kind, h, feet, segs, vsrc)
         splits = passes = 0
         while passes < SPLIT_PASSES:
             s, full = split_pass_nb(M, h_c, kind_c, feet_c, segs_c, vsrc_c, inp.arrays, SPLIT_RATIO, cos_ref,
@@ -278,9 +277,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
                 # flattens them)
                 spare = max(min(int(M.cnt[0]), cap - int(M.cnt[0])), 1024)
                 M = more_rows(M, spare)
-                kind_c, h_c = grown_rows(kind_c, spare, FIXED), grown_rows(h_c, spare, 0.0)
-                feet_c, segs_c = grown_rows(feet_c, spare, -1), grown_rows(segs_c, spare, -1)
-                vsrc_c = grown_rows(vsrc_c, spare, -1)
+                kind_c, h_c, feet_c, segs_c, vsrc_c = _vertex_rows(spare, kind_c, h_c, feet_c, segs_c, vsrc_c)
                 continue
             passes += 1
             if s == 0 or full:
@@ -320,6 +317,14 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
              "fixed_vertices": n_fixed, "feature_edges": cons.n_feature_edges,
              "max_distance": limit, "curve_tolerance": curve_tol}
     return out, stats
+
+
+def _vertex_rows(spare, kind, h, feet, segs, vsrc):
+    """The per-vertex arrays that travel with the editable mesh, with ``spare`` rows for new
+    vertices (a spare vertex is FIXED, of size 0, over no input face or segment, from no input
+    vertex until a split sets it)."""
+    return (grown_rows(kind, spare, FIXED), grown_rows(h, spare, 0.0), grown_rows(feet, spare, -1),
+            grown_rows(segs, spare, -1), grown_rows(vsrc, spare, -1))
 
 
 def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish, max_normal_angle):

@@ -10,9 +10,9 @@ angle between the two face normals over the distance between the face centroids 
 boundary edges are left out (their curves are kept exactly, they need no sampling); so are edges
 of needles and caps, whose normals are noise, unless they share a plane with a neighbour (the
 thin strips CAD exporters put on cylinders). The sizes are then limited to
-``[min_length, max_length]``, optionally kept above a fraction of the input's local edge length
-(``input_resolution``: refining a coarse scan far below its own resolution samples its facets, not
-the surface), and made to vary slowly (``h_v <= h_u + gradation * |uv|``), so that
+``[min_length, max_length]``, optionally kept above a fraction of the spacing the curvature was
+measured at (``input_resolution``: refining a coarse scan far below its own resolution samples its
+facets, not the surface), and made to vary slowly (``h_v <= h_u + gradation * |uv|``), so that
 one tiny feature does not leave a cliff of sizes around it.
 """
 

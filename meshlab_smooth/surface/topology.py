@@ -247,16 +247,29 @@ def star_nb(v, F, N, vf, out):  # pragma: no cover - compiled
 
 
 @kernel
-def has_edge_nb(a, b, F, N, vf, buf):  # pragma: no cover - compiled
-    """True if vertices ``a`` and ``b`` are joined by an edge (``buf``: scratch int64 array)."""
+def find_half_edge_nb(a, b, F, N, vf, buf):  # pragma: no cover - compiled
+    """The half-edge ``(f, i)`` from ``a`` to ``b`` or, failing that, from ``b`` to ``a``, found
+    in the star of ``a`` (``buf``: scratch int64 array); ``(-1, -1)`` if they are not joined by
+    an edge, ``(-2, -2)`` if the star does not fit in ``buf`` (cannot tell)."""
     count, _ = star_nb(a, F, N, vf, buf)
     if count < 0:
-        return True  # cannot tell: say yes, so that no flip creates a duplicate edge
+        return -2, -2
     for t in range(count):
         f = buf[t]
-        if F[f, 0] == b or F[f, 1] == b or F[f, 2] == b:
-            return True
-    return False
+        k = local_index(F, f, a)
+        if F[f, (k + 1) % 3] == b:
+            return f, k
+        if F[f, (k + 2) % 3] == b:
+            return f, (k + 2) % 3
+    return -1, -1
+
+
+@kernel
+def has_edge_nb(a, b, F, N, vf, buf):  # pragma: no cover - compiled
+    """True if vertices ``a`` and ``b`` are joined by an edge (``buf``: scratch int64 array);
+    True too when the star of ``a`` is too long to tell, so that no flip creates a duplicate edge."""
+    f, _ = find_half_edge_nb(a, b, F, N, vf, buf)
+    return f != -1
 
 
 def vertex_stars_csr(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
