@@ -48,6 +48,7 @@ QUALITY_COLUMNS: dict[str, Callable[[dict], Any]] = {
     "faces": lambda s: s.get("faces"),
     "degenerate_faces": lambda s: s.get("degenerate_faces"),
     "nonmanifold_edges": lambda s: s.get("nonmanifold_edges"),
+    "folded_faces": lambda s: s.get("folded_faces"),
     "min_angle_min": _metric("min_angle", "min"),
     "min_angle_p1": _metric("min_angle", "p1"),
     "min_angle_p50": _metric("min_angle", "p50"),

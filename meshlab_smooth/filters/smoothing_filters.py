@@ -43,7 +43,8 @@ _COMMON_TEXT = (
     "(exact in-circle test on planar meshes), without flips a vertex moves only if the smallest angle of "
     "its star does not drop. Boundary vertices are fixed or slide along the boundary; vertices on feature "
     "edges (dihedral angle over the feature angle) slide along the feature, corners stay; texture seams "
-    "and non-manifold spots stay as they are. Keeps the vertex count, order and every attribute, selection "
+    "and non-manifold spots stay as they are. Triangles folded over (normal against the surface around "
+    "them) are untangled first. Keeps the vertex count, order and every attribute, selection "
     "and texture of the layer. Returns the quality summary before and after, iterations, flip counts and "
     "the number of held vertices."
 )
@@ -72,6 +73,10 @@ def _params(iterations: int = 50):
                    "Algorithm 1 exactly, one vertex at a time, each move followed by flips."),
         Param.bool("polish", True, "Polish the worst triangles",
                    "Finish with a local max-min-angle optimisation of the vertices of triangles under 40 deg."),
+        Param.bool("untangle", True, "Untangle folded triangles",
+                   "First move the vertices of triangles folded over (normal against the surface around them) "
+                   "until they unfold; off keeps folds as they are. The result counts the folds before and "
+                   "after and lists the faces still folded."),
     ]
 
 
@@ -95,6 +100,7 @@ def quality_summary_fields(surface) -> dict:
         "max_angle": m["max_angle"]["max"],
         "radius_ratio_max": m["radius_ratio"]["max"],
         "min_angle_lt_30": q["min_angle_lt_30"],
+        "folded_faces": q["folded_faces"],
     }
 
 
@@ -108,7 +114,7 @@ def _flips_held_back(ms) -> str | None:
 
 
 def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feature_angle, max_distance,
-            selected, schedule, polish):
+            selected, schedule, polish, untangle=True):
     surface = ms.current_surface()
     name = ms.current_mesh().label() or "current mesh"
     held_back = _flips_held_back(ms) if delaunay_flips else None
@@ -117,13 +123,14 @@ def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feat
         delaunay_flips=delaunay_flips and held_back is None,
         boundary=boundary, feature_angle=None if feature_angle >= 180.0 else feature_angle,
         max_distance=max_distance if max_distance > 0 else None, selected=_selection(ms, selected),
-        schedule=schedule, polish=polish, progress=getattr(ms, "verbose", False), name=name)
+        schedule=schedule, polish=polish, untangle=untangle, progress=getattr(ms, "verbose", False), name=name)
     result = {
         "method": method,
         "iterations": stats["iterations"],
         "converged": stats["converged"],
         "flips": stats["total_flips"],
         "held_vertices": stats["held_vertices"],
+        "folded_remaining": stats["folded_remaining"],
         "seconds": stats["seconds"],
     }
     if held_back:

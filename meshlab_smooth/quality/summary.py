@@ -17,6 +17,7 @@ import numpy as np
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.quality.triangle import METRICS, metrics_and_degenerate
 from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.surface.orientation import folded_faces
 
 #: thresholds of the count entries
 MIN_ANGLE_THRESHOLDS = (10, 20, 30)
@@ -64,7 +65,8 @@ def triangle_quality_summary(surface_or_V_F) -> dict:
         The mesh. It must have valid face indices.
 
     Returns a dict with keys ``vertices``, ``faces``, ``degenerate_faces``,
-    ``nonmanifold_edges``, ``nonmanifold_vertices``, ``metrics`` (name ->
+    ``nonmanifold_edges``, ``nonmanifold_vertices``, ``folded_faces`` (faces whose normal points
+    against the surface around them, :func:`meshlab_smooth.surface.orientation.folded_faces`), ``metrics`` (name ->
     {min, p1, p5, p50, p95, p99, mean, max}, None values for a mesh without
     faces), ``min_angle_lt_10/20/30`` and ``radius_ratio_gt_2/5/10`` (face
     counts). Values are Python ints / floats (inf for zero-area faces; use
@@ -81,6 +83,7 @@ def triangle_quality_summary(surface_or_V_F) -> dict:
         "degenerate_faces": deg,
         "nonmanifold_edges": s.n_nonmanifold_edges,
         "nonmanifold_vertices": int(s.nonmanifold_vertices.size),
+        "folded_faces": int(folded_faces(s.vertices, s.faces).sum()),
         "metrics": {name: _stats(values[name]) for name in METRICS},
     }
     for t in MIN_ANGLE_THRESHOLDS:
@@ -206,7 +209,8 @@ def compare_summaries(before: dict, after: dict, labels: tuple[str, str] = ("bef
     def row(title, b, a):
         rows.append(f"{title:<24}{_fmt(b):>{w}}{_fmt(a):>{w}}{_change(b, a):>{w}}")
 
-    for key in ("vertices", "faces", "degenerate_faces", "nonmanifold_edges", "nonmanifold_vertices"):
+    for key in ("vertices", "faces", "degenerate_faces", "nonmanifold_edges", "nonmanifold_vertices",
+                "folded_faces"):
         row(key, before.get(key), after.get(key))
     for name in before["metrics"]:
         if name not in after["metrics"] or (metrics is not None and name not in metrics):

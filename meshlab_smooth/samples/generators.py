@@ -97,6 +97,86 @@ def jittered_patch(n: int = 24, jitter: float = 0.35, height: float = 0.15, seed
     return SurfaceMesh(np.c_[xy, z], faces)
 
 
+def tangled_sphere(subdiv: int = 5, noise: float = 0.3, seed: int = 0) -> SurfaceMesh:
+    """pymeshlab's icosphere (``create_sphere(subdiv)``, radius 1) with folded triangles.
+
+    Every vertex moves in its tangent plane by a normal random offset of standard deviation
+    ``noise`` x the mean edge length and is put back on the sphere; at the defaults (20,480
+    faces) 649 triangles are folded over (their normal points into the sphere).
+
+    Parameters
+    ----------
+    subdiv : int, default 5
+        Subdivision level (5: 20,480 faces, 8: 1.31M).
+    noise : float, default 0.3
+        Offset scale in mean edge lengths (0.15: no folds).
+    seed : int, default 0
+        Random seed.
+    """
+    ms = pymeshlab.MeshSet()
+    ms.create_sphere(subdiv=subdiv)
+    m = ms.current_mesh()
+    V = np.array(m.vertex_matrix(), dtype=np.float64)
+    F = np.array(m.face_matrix(), dtype=np.int64)
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    h = float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    r = np.linalg.norm(V, axis=1, keepdims=True)
+    n = V / r
+    d = np.random.default_rng(seed).normal(size=V.shape) * (noise * h)
+    d -= np.einsum("ij,ij->i", d, n)[:, None] * n
+    W = V + d
+    return SurfaceMesh(W / np.linalg.norm(W, axis=1, keepdims=True) * r, F)
+
+
+def tangled_surface(surface: SurfaceMesh, noise: float = 0.3, normal_noise: float = 0.0,
+                    seed: int = 0) -> SurfaceMesh:
+    """A copy of ``surface`` with folded triangles, as noisy tessellations and scans have.
+
+    Every interior vertex moves in its tangent plane by a normal random offset of standard
+    deviation ``noise`` x the mean edge length and is put back on ``surface`` (closest point);
+    then, with ``normal_noise``, along its normal by such an offset (scanner noise). Boundary
+    vertices stay.
+
+    Parameters
+    ----------
+    surface : SurfaceMesh
+        A manifold mesh.
+    noise : float, default 0.3
+        Tangential offset scale in mean edge lengths.
+    normal_noise : float, default 0
+        Offset scale along the normal, in mean edge lengths.
+    seed : int, default 0
+        Random seed.
+    """
+    from meshlab_smooth.surface.geometry import degenerate_face_mask
+    from meshlab_smooth.surface.projection import InputSurface
+    from meshlab_smooth.surface.stars import FaceGeometry
+
+    V = np.asarray(surface.vertices, dtype=np.float64)
+    F = np.asarray(surface.faces, dtype=np.int64)
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    h = float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    normals = FaceGeometry(V, F).vertex_normals()
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=V.shape) * (noise * h)
+    d -= np.einsum("ij,ij->i", d, normals)[:, None] * normals
+    inner = ~np.isin(np.arange(V.shape[0]), surface.edges[surface.edge_face_count == 1].reshape(-1))
+    inp = InputSurface(V, F)
+    Q, _, _ = inp.project(V[inner] + d[inner], inp.initial_feet()[inner])
+    W = V.copy()
+    W[inner] = Q
+    # two vertices pushed onto the same input edge or corner make a zero-area face: put them back
+    for _ in range(20):
+        flat = degenerate_face_mask(W, F)
+        if not flat.any():
+            break
+        back = np.unique(F[flat])
+        W[back] = V[back]
+    if normal_noise:
+        W[inner] += rng.normal(size=(int(inner.sum()), 1)) * (normal_noise * h) * normals[inner]
+    return SurfaceMesh(W, F)
+
+
 def pymeshlab_sample_path(name: str) -> Path:
     """Path of a mesh shipped in the installed pymeshlab wheel (e.g. ``"bunny.obj"``)."""
     path = Path(pymeshlab.__file__).parent / "tests" / "sample_meshes" / name

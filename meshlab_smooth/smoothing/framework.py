@@ -63,6 +63,7 @@ from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
 from meshlab_smooth.smoothing.polish import polish_worst
 from meshlab_smooth.smoothing.sequential import run_sequential
+from meshlab_smooth.smoothing.untangle import untangle_folds
 from meshlab_smooth.surface.features import BOUNDARY_MODES, FIXED, FREE, SLIDE, vertex_constraints
 from meshlab_smooth.surface.geometry import (
     DEGENERATE_REL_TOL,
@@ -74,6 +75,7 @@ from meshlab_smooth.surface.geometry import (
 )
 from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.surface.orientation import folded_faces, local_orientation
 from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
@@ -125,7 +127,7 @@ class _Run:
     """Everything one smoothing run keeps between iterations (working coordinates)."""
 
     def __init__(self, surface, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-                 max_normal_angle, project, name, pinned=None, locked=None):
+                 max_normal_angle, project, name, pinned=None, locked=None, untangle=True, progress=False):
         self.method = method
         n = surface.n_vertices
         surface.validate(require_manifold=False, name=name)
@@ -142,9 +144,11 @@ class _Run:
             work = surface
         # topology and input geometry are computed once and shared by every setup step
         topology, geom = _checked(surface, work.vertices, name)
+        orientation = local_orientation(work.vertices, topology.F)
+        folded = folded_faces(work.vertices, topology.F, orientation)
         self.cons = vertex_constraints(work, boundary=boundary, feature_angle=feature_angle,
                                        selected=selected, pinned=pinned, locked=locked, topology=topology,
-                                       geom=geom)
+                                       geom=geom, folded=folded)
         self.V = np.array(work.vertices, dtype=np.float64, copy=True)
         self.max_distance = None if (max_distance is None or self.planar) else float(max_distance)
         self.project = bool(project) and not self.planar
@@ -152,9 +156,22 @@ class _Run:
                                   curve_through=self.cons.kind == SLIDE)
         self.feet = self.input.initial_feet()
         self.segs = self.input.initial_segments()
+        #: upper bound of every face's sampled distance to the input (the input faces: 0)
+        self.dev_ub = np.zeros(surface.n_faces)
+        self.untangle = {"folded_before": int(folded.sum()), "folded_after": int(folded.sum()),
+                         "untangled_vertices": 0, "sweeps": 0, "remaining_faces": np.flatnonzero(folded)[:20].tolist()}
+        if untangle and folded.any():
+            # repair the folds first: the checks below would keep every fold as it is
+            self.V, self.feet, self.untangle = untangle_folds(
+                self.V, topology.F, self.cons.kind == FREE, orientation, self.input if self.project else None,
+                self.feet, self.max_distance, progress=progress)
+            if self.max_distance is not None:
+                touched = np.any(self.V[topology.F] != work.vertices[topology.F], axis=(1, 2))
+                self.dev_ub[touched] = self.max_distance
+            geom = FaceGeometry(self.V, topology.F)
         self.state = FlipState(work, planar=self.planar, locked=self.cons.locked,
                                dihedral_angle=dihedral_angle, max_normal_angle=max_normal_angle,
-                               reference_normals=robust_face_normals(work.vertices, topology.F, geom),
+                               reference_normals=robust_face_normals(self.V, topology.F, geom),
                                guard=self.input.guard(self.feet, self.max_distance), topology=topology,
                                name=name)
         self.cos_ref = math.cos(math.radians(max_normal_angle))
@@ -167,8 +184,6 @@ class _Run:
         self._geom = geom
         self.allowed = None if selected is None else np.asarray(selected, dtype=bool)
         self.kind = self.cons.kind
-        #: upper bound of every face's sampled distance to the input (the input faces: 0)
-        self.dev_ub = np.zeros(surface.n_faces)
         self.open_star = self.cons.on_boundary
 
     # -- one vectorized iteration -------------------------------------------------
@@ -360,7 +375,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
                    seed: int | None = 0, progress: bool = False, project: bool = True,
                    dihedral_angle: float = DEFAULT_DIHEDRAL_ANGLE,
                    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE, backtracks: int = 2,
-                   polish: bool = True, hold=None, texture_seams: bool = True, name: str = "mesh"):
+                   polish: bool = True, hold=None, texture_seams: bool = True, untangle: bool = True,
+                   name: str = "mesh"):
     """Smooth ``surface`` with ``method``; return ``(new_surface, stats)``.
 
     Parameters
@@ -411,6 +427,9 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         With per-wedge texture coordinates, seam vertices stay and seam edges never flip, so
         that the texture stays valid (:mod:`meshlab_smooth.surface.texture`); False ignores seams
         (the coordinates are still carried and re-sampled).
+    untangle : bool, default True
+        First move the free vertices of faces folded against the surface around them until
+        they unfold (:mod:`meshlab_smooth.smoothing.untangle`); False keeps folds as they are.
     name : str, default "mesh"
         How the mesh is called in error messages.
 
@@ -422,7 +441,10 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         texture coordinates are carried and re-sampled at the new positions.
     stats : dict
         method, schedule, iterations, converged, per-sweep lists (moved, rejected, flips,
-        max_move as a fraction of the mean edge length), seconds, vertex counts by kind.
+        max_move as a fraction of the mean edge length), seconds, vertex counts by kind,
+        ``folded_faces`` (before, after: faces folded against the local orientation,
+        :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
+        the faces still folded, at most 20) and ``untangle`` (the untangling report).
     """
     method = method_name(method)
     if schedule not in SCHEDULES:
@@ -446,7 +468,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
             max_distance=None if max_distance is None else max_distance * scale, selected=selected,
             schedule=schedule, seed=seed, progress=progress, project=project, dihedral_angle=dihedral_angle,
             max_normal_angle=max_normal_angle, backtracks=backtracks, polish=polish, hold=hold,
-            texture_seams=texture_seams, name=name)
+            texture_seams=texture_seams, untangle=untangle, name=name)
         out.vertices = out.vertices / scale
         stats["seconds"] = time.perf_counter() - t0
         return out, stats
@@ -464,12 +486,14 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
                                 "flips": [], "max_move": [], "free": 0, "sliding": 0,
                                 "fixed": surface.n_vertices, "feature_edges": 0,
                                 "held_vertices": int(part.held_input.sum()), "total_flips": 0,
+                                "folded_faces": [0, 0], "folded_remaining": [],
                                 "seconds": time.perf_counter() - t0}
     seams = None
     if "wedge_texcoord" in work.face_attributes:
         seams = seam_halfedges(work, work.face_attributes["wedge_texcoord"])
     run = _Run(work, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-               max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None)
+               max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None,
+               untangle=untangle, progress=progress)
     stats = {
         "method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
         "planar": run.planar, "iterations": 0, "converged": False,
@@ -490,6 +514,10 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     out.vertices = run.output_vertices(work)
     if not np.array_equal(run.state.F, work.faces):
         out.faces = run.state.F  # same count: face attributes stay with their slots
+    still = np.flatnonzero(folded_faces(run.V, run.state.F))
+    stats["untangle"] = run.untangle
+    stats["folded_faces"] = [run.untangle["folded_before"], int(still.size)]
+    stats["folded_remaining"] = (still if part is None else part.faces[still])[:20].tolist()
     carry_texture(work, out, seams)
     if part is not None:
         out = merge_back(surface, part, out)

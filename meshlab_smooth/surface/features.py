@@ -93,7 +93,7 @@ def edge_dihedral_angles(surface) -> np.ndarray:
 
 
 def feature_halfedges(V: np.ndarray, F: np.ndarray, N: np.ndarray, feature_angle: float | None,
-                      min_feature_edges: int = 3, geom=None) -> np.ndarray:
+                      min_feature_edges: int = 3, geom=None, folded=None) -> np.ndarray:
     """(m, 3) bool: half-edges on interior edges sharper than ``feature_angle`` degrees between
     two faces with trusted normals (see module docstring), that belong to a curve of at least
     ``min_feature_edges`` such edges. Both half-edges of a feature edge are set.
@@ -109,6 +109,10 @@ def feature_halfedges(V: np.ndarray, F: np.ndarray, N: np.ndarray, feature_angle
         Connected groups of sharp edges smaller than this are dropped as noise.
     geom : FaceGeometry or None, default None
         Precomputed face geometry of ``V, F``.
+    folded : (m,) bool array or None, default None
+        Faces folded against the surface around them
+        (:func:`meshlab_smooth.surface.orientation.folded_faces`): never trusted, as the edge
+        between a fold and its neighbours is a defect, not a feature.
     """
     m = F.shape[0]
     if feature_angle is None or feature_angle >= 180.0:
@@ -130,6 +134,8 @@ def feature_halfedges(V: np.ndarray, F: np.ndarray, N: np.ndarray, feature_angle
     trusted = np.zeros(m, dtype=bool)
     agree = (valid[cand] & (cosd[cand] > np.cos(np.radians(AGREE_ANGLE)))).any(axis=1)
     trusted[cand] = agree & (sin_min_angle(V, F[cand]) >= np.sin(np.radians(NOISE_ANGLE)))
+    if folded is not None:
+        trusted &= ~np.asarray(folded, dtype=bool)
     sharp &= trusted[:, None] & trusted[g]
     f, i = np.nonzero(sharp & (N > np.arange(m)[:, None]))
     if f.size == 0 or min_feature_edges <= 1:
@@ -243,7 +249,8 @@ class VertexConstraints:
 
 def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | None = 60.0,
                        corner_angle: float = CORNER_ANGLE, min_feature_edges: int = 3,
-                       selected=None, pinned=None, locked=None, topology=None, geom=None) -> VertexConstraints:
+                       selected=None, pinned=None, locked=None, topology=None, geom=None,
+                       folded=None) -> VertexConstraints:
     """Classify the vertices of ``surface`` (see module docstring).
 
     Parameters
@@ -269,6 +276,8 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         The mesh's half-edge adjacency, if already computed.
     geom : FaceGeometry or None, default None
         Precomputed face geometry of the surface.
+    folded : (m,) bool array or None, default None
+        Folded faces, whose edges are never features (see :func:`feature_halfedges`).
     """
     if boundary not in BOUNDARY_MODES:
         raise FilterError(f"boundary mode must be one of {', '.join(BOUNDARY_MODES)}, got {boundary!r}")
@@ -276,7 +285,7 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         topology = Topology(surface.faces, surface.n_vertices)
     V, F, N = surface.vertices, topology.F, topology.N
     n, m = V.shape[0], F.shape[0]
-    feat = feature_halfedges(V, F, N, feature_angle, min_feature_edges, geom)
+    feat = feature_halfedges(V, F, N, feature_angle, min_feature_edges, geom, folded)
     bnd = N < 0
     on_boundary = topology.boundary_vertices()
     kind = np.zeros(n, dtype=np.int8)
