@@ -9,6 +9,7 @@ that mix both.
 
 __version__ = "0.1.0"
 
+from . import jit  # noqa: E402,F401  first: starts the threading layer before pymeshlab loads its libtbb
 from .errors import (  # noqa: E402
     FilterError,
     FilterScriptError,

@@ -12,23 +12,70 @@ the package when any of its sources changed since the caches were written.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
+import importlib.metadata
 import os
 from pathlib import Path
 
 import numba
 
-# No kernel runs in parallel (prange loops run in order): the threading layers numba finds without
-# TBB are not safe both with fork() (OpenMP: forked children crash) and with threads (workqueue:
-# concurrent kernels abort), and the package's users do both (multiprocessing, Dask).
+#: the loop of the parallel kernels (a plain range where they are compiled serial)
+prange = numba.prange
+#: environment variable: the number of threads of the parallel kernels (1: serial)
+THREADS_ENV = "MESHLAB_SMOOTH_THREADS"
+
+
+def _load_tbb() -> bool:
+    """Start numba's TBB threading layer; True if it runs.
+
+    Kernels run in parallel only on TBB: the other layers numba finds are not safe both with
+    fork() (OpenMP: forked children crash) and with threads (workqueue: concurrent kernels
+    abort), and the package's users do both (multiprocessing, Dask). The ``tbb`` wheel puts
+    libtbb in ``<prefix>/lib``, outside the loader's path, so it is loaded here, before
+    pymeshlab loads the older libtbb it bundles (which numba refuses, and which pymeshlab runs
+    on the newer one just as well). When pymeshlab was imported first, or there is no ``tbb``
+    wheel, the kernels run serially.
+    """
+    import warnings
+
+    try:
+        files = importlib.metadata.distribution("tbb").files or []
+    except importlib.metadata.PackageNotFoundError:
+        files = []
+    for f in files:
+        if f.name in ("libtbb.so.12", "libtbb.12.dylib", "tbb12.dll"):
+            try:
+                ctypes.CDLL(str(f.locate()), mode=getattr(ctypes, "RTLD_GLOBAL", 0))
+            except OSError:
+                pass
+            break
+    previous = numba.config.THREADING_LAYER
+    numba.config.THREADING_LAYER = "tbb"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            numba.get_num_threads()  # starts the layer, or raises
+        return True
+    except (ValueError, ImportError, OSError):
+        numba.config.THREADING_LAYER = previous
+        return False
+
+
+#: True when the kernels declared ``parallel=True`` run on several threads (TBB running)
+PARALLEL = _load_tbb()
+if PARALLEL and os.environ.get(THREADS_ENV, "").strip().isdigit() and int(os.environ[THREADS_ENV]) >= 1:
+    numba.set_num_threads(min(int(os.environ[THREADS_ENV]), numba.config.NUMBA_NUM_THREADS))
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 STAMP_NAME = "kernel_sources.stamp"
 
 
 def sources_stamp(root: Path = PACKAGE_DIR) -> str:
-    """Digest of the path, size and modification time of every source file under ``root``."""
+    """Digest of the path, size and modification time of every source file under ``root``, and of
+    whether the kernels are compiled parallel (a cache compiled the other way is dropped)."""
     h = hashlib.sha1()
+    h.update(f"parallel={PARALLEL}\n".encode())
     for path in sorted(root.rglob("*.py")):
         st = path.stat()
         h.update(f"{path.relative_to(root)}:{st.st_size}:{st.st_mtime_ns}\n".encode())
@@ -76,6 +123,14 @@ drop_stale_caches()
 
 
 def kernel(*args, **options):
-    """``numba.njit(*args, **options)`` with ``cache=True`` by default."""
+    """``numba.njit(*args, **options)`` with ``cache=True`` by default; ``parallel=True`` only
+    where TBB is found (:data:`PARALLEL`; elsewhere ``prange`` loops run in order)."""
     options.setdefault("cache", True)
+    if options.get("parallel") and not PARALLEL:
+        options["parallel"] = False
     return numba.njit(*args, **options)
+
+
+def threads() -> int:
+    """Number of threads the parallel kernels use now (1 without TBB)."""
+    return numba.get_num_threads() if PARALLEL else 1

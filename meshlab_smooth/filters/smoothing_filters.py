@@ -54,7 +54,9 @@ def _params(iterations: int = 50):
     return [
         Param.int("iterations", iterations, "Iterations", "Largest number of smoothing sweeps.", minimum=0),
         Param.float("tolerance", 1e-3, "Tolerance",
-                    "Stop when the largest move of a sweep is below this fraction of the mean edge length.",
+                    "Stop when the largest move of a sweep is below this fraction of the mean edge length (sweeps "
+                    "also stop once the 1st percentile of the smallest angle rose by less than 0.1 deg over 5 "
+                    "sweeps).",
                     minimum=0.0),
         Param.bool("delaunay_flips", True, "Delaunay flips",
                    "Flip edges to restore the Delaunay property after the moves (the thesis's flipflag)."),

@@ -46,7 +46,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
+from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.predicates.kernels import incircle_lazy_nb, incircle_nb, orient2d_lazy_nb
 from meshlab_smooth.surface.features import halfedge_dihedral_angles, pinned_halfedges
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, unit_scale
@@ -336,15 +336,30 @@ def lawson_nb(V, P2, M, R, seeds, max_flips):  # pragma: no cover - compiled
     return nflips
 
 
-@kernel
+#: faces per task of the parallel flip test (one scratch buffer per task)
+_CHUNK = 4096
+
+
+@kernel(parallel=True)
 def non_delaunay_nb(V, P2, M, R):  # pragma: no cover - compiled
-    """(m, 3) bool: half-edge ``(f, i)`` (with ``f < N[f, i]``) passes :func:`flip_test_nb`."""
-    out = np.zeros(M.F.shape, np.bool_)
-    buf = np.empty(512, np.int64)
-    for f in range(M.F.shape[0]):
-        for i in range(3):
-            if M.N[f, i] > f:
-                out[f, i] = flip_test_nb(f, i, V, P2, M, R, buf) >= 0
+    """(m, 3) bool: half-edge ``(f, i)`` (with ``f < N[f, i]``) passes :func:`flip_test_nb`
+    (read-only: in parallel over chunks of faces)."""
+    # the parallel loop takes arrays and scalars only: the records are rebuilt inside it
+    F, N, vf, locked, RN = M.F, M.N, M.vf, M.locked, M.RN
+    allowed, planar, gap_ratio, cos_ref, angle_tol = R.allowed, R.planar, R.gap_ratio, R.cos_ref, R.angle_tol
+    G = R.guard
+    V0, F0, vptr, vidx, feet, limit, max_steps = G.V0, G.F0, G.vptr, G.vidx, G.feet, G.limit, G.max_steps
+    m = F.shape[0]
+    out = np.zeros(F.shape, np.bool_)
+    for ch in prange((m + _CHUNK - 1) // _CHUNK):
+        M1 = FlipMesh(F, N, vf, locked, RN)
+        R1 = FlipRules(allowed, planar, gap_ratio, cos_ref, angle_tol,
+                       DistanceGuard(V0, F0, vptr, vidx, feet, limit, max_steps))
+        buf = np.empty(512, np.int64)
+        for f in range(ch * _CHUNK, min(m, (ch + 1) * _CHUNK)):
+            for i in range(3):
+                if N[f, i] > f:
+                    out[f, i] = flip_test_nb(f, i, V, P2, M1, R1, buf) >= 0
     return out
 
 
@@ -492,7 +507,9 @@ class FlipState:
         if allowed is None:
             allowed = np.ones(n, dtype=bool)
         if seeds is None:
-            f, i = np.nonzero(self.N > np.arange(self.F.shape[0])[:, None])
+            # every edge: test them all at once (in parallel), queue the ones that flip now; an edge
+            # that a flip makes flippable borders that flip's quad and is queued by it
+            f, i = np.nonzero(non_delaunay_nb(V, self.plane_coords(V), self.mesh, self.rules(allowed)))
             seeds = 3 * f + i
         if max_flips is None:
             max_flips = 50 * max(self.F.shape[0], 1)

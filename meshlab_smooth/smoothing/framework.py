@@ -59,10 +59,11 @@ from meshlab_smooth.flips.surface_flip import (
     FlipState,
     robust_face_normals,
 )
-from meshlab_smooth.jit import kernel
+from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.smoothing.methods import SMART, TARGETS, method_name
 from meshlab_smooth.smoothing.polish import polish_worst
 from meshlab_smooth.smoothing.sequential import run_sequential
+from meshlab_smooth.smoothing.stopping import StallRule
 from meshlab_smooth.smoothing.untangle import untangle_folds
 from meshlab_smooth.surface.features import BOUNDARY_MODES, FIXED, FREE, SLIDE, vertex_constraints
 from meshlab_smooth.surface.geometry import (
@@ -331,13 +332,13 @@ class _Run:
         return out
 
 
-@kernel
+@kernel(parallel=True)
 def _faces_bad_nb(P, V, F, faces, RN, cos_ref):  # pragma: no cover - compiled
     """(k,) bool: face ``faces[t]`` with positions ``P`` is degenerate, inverted with respect to its
     positions ``V`` (normal turned by 90 degrees or more), or more than ``acos(cos_ref)`` off its
     reference normal ``RN``."""
     out = np.zeros(faces.shape[0], np.bool_)
-    for t in range(faces.shape[0]):
+    for t in prange(faces.shape[0]):
         f = faces[t]
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
         ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
@@ -391,6 +392,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         Largest number of smoothing sweeps.
     tolerance : float, default 1e-3
         Stop when the largest move of a sweep is below ``tolerance`` x the mean edge length.
+        Sweeps also stop when the quality has stalled (:mod:`meshlab_smooth.smoothing.stopping`;
+        ``stats["stalled"]``).
     delaunay_flips : bool, default True
         Restore the Delaunay property by flips after the moves (the thesis's flipflag).
     boundary : {"fixed", "slide"}, default "fixed"
@@ -528,6 +531,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
 
 def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks, progress, stats):
     smart_method = run.method in SMART
+    stall = StallRule(run.allowed)
     it = range(iterations)
     if progress:
         from tqdm import tqdm
@@ -565,4 +569,7 @@ def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks
         stats["max_move"].append(float(rel))
         if rel < tolerance and nflips == 0:
             stats["converged"] = True
+            break
+        if stall.stalled(run.V, run.state.F):
+            stats["converged"] = stats["stalled"] = True
             break

@@ -36,9 +36,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
+from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.smoothing.cvt import circumcenter_nb
-from meshlab_smooth.surface.geometry import cross3
 from meshlab_smooth.surface.stars import (
     FaceGeometry,
     corner_frame_nb,
@@ -48,6 +47,7 @@ from meshlab_smooth.surface.stars import (
     opposite_edge_nb,
     scatter_add,
 )
+from meshlab_smooth.surface.topology import vertex_stars_csr
 
 
 def weighted_circumcenter_targets(V: np.ndarray, F: np.ndarray, geom: FaceGeometry | None = None,
@@ -83,27 +83,30 @@ def weighted_circumcenter_target_nb(v, V, F, star, count, is_open, nrm):  # prag
 
 def odt_targets(V: np.ndarray, F: np.ndarray, open_star: np.ndarray | None = None,
                 normals: np.ndarray | None = None, geom: FaceGeometry | None = None, **_) -> np.ndarray:
-    """(n, 3) ODT target of every vertex (eq. 2.5; eq. 2.4 for open stars).
+    """(n, 3) ODT target of every vertex (eq. 2.5; eq. 2.4 for open stars): :func:`odt_target_nb`
+    of every vertex, in parallel.
 
-    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`).
+    Parameters: those of every target function (:data:`meshlab_smooth.smoothing.methods.TARGETS`);
+    ``normals`` (vertex normals) stand in for the normals of zero-area faces.
     """
-    g = FaceGeometry(V, F) if geom is None else geom
-    n = g.n
-    S = np.zeros((n, 3))
-    area = np.zeros(n)
-    for k in range(3):
-        i, a, b, ai, bi, ba = g.corner(k)
-        nrm = g.plane_normals(i, normals)
-        # grad |T| = 1/2 n x (b - a), weighted by |a - i|^2 + |b - i|^2
-        w = g.sq[k] + g.sq[(k + 2) % 3]
-        scatter_add(S, i, cross3(nrm, ba) * (0.5 * w)[:, None])
-        scatter_add(area, i, 0.5 * g.twice_area)
-    out = V.copy()
-    ok = area > 0
-    out[ok] = V[ok] - S[ok] / (2.0 * area[ok, None])
-    if open_star is not None and open_star.any():
-        c = weighted_circumcenter_targets(V, F, geom=g)
-        out[open_star] = c[open_star]
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    n = V.shape[0]
+    sptr, sidx = vertex_stars_csr(F, n)
+    is_open = np.zeros(n, dtype=bool) if open_star is None else np.asarray(open_star, dtype=bool)
+    nrm = np.zeros((n, 3)) if normals is None else np.ascontiguousarray(normals, dtype=np.float64)
+    return _odt_targets_nb(V, F, sptr, sidx, is_open, nrm)
+
+
+@kernel(parallel=True)
+def _odt_targets_nb(V, F, sptr, sidx, is_open, nrm):  # pragma: no cover - compiled
+    out = np.empty_like(V)
+    for v in prange(V.shape[0]):
+        lo, hi = sptr[v], sptr[v + 1]
+        x, y, z = odt_target_nb(v, V, F, sidx[lo:hi], hi - lo, is_open[v], (nrm[v, 0], nrm[v, 1], nrm[v, 2]))
+        out[v, 0] = x
+        out[v, 1] = y
+        out[v, 2] = z
     return out
 
 

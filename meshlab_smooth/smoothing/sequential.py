@@ -34,6 +34,7 @@ from meshlab_smooth.smoothing.laplace import laplacian_target_nb
 from meshlab_smooth.smoothing.methods import (CODE_ASPECT_RATIO, CODE_AVERAGE_CIRCUMCENTER, CODE_CVT, CODE_LAPLACIAN,
                                              CODE_ODT, CODES, SMART)
 from meshlab_smooth.smoothing.odt import odt_target_nb
+from meshlab_smooth.smoothing.stopping import StallRule
 from meshlab_smooth.smoothing.vertex_ops import (
     chord_nb,
     flip_around_nb,
@@ -144,6 +145,7 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
 
         it = tqdm(it, desc=f"{run.method} smoothing (sequential)", unit="sweep")
     smart = run.method in SMART
+    stall = StallRule(run.allowed)
     for _ in it:
         order = movable if rng is None else rng.permutation(movable)
         moved, rejected, nflips, big = sweep_nb(
@@ -158,6 +160,9 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
         stats["max_move"].append(float(rel))
         if rel < tolerance and nflips == 0:
             stats["converged"] = True
+            break
+        if stall.stalled(run.V, st.F):
+            stats["converged"] = stats["stalled"] = True
             break
 
 

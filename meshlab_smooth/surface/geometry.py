@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
+from meshlab_smooth.jit import kernel, prange
 
 #: A face is degenerate (zero area) when twice its area is at most this
 #: fraction of its longest edge squared. For a needle this is a smallest angle
@@ -61,16 +61,33 @@ def sin_min_angle_nb(ta, l0, l1, l2):  # pragma: no cover - compiled
 
 
 def sin_min_angle(P: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """:func:`sin_min_angle_nb` of every face ``F`` (m, 3) in positions ``P``, vectorized."""
-    p0, p1, p2 = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
-    e0, e1, e2 = p1 - p0, p2 - p1, p0 - p2
-    l0, l1, l2 = norm3(e0), norm3(e1), norm3(e2)
-    ta = norm3(cross3(e0, -e2))
-    lmin = np.minimum(np.minimum(l0, l1), l2)
-    prod = l0 * l1 * l2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(prod > 0, ta * lmin / prod, 0.0)  # 2A / (L_mid L_max)
-    return np.clip(s, 0.0, 1.0)
+    """:func:`sin_min_angle_nb` of every face ``F`` (m, 3) in positions ``P`` (n, 3), in parallel."""
+    P = np.ascontiguousarray(P, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    if P.shape[1] != 3:
+        P = np.ascontiguousarray(np.c_[P, np.zeros((P.shape[0], 3 - P.shape[1]))])
+    return _sin_min_angles_nb(P, F)
+
+
+@kernel(parallel=True)
+def _sin_min_angles_nb(P, F):  # pragma: no cover - compiled
+    out = np.empty(F.shape[0])
+    for f in prange(F.shape[0]):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        e0x, e0y, e0z = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
+        e1x, e1y, e1z = P[c, 0] - P[b, 0], P[c, 1] - P[b, 1], P[c, 2] - P[b, 2]
+        e2x, e2y, e2z = P[a, 0] - P[c, 0], P[a, 1] - P[c, 1], P[a, 2] - P[c, 2]
+        l0 = math.sqrt(e0x * e0x + e0y * e0y + e0z * e0z)
+        l1 = math.sqrt(e1x * e1x + e1y * e1y + e1z * e1z)
+        l2 = math.sqrt(e2x * e2x + e2y * e2y + e2z * e2z)
+        # e0 x (-e2): twice the area
+        wx, wy, wz = -e2x, -e2y, -e2z
+        cx, cy, cz = e0y * wz - e0z * wy, e0z * wx - e0x * wz, e0x * wy - e0y * wx
+        ta = math.sqrt(cx * cx + cy * cy + cz * cz)
+        prod = l0 * l1 * l2
+        s = ta * min(min(l0, l1), l2) / prod if prod > 0.0 else 0.0  # 2A / (L_mid L_max)
+        out[f] = min(max(s, 0.0), 1.0)
+    return out
 
 
 @kernel

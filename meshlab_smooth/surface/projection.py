@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
+from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.surface.geometry import face_normals
 from meshlab_smooth.surface.topology import vertex_stars_csr
 
@@ -160,12 +160,13 @@ def walk_to_curve_nb(px, py, pz, seg, V0, S, sptr, sidx, through, max_steps):  #
     return qx, qy, qz, best, s, False
 
 
-@kernel
+@kernel(parallel=True)
 def _project_many_nb(P, start, I, curve, max_steps, Q, out, settled, d2):  # pragma: no cover - compiled
     """Walk every point ``P[k]`` from input face ``start[k]`` (from curve segment ``start[k]`` if
     ``curve``) over the input ``I`` (:class:`InputArrays`): closest points into ``Q``, the faces
-    (segments) reached into ``out``, whether the walk settled, squared distances into ``d2``."""
-    for k in range(P.shape[0]):
+    (segments) reached into ``out``, whether the walk settled, squared distances into ``d2``
+    (independent walks: in parallel)."""
+    for k in prange(P.shape[0]):
         if curve:
             x, y, z, d, e, ok = walk_to_curve_nb(P[k, 0], P[k, 1], P[k, 2], start[k], I.V0, I.S, I.sptr, I.sidx,
                                                  I.through, max_steps)
@@ -392,11 +393,12 @@ def face_far_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps):  
     return face_distance_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps) > limit
 
 
-@kernel
+@kernel(parallel=True)
 def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
-    """(k,) :func:`face_distance_nb` of every face id in ``faces``, walking from the foot of its first corner."""
+    """(k,) :func:`face_distance_nb` of every face id in ``faces``, walking from the foot of its first corner
+    (in parallel)."""
     out = np.zeros(faces.shape[0])
-    for t in range(faces.shape[0]):
+    for t in prange(faces.shape[0]):
         f = faces[t]
         out[t] = face_distance_nb(P, F[f, 0], F[f, 1], F[f, 2], feet[F[f, 0]], feet[F[f, 1]], feet[F[f, 2]],
                                   V0, F0, vptr, vidx, limit, max_steps)

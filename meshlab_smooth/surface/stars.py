@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from meshlab_smooth.jit import kernel
+from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.surface.geometry import cross3, norm3
 
 
@@ -103,7 +103,7 @@ def corner_frame_nb(V, v, a, b, nrm):  # pragma: no cover - compiled
     return ux, uy, uz, wx, wy, wz, nrm[0], nrm[1], nrm[2], ta
 
 
-@kernel
+@kernel(parallel=True)
 def _face_geometry_nb(V, F):  # pragma: no cover - compiled
     """Per face, in one pass: cross product (p1-p0) x (p2-p0), twice the area, unit normal
     (0 if degenerate), the squared edge lengths |p_{k+1} - p_k|^2 and the edge vectors
@@ -114,7 +114,7 @@ def _face_geometry_nb(V, F):  # pragma: no cover - compiled
     nrm = np.zeros((m, 3))
     sq = np.empty((m, 3))
     E = np.empty((3, m, 3))
-    for f in range(m):
+    for f in prange(m):
         a, b, c = F[f, 0], F[f, 1], F[f, 2]
         ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
         wx, wy, wz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]

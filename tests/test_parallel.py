@@ -1,0 +1,48 @@
+"""The parallel kernels: TBB is used when installed, and the thread count does not change results."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from meshlab_smooth import jit
+
+SCRIPT = """
+import hashlib
+import meshlab_smooth
+from meshlab_smooth import jit
+from meshlab_smooth.samples.generators import tangled_sphere
+from meshlab_smooth.smoothing import smooth_surface
+out, stats = smooth_surface(tangled_sphere(3))
+h = hashlib.sha1(out.vertices.tobytes() + out.faces.tobytes()).hexdigest()
+print(jit.threads(), h, stats["folded_faces"])
+"""
+
+
+def _run(threads: int) -> list[str]:
+    env = dict(os.environ, **{jit.THREADS_ENV: str(threads)})
+    proc = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout.split()
+
+
+def test_tbb_layer_runs_where_the_wheel_is_installed():
+    try:
+        import importlib.metadata
+
+        importlib.metadata.distribution("tbb")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("the tbb wheel is not installed here: the kernels run serially")
+    assert jit.PARALLEL
+    assert jit.threads() >= 1
+
+
+def test_one_thread_and_all_threads_give_the_same_mesh():
+    one = _run(1)
+    many = _run(max(2, os.cpu_count() or 2))
+    assert one[0] == "1"
+    if jit.PARALLEL:
+        assert int(many[0]) >= 2 or (os.cpu_count() or 1) < 2
+    assert one[1] == many[1]
+    assert one[2:] == many[2:]
