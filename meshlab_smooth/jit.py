@@ -16,6 +16,7 @@ import ctypes
 import hashlib
 import importlib.metadata
 import os
+import sys
 from pathlib import Path
 
 import numba
@@ -59,6 +60,10 @@ def _load_tbb() -> bool:
         return True
     except (ValueError, ImportError, OSError):
         numba.config.THREADING_LAYER = previous
+        if files and "pymeshlab" in sys.modules:
+            warnings.warn("meshlab_smooth runs its kernels on one thread: pymeshlab was imported first and "
+                          "loaded its older libtbb; import meshlab_smooth before pymeshlab to use every core",
+                          stacklevel=3)
         return False
 
 
@@ -69,13 +74,17 @@ if PARALLEL and os.environ.get(THREADS_ENV, "").strip().isdigit() and int(os.env
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 STAMP_NAME = "kernel_sources.stamp"
+#: serial builds of the parallel kernels are cached apart (numba's cache index does not tell
+#: them from the parallel ones), in this folder of the package's __pycache__
+SERIAL_CACHE = "serial"
+if not PARALLEL and "NUMBA_CACHE_DIR" not in os.environ:
+    numba.config.CACHE_DIR = str(PACKAGE_DIR / "__pycache__" / SERIAL_CACHE if os.access(PACKAGE_DIR, os.W_OK)
+                                 else Path.home() / ".cache" / "meshlab_smooth" / SERIAL_CACHE)
 
 
 def sources_stamp(root: Path = PACKAGE_DIR) -> str:
-    """Digest of the path, size and modification time of every source file under ``root``, and of
-    whether the kernels are compiled parallel (a cache compiled the other way is dropped)."""
+    """Digest of the path, size and modification time of every source file under ``root``."""
     h = hashlib.sha1()
-    h.update(f"parallel={PARALLEL}\n".encode())
     for path in sorted(root.rglob("*.py")):
         st = path.stat()
         h.update(f"{path.relative_to(root)}:{st.st_size}:{st.st_mtime_ns}\n".encode())
@@ -84,6 +93,9 @@ def sources_stamp(root: Path = PACKAGE_DIR) -> str:
 
 def _cache_dirs(root: Path) -> list[Path]:
     dirs = list(root.rglob("__pycache__"))
+    serial = root / "__pycache__" / SERIAL_CACHE
+    if serial.is_dir():
+        dirs += [d for d in serial.rglob("*") if d.is_dir()]
     custom = os.environ.get("NUMBA_CACHE_DIR")
     if custom and Path(custom).is_dir():
         dirs += [d for d in Path(custom).rglob("*") if d.is_dir() and "meshlab_smooth" in d.name]

@@ -2,6 +2,8 @@
 
 from pathlib import Path
 
+import meshlab_smooth  # noqa: F401  first, as users should: its threading layer loads before pymeshlab's libtbb
+
 import pytest
 
 

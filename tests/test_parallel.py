@@ -20,20 +20,28 @@ print(jit.threads(), h, stats["folded_faces"])
 """
 
 
-def _run(threads: int) -> list[str]:
+def _run(threads: int, first: str = "") -> list[str]:
     env = dict(os.environ, **{jit.THREADS_ENV: str(threads)})
-    proc = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=600)
+    proc = subprocess.run([sys.executable, "-c", first + SCRIPT], capture_output=True, text=True, env=env,
+                          timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    return proc.stdout.split()
+    return proc.stdout.split() + ([proc.stderr] if first else [])
+
+
+def _has_tbb_wheel() -> bool:
+    import importlib.metadata
+
+    try:
+        importlib.metadata.distribution("tbb")
+        return True
+    except importlib.metadata.PackageNotFoundError:
+        return False
 
 
 def test_tbb_layer_runs_where_the_wheel_is_installed():
-    try:
-        import importlib.metadata
-
-        importlib.metadata.distribution("tbb")
-    except importlib.metadata.PackageNotFoundError:
+    if not _has_tbb_wheel():
         pytest.skip("the tbb wheel is not installed here: the kernels run serially")
+    # conftest imports meshlab_smooth before anything imports pymeshlab
     assert jit.PARALLEL
     assert jit.threads() >= 1
 
@@ -46,3 +54,12 @@ def test_one_thread_and_all_threads_give_the_same_mesh():
         assert int(many[0]) >= 2 or (os.cpu_count() or 1) < 2
     assert one[1] == many[1]
     assert one[2:] == many[2:]
+
+
+def test_pymeshlab_imported_first_runs_serially_says_so_and_gives_the_same_mesh():
+    if not _has_tbb_wheel():
+        pytest.skip("without the tbb wheel the kernels are always serial")
+    late = _run(2, first="import pymeshlab\n")
+    assert late[0] == "1"
+    assert "import meshlab_smooth before pymeshlab" in late[-1]
+    assert late[1] == _run(2)[1]

@@ -109,7 +109,7 @@ def test_inverted_tets_and_stray_points_fixed_with_a_warning(tmp_path):
     path = tmp_path / "inv.vtu"
     p = np.vstack([TET_P, [[7.0, 7, 7]]])
     meshio.write(path, meshio.Mesh(p, [("tetra", np.array([[0, 2, 1, 3], [1, 2, 3, 4]]))]))
-    with pytest.warns(UserWarning, match=r"inv.vtu: reoriented 1 inverted tets and dropped 1 unreferenced points"):
+    with pytest.warns(UserWarning, match=r"inv.vtu: reordered 1 tets listed in the other vertex order and dropped 1 unreferenced points"):
         m = read_tet_mesh(path)
     assert list(m.flipped_tets) == [0] and m.n_points == 5
     with pytest.raises(MeshInputError, match=r"inv.vtu: 1 tets are inverted .*tet ids 0"):

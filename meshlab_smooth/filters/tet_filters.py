@@ -178,14 +178,17 @@ def save_tetrahedral_mesh(ms, *, file_name, file_format, save_quality, overwrite
     display_name="Tetrahedral Mesh: Load",
     description="Read the tetrahedra of a volume mesh file with meshio (.mesh, .vtk, .vtu, .msh, "
     ".node/.ele, ...; other cell types are dropped with a warning), add its boundary surface as a "
-    "new current layer and attach the tet mesh to it. Inverted tets are reoriented (orient=fix) or "
-    "refused (orient=reject); points used by no tet are dropped.",
+    "new current layer and attach the tet mesh to it. With orient=fix, tets listed in the other vertex order "
+    "than their neighbours are reordered, and tets inverted by their positions in a consistently listed "
+    "mesh (a tangled mesh) are kept and counted (the improvement filter untangles them first); "
+    "orient=reject refuses any negative tet. Points used by no tet are dropped.",
     category="tet",
     requires_mesh=False,
     params=[
         Param.open_file("file_name", None, "File name", "Volume mesh file."),
         Param.enum("orient", ["fix", "reject"], "fix", "Inverted tets",
-                   "fix: reorder their vertices; reject: fail naming them."),
+                   "fix: reorder the tets listed the other way, keep the tangled ones (untangled by the "
+                   "improvement filter); reject: fail naming them."),
     ],
 )
 def load_tetrahedral_mesh(ms, *, file_name, orient):
@@ -197,6 +200,7 @@ def load_tetrahedral_mesh(ms, *, file_name, orient):
         "n_tets": tet.n_tets,
         "n_boundary_faces": int(len(tet.boundary_faces)),
         "reoriented_tets": int(tet.flipped_tets.size),
+        "inverted_tets": int(tet.inverted_tets.size),
         "dropped_points": int((tet.point_map < 0).sum()),
         "layer_id": int(new_id),
     }

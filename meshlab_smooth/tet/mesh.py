@@ -113,6 +113,45 @@ def _parity3(f: np.ndarray) -> np.ndarray:
     return ((f[:, 0] > f[:, 1]).astype(np.int8) + (f[:, 0] > f[:, 2]) + (f[:, 1] > f[:, 2])) % 2
 
 
+def listed_reversed(points: np.ndarray, tets: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    """(m,) bool: tets listed in the other vertex order than the mesh around them.
+
+    Two tets sharing a face agree when they list it in opposite orders. The tets are split
+    into classes that agree with each other (a connected mesh is orientable: two classes); in
+    every connected part the class holding most of the volume is the right order, the other
+    is reversed. A tet inverted by its vertex *positions* in a consistent mesh (a tangled mesh)
+    agrees with its neighbours and is not reversed; it stays inverted. Where a part cannot be
+    oriented, each of its tets is judged by its own sign ``sign`` (m,).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = len(tets)
+    oriented = tets[:, LOCAL_FACES].reshape(-1, 3)
+    _, inv, counts = unique_rows(np.sort(oriented, axis=1))
+    order = np.argsort(inv, kind="stable")
+    ptr = np.zeros(counts.size + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    pair = np.flatnonzero(counts == 2)
+    h0, h1 = order[ptr[pair]], order[ptr[pair] + 1]
+    a, b = h0 // 4, h1 // 4
+    disagree = _parity3(oriented[h0]) == _parity3(oriented[h1])
+    # nodes t (as listed) and m + t (reversed): agreeing tets join t-t, disagreeing ones t-(m+t')
+    src = np.r_[a, a + m]
+    dst = np.r_[np.where(disagree, b + m, b), np.where(disagree, b, b + m)]
+    g = coo_matrix((np.ones(src.size), (src, dst)), shape=(2 * m, 2 * m))
+    _, lab = connected_components(g, directed=False)
+    fwd, rev = lab[:m], lab[m:]
+    part = np.minimum(fwd, rev)
+    flipped_class = fwd != part
+    vol = signed_volumes(points, tets)
+    score = np.bincount(part, weights=np.where(flipped_class, -vol, vol), minlength=2 * m)
+    out = flipped_class ^ (score[part] < 0)
+    bad_part = fwd == rev  # not orientable: judge each tet alone
+    out[bad_part] = sign[bad_part] < 0
+    return out
+
+
 class TetMesh:
     """Positively oriented tetrahedral mesh with cached adjacency.
 
@@ -123,8 +162,12 @@ class TetMesh:
     tets : array_like (m, 4)
         Vertex ids per tet, 0-based. Copied to int64 and made read-only.
     orient : {"fix", "reject"}, default "fix"
-        Negatively oriented tets are reordered (local vertices 2 and 3 swapped)
-        with "fix"; "reject" raises :class:`MeshInputError` listing them.
+        "fix": tets *listed* in the other order than the tets around them are reordered
+        (local vertices 2 and 3 swapped; :func:`listed_reversed`), and tets *inverted* by
+        their positions in a consistently listed mesh (a tangled mesh) are kept and listed
+        in ``inverted_tets`` (:func:`meshlab_smooth.tet.untangle.untangle_tet_mesh` and
+        ``improve_tet_mesh`` repair them by moving interior vertices); "reject" raises
+        :class:`MeshInputError` listing every negative tet.
     unreferenced : {"drop", "report"}, default "drop"
         Points used by no tet are removed with "drop" (``point_map`` maps input
         ids to new ids, -1 for dropped) or kept and listed in
@@ -157,7 +200,9 @@ class TetMesh:
     point_map : ndarray (n_input,) int64
         Input point id -> id in ``points`` (-1 if dropped).
     flipped_tets : ndarray of int64
-        Tets whose orientation was fixed.
+        Tets whose vertex order was fixed (listed reversed).
+    inverted_tets : ndarray of int64
+        Tets with negative volume in a consistently listed mesh (tangled), kept as they are.
     degenerate_tets : ndarray of int64
         Zero-volume tets kept because ``allow_degenerate`` was True.
     unreferenced_points : ndarray of int64
@@ -238,9 +283,13 @@ class TetMesh:
             raise MeshInputError(
                 f"{self.name}: {neg.size} tets are inverted (negative volume; tet ids {first_ids(neg)})"
             )
+        flip = np.zeros(len(t), dtype=bool)
         if neg.size:
-            t[neg, 2], t[neg, 3] = t[neg, 3].copy(), t[neg, 2].copy()
-        self.flipped_tets = neg
+            flip = listed_reversed(pts, t, sign)
+            t[flip, 2], t[flip, 3] = t[flip, 3].copy(), t[flip, 2].copy()
+            sign = np.where(flip, -sign, sign)
+        self.flipped_tets = np.flatnonzero(flip)
+        self.inverted_tets = np.flatnonzero(sign < 0)
         self.degenerate_tets = zero
 
         # Unreferenced points.
@@ -313,14 +362,15 @@ class TetMesh:
         new.__dict__.update(self.__dict__)  # shares read-only topology caches
         new.points = pts
         new.cell_data = {k: v.copy() for k, v in self.cell_data.items()}
+        bad = new.check_orientation()
         if check:
-            bad = new.check_orientation()
             nbad = np.concatenate([bad["inverted"], bad["degenerate"]])
             if nbad.size:
                 raise MeshInputError(
                     f"{self.name}: {bad['inverted'].size} tets inverted and "
                     f"{bad['degenerate'].size} flat after moving points (tet ids {first_ids(nbad)})"
                 )
+        new.inverted_tets = bad["inverted"]
         return new
 
     # ------------------------------------------------------------------- faces
@@ -669,7 +719,10 @@ def warn_fixed(mesh: TetMesh, stacklevel: int = 3) -> None:
     """
     parts = []
     if mesh.flipped_tets.size:
-        parts.append(f"reoriented {mesh.flipped_tets.size} inverted tets")
+        parts.append(f"reordered {mesh.flipped_tets.size} tets listed in the other vertex order")
+    if mesh.inverted_tets.size:
+        parts.append(f"kept {mesh.inverted_tets.size} tets inverted by their positions (a tangled mesh; "
+                     f"tet ids {first_ids(mesh.inverted_tets)}; improve_tet_mesh untangles them)")
     if mesh.unreferenced_points.size and (mesh.point_map < 0).any():
         parts.append(f"dropped {mesh.unreferenced_points.size} unreferenced points")
     if parts:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.errors import MeshInputError, first_ids
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.tet.improve._kernels import F1, I1, I2, QUALITY_CODES, signature, tet_quality
 from meshlab_smooth.tet.mesh import TetMesh
@@ -373,6 +373,12 @@ class WorkMesh:
             raise MeshInputError(f"quality must be one of {sorted(QUALITY_CODES)}, got {quality!r}")
         if boundary not in ("frozen", "slide"):
             raise MeshInputError(f"boundary must be 'frozen' or 'slide', got {boundary!r}")
+        inverted = tet.orientation() < 0
+        if inverted.any():
+            raise MeshInputError(
+                f"{tet.name}: {int(inverted.sum())} tets are inverted by their positions (a tangled mesh; tet ids "
+                f"{first_ids(np.flatnonzero(inverted))}): untangle it first (improve_tet_mesh does, or "
+                "meshlab_smooth.tet.untangle.untangle_tet_mesh)")
         self.name = tet.name
         self.quality = quality
         self.qm = QUALITY_CODES[quality]

@@ -23,6 +23,7 @@ the boundary triangles and the volume are exactly those of the input.
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
 
@@ -35,6 +36,7 @@ from meshlab_smooth.tet.improve.flips import quality_flip_sweep
 from meshlab_smooth.tet.improve.node_operators import EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep
 from meshlab_smooth.tet.improve.smoothing import ACCEPT_IMPROVE, M_OPTIMIZE, smooth_sweep
 from meshlab_smooth.tet.mesh import TetMesh
+from meshlab_smooth.tet.untangle import untangle_tet_mesh
 
 #: Default quality below which a tet is worked on (combined measure: about 35 deg
 #: of dihedral / 0.29 of normalized solid angle). On the benchmark inputs a queue
@@ -256,6 +258,11 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     verbose : bool, default False
         Print one progress line per round.
 
+    A tangled input (tets inverted by their positions, ``TetMesh.inverted_tets``) is first
+    untangled by moving interior vertices (:mod:`meshlab_smooth.tet.untangle`,
+    ``stats["untangle"]``); if some tets stay inverted, the pipeline does not run, the
+    untangled-as-far-as-possible mesh is returned with ``stats["inverted_tets"]`` and a warning.
+
     Returns
     -------
     (TetMesh, dict)
@@ -264,6 +271,14 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         rounds ended because the worst tet sits on a boundary triangle that allows
         no better tet, see :mod:`~meshlab_smooth.tet.improve.bounds`).
     """
+    untangled = None
+    if (tet.orientation() < 0).any():
+        # a tangled mesh: interior vertices move until no tet is inverted, then the pipeline runs
+        tet, untangled = untangle_tet_mesh(tet, verbose=verbose)
+        if untangled["inverted_after"]:
+            warnings.warn(f"{tet.name}: {untangled['inverted_after']} tets stay inverted after untangling (tet ids "
+                          f"{untangled['remaining_tets'][:10]}): the quality pipeline did not run", stacklevel=2)
+            return tet, {"untangle": untangled, "rounds": 0, "inverted_tets": untangled["inverted_after"]}
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle,
                   spare=0.5 if insert_nodes else 0.2)
     progress = None
@@ -273,4 +288,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     stats = improve_work_mesh(wm, insert_nodes=insert_nodes, max_rounds=max_rounds, time_limit=time_limit,
                               threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
                               contract=contract and insert_nodes, cavity=cavity, progress=progress)
+    if untangled is not None:
+        stats["untangle"] = untangled
+    stats["inverted_tets"] = 0
     return wm.to_tetmesh(), stats
