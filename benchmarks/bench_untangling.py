@@ -18,6 +18,13 @@ Runs per input
     collapseflag=False, iterations=10 (swap + smooth + reproject only, its default iterations).
     Both tools are timed around the one in-memory call (no file I/O, numba compiled before).
 
+Tet cases (``--tets``, on by default)
+    TetGen meshes (thesis switches) of a trimesh icosphere (subdivision 3) and torus, interior points
+    jittered by growing normal noise until 1% of the tets are inverted; ``improve_tet_mesh``
+    defaults (which untangle first): inverted tets before / after, min dihedral angle of the
+    original TetGen mesh and of the result, seconds of untangling and of the whole run. MMG is
+    reported as not run where mmgpy is not installed.
+
 Columns
     folded faces (against the local orientation, ``meshlab_smooth.surface.orientation``; on the
     spheres also against the true outward normal), min angle, p1 of the min angle, two-sided
@@ -128,6 +135,61 @@ def run_pymeshlab(surface):
     return from_pymeshlab(ms.current_mesh()), {"seconds": dt, "iterations": 10}
 
 
+def tangled_tets(tet, share: float = 0.01, seed: int = 0):
+    """Interior points of ``tet`` jittered (normal noise, growing) until ``share`` of the tets are inverted."""
+    from meshlab_smooth.tet.mesh import tet_orientation
+
+    rng = np.random.default_rng(seed)
+    P, T = tet.points, tet.tets
+    e = tet.edges
+    h = float(np.linalg.norm(P[e[:, 0]] - P[e[:, 1]], axis=1).mean())
+    inner = tet.vertex_class == 0
+    noise = rng.normal(size=(int(inner.sum()), 3))
+    for scale in np.linspace(0.01, 1.0, 100):
+        Q = P.copy()
+        Q[inner] += noise * scale * h
+        if (tet_orientation(Q, T) < 0).mean() >= share:
+            return Q
+    return Q
+
+
+def bench_tets() -> list[dict]:
+    import trimesh
+
+    from meshlab_smooth.tet.generate import generate_tet_mesh
+    from meshlab_smooth.tet.improve import improve_tet_mesh
+    from meshlab_smooth.tet.mesh import TetMesh
+    from meshlab_smooth.tet.quality import dihedral_angles
+
+    rows = []
+    for name, surf in (("icosphere3", trimesh.creation.icosphere(3)), ("torus", trimesh.creation.torus(3, 1))):
+        tet = generate_tet_mesh(np.asarray(surf.vertices), np.asarray(surf.faces))
+        tangled = TetMesh(tangled_tets(tet), tet.tets, name=f"tangled {name}")
+        t0 = time.perf_counter()
+        out, stats = improve_tet_mesh(tangled)
+        seconds = time.perf_counter() - t0
+        d = dihedral_angles(out)
+        bnd = tet.vertex_class == 1
+        row = {"case": name, "tets": tet.n_tets, "inverted_before": int(tangled.inverted_tets.size),
+               "inverted_after": int((out.orientation() < 0).sum()),
+               "min_dihedral_tetgen": float(dihedral_angles(tet).min()), "min_dihedral_after": float(d.min()),
+               "untangle_seconds": stats.get("untangle", {}).get("seconds"), "seconds": seconds,
+               "boundary_unchanged": bool(np.array_equal(out.points[:tet.n_points][bnd], tet.points[bnd])),
+               "mmg": "not run (mmgpy not installed)"}
+        try:
+            import mmgpy  # noqa: F401
+
+            row["mmg"] = "installed, not compared here: bench_tet_improvement.py runs it"
+        except ImportError:
+            pass
+        rows.append(row)
+        print(f"tets {name:<10} {row['tets']:>7} tets, inverted {row['inverted_before']} -> {row['inverted_after']}, "
+              f"min dihedral {row['min_dihedral_tetgen']:.2f} (TetGen) -> {row['min_dihedral_after']:.2f}, "
+              f"untangle {row['untangle_seconds']:.2f} s, all {seconds:.1f} s, boundary unchanged "
+              f"{row['boundary_unchanged']}, MMG {row['mmg']}", flush=True)
+    return rows
+
+
 def fmt(row) -> str:
     truth = row.get("folded_outward_truth")
     return (f"{row['case']:<12} {row['run']:<17} {row['faces']:>8} {row['folded_input']:>7} {row['folded']:>7} "
@@ -140,8 +202,10 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="without the 1.31M-face sphere")
     p.add_argument("--cases", help=f"comma-separated subset of {','.join(CASES)}")
     p.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output path")
+    p.add_argument("--no-tets", action="store_true", help="skip the tangled tet meshes")
     args = p.parse_args(argv)
     cases = args.cases.split(",") if args.cases else [c for c in CASES if not (args.quick and c == "sphere1m")]
+    import meshlab_smooth  # noqa: F401  first: both cores (see meshlab_smooth.jit)
     from meshlab_smooth.samples.generators import tangled_sphere
     from meshlab_smooth.smoothing import smooth_surface
     from meshlab_smooth.surface.orientation import folded_faces
@@ -175,8 +239,12 @@ def main(argv=None) -> int:
         print(f"{name}: ours / pymeshlab time {c['time_ratio_ours_to_pymeshlab']:.2f}, folded {c['folded']}, "
               f"min {c['min_angle'][0]:.2f} vs {c['min_angle'][1]:.2f}, p1 {c['p1_min_angle'][0]:.2f} vs "
               f"{c['p1_min_angle'][1]:.2f}", flush=True)
-    result = {"machine": {"python": platform.python_version(), "platform": platform.platform()},
-              "date": time.strftime("%Y-%m-%d"), "rows": rows, "comparison": comparison,
+    tets = [] if args.no_tets else bench_tets()
+    from meshlab_smooth import jit
+
+    result = {"machine": {"python": platform.python_version(), "platform": platform.platform(),
+                          "threads": jit.threads()},
+              "date": time.strftime("%Y-%m-%d"), "rows": rows, "comparison": comparison, "tets": tets,
               "command": " ".join([Path(sys.argv[0]).name] + (argv if argv is not None else sys.argv[1:]))}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
