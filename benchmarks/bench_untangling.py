@@ -135,36 +135,18 @@ def run_pymeshlab(surface):
     return from_pymeshlab(ms.current_mesh()), {"seconds": dt, "iterations": 10}
 
 
-def tangled_tets(tet, share: float = 0.01, seed: int = 0):
-    """Interior points of ``tet`` jittered (normal noise, growing) until ``share`` of the tets are inverted."""
-    from meshlab_smooth.tet.mesh import tet_orientation
-
-    rng = np.random.default_rng(seed)
-    P, T = tet.points, tet.tets
-    e = tet.edges
-    h = float(np.linalg.norm(P[e[:, 0]] - P[e[:, 1]], axis=1).mean())
-    inner = tet.vertex_class == 0
-    noise = rng.normal(size=(int(inner.sum()), 3))
-    for scale in np.linspace(0.01, 1.0, 100):
-        Q = P.copy()
-        Q[inner] += noise * scale * h
-        if (tet_orientation(Q, T) < 0).mean() >= share:
-            return Q
-    return Q
-
-
 def bench_tets() -> list[dict]:
     import trimesh
 
     from meshlab_smooth.tet.generate import generate_tet_mesh
     from meshlab_smooth.tet.improve import improve_tet_mesh
-    from meshlab_smooth.tet.mesh import TetMesh
+    from meshlab_smooth.samples.generators import tangled_tet_mesh
     from meshlab_smooth.tet.quality import dihedral_angles
 
     rows = []
     for name, surf in (("icosphere3", trimesh.creation.icosphere(3)), ("torus", trimesh.creation.torus(3, 1))):
         tet = generate_tet_mesh(np.asarray(surf.vertices), np.asarray(surf.faces))
-        tangled = TetMesh(tangled_tets(tet), tet.tets, name=f"tangled {name}")
+        tangled = tangled_tet_mesh(tet)
         t0 = time.perf_counter()
         out, stats = improve_tet_mesh(tangled)
         seconds = time.perf_counter() - t0

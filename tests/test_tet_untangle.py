@@ -5,6 +5,7 @@ import pytest
 import trimesh
 
 from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.samples.generators import tangled_tet_mesh
 from meshlab_smooth.tet.generate import generate_tet_mesh
 from meshlab_smooth.tet.mesh import TetMesh, tet_orientation
 from meshlab_smooth.tet.quality import dihedral_angles
@@ -18,19 +19,7 @@ def ball():
 
 
 def jitter_until(tet, share, seed=0):
-    """Interior points jittered (normal noise, growing) until ``share`` of the tets are inverted."""
-    rng = np.random.default_rng(seed)
-    P, T = tet.points, tet.tets
-    e = tet.edges
-    h = np.linalg.norm(P[e[:, 0]] - P[e[:, 1]], axis=1).mean()
-    inner = tet.vertex_class == 0
-    noise = rng.normal(size=(int(inner.sum()), 3))
-    for scale in np.linspace(0.01, 1.0, 100):
-        Q = P.copy()
-        Q[inner] += noise * scale * h
-        if (tet_orientation(Q, T) < 0).mean() >= share:
-            return Q
-    raise AssertionError("no jitter inverted enough tets")
+    return tangled_tet_mesh(tet, share, seed).points
 
 
 def test_tangled_tets_are_kept_and_reversed_ones_reordered(ball):

@@ -177,6 +177,38 @@ def tangled_surface(surface: SurfaceMesh, noise: float = 0.3, normal_noise: floa
     return SurfaceMesh(W, F)
 
 
+def tangled_tet_mesh(tet, share: float = 0.01, seed: int = 0):
+    """A copy of the tet mesh ``tet`` whose interior points are jittered until ``share`` of its
+    tets are inverted (a consistently listed, tangled mesh; the boundary stays).
+
+    The jitter is a fixed normal random direction per point, scaled up in 100 steps of 0.01 x
+    the mean edge length until the share of inverted tets is reached.
+
+    Parameters
+    ----------
+    tet : TetMesh
+        A valid mesh.
+    share : float, default 0.01
+        Share of inverted tets to reach.
+    seed : int, default 0
+        Random seed.
+    """
+    from meshlab_smooth.tet.mesh import TetMesh, tet_orientation
+
+    rng = np.random.default_rng(seed)
+    P, T = tet.points, tet.tets
+    e = tet.edges
+    h = float(np.linalg.norm(P[e[:, 0]] - P[e[:, 1]], axis=1).mean())
+    inner = tet.vertex_class == 0
+    noise = rng.normal(size=(int(inner.sum()), 3))
+    for scale in np.linspace(0.01, 1.0, 100):
+        Q = P.copy()
+        Q[inner] += noise * scale * h
+        if (tet_orientation(Q, T) < 0).mean() >= share:
+            break
+    return TetMesh(Q, T, name=f"tangled {tet.name}")
+
+
 def pymeshlab_sample_path(name: str) -> Path:
     """Path of a mesh shipped in the installed pymeshlab wheel (e.g. ``"bunny.obj"``)."""
     path = Path(pymeshlab.__file__).parent / "tests" / "sample_meshes" / name

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from meshlab_smooth.surface.geometry import cross3, dot3, norm3
+from meshlab_smooth.surface.geometry import cross3, dot3, norm3, unit_scale
 
 #: rings of faces around a face that make its patch: wide enough for a fold of a few triangles;
 #: where that patch is not coherent (a wider tangle), twice and four times as many are tried
@@ -58,6 +58,7 @@ def local_orientation(V: np.ndarray, F: np.ndarray, rings: int = ORIENTATION_RIN
         Some patch is coherent: ``|sum of area vectors| >= COHERENT_SHARE * sum of areas``.
     """
     V = np.asarray(V, dtype=np.float64)
+    V = V * unit_scale(V)  # exact: no overflow near 1e300, no underflow near 1e-300
     F = np.asarray(F, dtype=np.int64)
     n, m = V.shape[0], F.shape[0]
     orientation = np.zeros((m, 3))
@@ -94,6 +95,7 @@ def folded_faces(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
         mesh whose vertices moved); None computes it from ``V, F``.
     """
     V = np.asarray(V, dtype=np.float64)
+    V = V * unit_scale(V)
     F = np.asarray(F, dtype=np.int64)
     O, known = local_orientation(V, F) if orientation is None else orientation
     C = cross3(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
