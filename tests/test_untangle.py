@@ -158,3 +158,14 @@ def test_filter_reports_folds_and_can_keep_them():
             assert len(result["folded_remaining"]) == min(20, result["after_folded_faces"])
         else:
             assert result["after_folded_faces"] == left and result["folded_remaining"] == []
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_tiny_closed_mesh_with_folds_everywhere_is_never_worse(seed):
+    # 80 faces, every vertex within the widest region: no region has a fixed rim to solve from
+    s = tangled_sphere(1, noise=0.5, seed=seed)
+    before = int(folded_faces(s.vertices, s.faces).sum())
+    out, stats = smooth_surface(s)
+    assert stats["folded_faces"][0] == before
+    assert stats["folded_faces"][1] <= before
+    assert int(folded_faces(out.vertices, out.faces).sum()) == stats["folded_faces"][1]

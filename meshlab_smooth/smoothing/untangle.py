@@ -279,6 +279,13 @@ class _Untangler:
         A = coo_matrix((np.ones(2 * len(E)), (np.r_[E[:, 0], E[:, 1]], np.r_[E[:, 1], E[:, 0]])),
                        shape=(n, n)).tocsr()
         deg = np.asarray(A.sum(axis=1)).ravel()
+        # a region must touch a fixed rim (a whole closed part inside it has no harmonic solution)
+        _, comp = connected_components(A[inner][:, inner], directed=False)
+        rim = np.asarray(A[inner][:, ~inner].sum(axis=1)).ravel() > 0
+        anchored = np.bincount(comp, weights=rim, minlength=comp.max() + 1 if comp.size else 0) > 0
+        inner[np.flatnonzero(inner)[~anchored[comp]]] = False
+        if not inner.any():
+            return 0
         I = np.flatnonzero(inner)
         pos = np.full(n, -1, dtype=np.int64)
         pos[I] = np.arange(I.size)
