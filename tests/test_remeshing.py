@@ -182,3 +182,17 @@ def test_dropped_texture_coordinates_are_said():
     with pytest.warns(UserWarning, match="wedge_texcoord dropped"):
         r = ms.meshing_quality_remeshing(iterations=2)
     assert r["dropped"] == "wedge_texcoord" and r["after_min_angle"] > r["before_min_angle"]
+
+
+def test_folded_input_is_untangled_before_remeshing():
+    from meshlab_smooth.samples.generators import tangled_sphere
+    from meshlab_smooth.surface.orientation import folded_faces
+
+    s = tangled_sphere(4)
+    out, stats = remesh_surface(s)
+    assert stats["folded_faces"][0] == 204 and stats["folded_faces"][1] == 0
+    assert not folded_faces(out.vertices, out.faces).any()
+    V, F = out.vertices, out.faces
+    C = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    assert (np.einsum("ij,ij->i", C, V[F].mean(axis=1)) > 0).all()  # every normal points out
+    assert triangle_quality(V, F, "min_angle").min() >= 25.0

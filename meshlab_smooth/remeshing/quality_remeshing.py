@@ -48,9 +48,11 @@ from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.smoothing.methods import CODES
 from meshlab_smooth.smoothing.polish import DEFAULT_POLISH_ANGLE, polish_worst
 from meshlab_smooth.smoothing.sequential import sweep_nb
-from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, SLIDE, VertexMoves, vertex_constraints
+from meshlab_smooth.smoothing.untangle import untangle_folds
+from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, FREE, SLIDE, VertexMoves, vertex_constraints
 from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
 from meshlab_smooth.surface.mesh import SurfaceMesh
+from meshlab_smooth.surface.orientation import folded_faces, local_orientation
 from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows, more_rows
 from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.topology import Topology
@@ -224,14 +226,26 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     else:
         work = surface
     V0, F0 = work.vertices, topology.F
+    orientation = local_orientation(V0, F0)
+    folded = folded_faces(V0, F0, orientation)
     cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
-                              topology=topology)
+                              topology=topology, folded=folded)
     limit = float(max_distance) if max_distance is not None else MAX_DISTANCE * diag
     curve_tol = float(curve_tolerance) if curve_tolerance is not None else CURVE_TOLERANCE * diag
     kind = cons.kind.copy()
     kind[_curve_bends(V0, topology, cons.locked, kind, curve_tol)] = FIXED
     n_fixed = int((kind == FIXED).sum())
     inp = InputSurface(V0, F0, cons.curve_edges, curve_through=kind == SLIDE)
+    feet = inp.initial_feet()
+    # folded input faces are untangled first (on the input surface, within a max_distance the user
+    # gave: a pleat is farther from its untangled surface than the default bound); the untangled
+    # mesh is then the input of everything below: the normals of folded input faces would make
+    # every later check keep the folds
+    V1, untangled = V0, None
+    if folded.any():
+        V1, _, untangled = untangle_folds(V0, F0, kind == FREE, orientation, None if planar else inp, feet,
+                                          max_distance)
+        inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE)
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))
         h_face = np.full(F0.shape[0], float(target_length))
@@ -241,19 +255,18 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         hi = max_length if max_length is not None else MAX_LENGTH * diag
         if lo > hi:
             raise FilterError(f"min_length {lo} is larger than max_length {hi}")
-        h_in, h_face = adaptive_lengths(V0, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
-                                upper=fixed_curve_spacing(V0, cons.curve_edges, kind == FIXED))
-    size_at = SizeField(V0, h_in, h_face, GRADATION)
-    expected_faces = size_at.expected_faces(V0, F0)
+        h_in, h_face = adaptive_lengths(V1, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
+                                upper=fixed_curve_spacing(V1, cons.curve_edges, kind == FIXED))
+    size_at = SizeField(V1, h_in, h_face, GRADATION)
+    expected_faces = size_at.expected_faces(V1, F0)
     cos_ref = math.cos(math.radians(max_normal_angle))
     rng = np.random.default_rng(seed)
 
     # the state carried from one round to the next
-    V = V0.copy()
+    V = V1.copy()
     F, N, vf = topology.F.copy(), topology.N.copy(), topology.vf.copy()
     locked = cons.locked.copy()
-    RN = _reference_normals(V0, F0, topology.N)
-    feet = inp.initial_feet()
+    RN = _reference_normals(V1, F0, topology.N)
     segs = inp.initial_segments()
     vsrc = np.arange(V.shape[0], dtype=np.int64)
     face_origin = np.arange(F.shape[0], dtype=np.int64)
@@ -315,7 +328,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
              "seconds": time.perf_counter() - t0, "input_faces": int(surface.n_faces),
              "faces": int(F.shape[0]), "expected_faces": expected_faces, "vertices": int(V.shape[0]), "dropped": dropped,
              "fixed_vertices": n_fixed, "feature_edges": cons.n_feature_edges,
-             "max_distance": limit, "curve_tolerance": curve_tol}
+             "max_distance": limit, "curve_tolerance": curve_tol,
+             "folded_faces": [int(folded.sum()), int(folded_faces(V, F).sum())], "untangle": untangled}
     return out, stats
 
 

@@ -24,6 +24,8 @@ Beyond the thesis (which smooths interior vertices of planar meshes only):
 * a move is also refused if it takes a sampled point of the star (face
   centroids and edge midpoints) farther than ``max_distance`` from the input;
 * ``selected`` restricts moves (and flips) to the selected vertices;
+* faces folded against the surface around them are untangled first
+  (:mod:`meshlab_smooth.smoothing.untangle`): the checks above would keep every fold;
 * a final worst-element pass (:mod:`meshlab_smooth.smoothing.polish`) locally
   maximises the smallest angle around the worst triangles.
 
@@ -377,7 +379,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
                    dihedral_angle: float = DEFAULT_DIHEDRAL_ANGLE,
                    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE, backtracks: int = 2,
                    polish: bool = True, hold=None, texture_seams: bool = True, untangle: bool = True,
-                   name: str = "mesh"):
+                   stall: bool = True, name: str = "mesh"):
     """Smooth ``surface`` with ``method``; return ``(new_surface, stats)``.
 
     Parameters
@@ -392,8 +394,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         Largest number of smoothing sweeps.
     tolerance : float, default 1e-3
         Stop when the largest move of a sweep is below ``tolerance`` x the mean edge length.
-        Sweeps also stop when the quality has stalled (:mod:`meshlab_smooth.smoothing.stopping`;
-        ``stats["stalled"]``).
+        Sweeps also stop when the quality has stalled (``stall``).
     delaunay_flips : bool, default True
         Restore the Delaunay property by flips after the moves (the thesis's flipflag).
     boundary : {"fixed", "slide"}, default "fixed"
@@ -433,6 +434,9 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     untangle : bool, default True
         First move the free vertices of faces folded against the surface around them until
         they unfold (:mod:`meshlab_smooth.smoothing.untangle`); False keeps folds as they are.
+    stall : bool, default True
+        Also stop once the quality has stalled (:mod:`meshlab_smooth.smoothing.stopping`;
+        ``stats["stalled"]``); False: only ``tolerance`` and ``iterations`` stop the sweeps.
     name : str, default "mesh"
         How the mesh is called in error messages.
 
@@ -471,7 +475,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
             max_distance=None if max_distance is None else max_distance * scale, selected=selected,
             schedule=schedule, seed=seed, progress=progress, project=project, dihedral_angle=dihedral_angle,
             max_normal_angle=max_normal_angle, backtracks=backtracks, polish=polish, hold=hold,
-            texture_seams=texture_seams, untangle=untangle, name=name)
+            texture_seams=texture_seams, untangle=untangle, stall=stall, name=name)
         out.vertices = out.vertices / scale
         stats["seconds"] = time.perf_counter() - t0
         return out, stats
@@ -505,10 +509,11 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         "feature_edges": run.cons.n_feature_edges,
         "held_vertices": int(part.held_input.sum()) if part is not None else int(np.sum(pinned)) if pinned is not None else 0,
     }
+    rule = StallRule(run.allowed) if stall else None
     if schedule == "sequential":
-        run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats)
+        run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, rule)
     else:
-        _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats)
+        _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, rule)
     if polish:
         stats["polish"] = polish_worst(run.V, run.state, run.input, run.cons.moves, run.feet, run.segs,
                                        project=run.project, max_distance=run.max_distance, allowed=run.allowed,
@@ -529,9 +534,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     return out, stats
 
 
-def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks, progress, stats):
+def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, stall=None):
     smart_method = run.method in SMART
-    stall = StallRule(run.allowed)
     it = range(iterations)
     if progress:
         from tqdm import tqdm
@@ -570,6 +574,6 @@ def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks
         if rel < tolerance and nflips == 0:
             stats["converged"] = True
             break
-        if stall.stalled(run.V, run.state.F):
+        if stall is not None and stall.stalled(run.V, run.state.F):
             stats["converged"] = stats["stalled"] = True
             break

@@ -34,7 +34,6 @@ from meshlab_smooth.smoothing.laplace import laplacian_target_nb
 from meshlab_smooth.smoothing.methods import (CODE_ASPECT_RATIO, CODE_AVERAGE_CIRCUMCENTER, CODE_CVT, CODE_LAPLACIAN,
                                              CODE_ODT, CODES, SMART)
 from meshlab_smooth.smoothing.odt import odt_target_nb
-from meshlab_smooth.smoothing.stopping import StallRule
 from meshlab_smooth.smoothing.vertex_ops import (
     chord_nb,
     flip_around_nb,
@@ -131,8 +130,9 @@ def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_
     return moved, rejected, nflips, big
 
 
-def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats) -> None:
-    """Run Algorithm 1 for up to ``iterations`` sweeps on the state of ``run`` (a framework ``_Run``)."""
+def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, stall=None) -> None:
+    """Run Algorithm 1 for up to ``iterations`` sweeps on the state of ``run`` (a framework ``_Run``);
+    ``stall`` (a :class:`~meshlab_smooth.smoothing.stopping.StallRule` or None) may stop it earlier."""
     st = run.state
     inp = run.input
     n = run.V.shape[0]
@@ -145,7 +145,6 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
 
         it = tqdm(it, desc=f"{run.method} smoothing (sequential)", unit="sweep")
     smart = run.method in SMART
-    stall = StallRule(run.allowed)
     for _ in it:
         order = movable if rng is None else rng.permutation(movable)
         moved, rejected, nflips, big = sweep_nb(
@@ -161,7 +160,7 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
         if rel < tolerance and nflips == 0:
             stats["converged"] = True
             break
-        if stall.stalled(run.V, st.F):
+        if stall is not None and stall.stalled(run.V, st.F):
             stats["converged"] = stats["stalled"] = True
             break
 

@@ -5,10 +5,11 @@ that *un*-inverts one, so a folded input triangle
 (:mod:`meshlab_smooth.surface.orientation`) stays folded and keeps its
 vertices pinned. This pass runs first and repairs them.
 
-Each free vertex of a folded face (and each free neighbour) moves, one after
-the other (Gauss-Seidel), in the tangent plane of the surface's local
-orientation, to the point that maximises the smallest signed distance to the
-lines of its link edges: a linear program in the plane (x, y and the margin
+Each free vertex of a folded face (then, where that is stuck, each free
+neighbour) moves, one after the other (Gauss-Seidel), in the tangent plane of
+the surface's local orientation, towards the point that maximises the smallest
+signed distance to the lines of its link edges, no farther than needed for a
+margin as large as the violation was (the margin is concave along the way): a linear program in the plane (x, y and the margin
 t) whose optimum is where three constraints meet, found by trying every
 triple (stars are small). With a positive margin every triangle of the star
 is positively oriented; with a negative one the worst violation is as small
@@ -86,9 +87,11 @@ def _best_point_nb(nx, ny, c, s, k):  # pragma: no cover - compiled
 
 
 @kernel
-def _untangle_sweep_nb(V, F, sptr, sidx, order, R, moved):  # pragma: no cover - compiled
+def _untangle_sweep_nb(V, F, sptr, sidx, order, R, fine_too, moved):  # pragma: no cover - compiled
     """One Gauss-Seidel sweep over the vertices ``order``: each moves in the plane normal to ``R[v]``
-    to the best point of :func:`_best_point_nb` if that raises its margin. Sets ``moved[v]``."""
+    towards the best point of :func:`_best_point_nb` if that raises its margin, no farther than
+    needed (module docstring); vertices whose star is already untangled move only with
+    ``fine_too``. Sets ``moved[v]``."""
     nx = np.empty(MAX_STAR + 4)
     ny = np.empty(MAX_STAR + 4)
     c = np.empty(MAX_STAR + 4)
@@ -137,7 +140,7 @@ def _untangle_sweep_nb(V, F, sptr, sidx, order, R, moved):  # pragma: no cover -
             t_now = min(t_now, -c[k])
             reach = max(reach, math.sqrt(Ax * Ax + Ay * Ay), math.sqrt(Bx * Bx + By * By))
             k += 1
-        if k < 3 or reach == 0.0:
+        if k < 3 or reach == 0.0 or (t_now > 0.0 and not fine_too):
             continue
         # keep the point within the star's reach: |x|, |y| <= reach
         for q in range(4):
@@ -148,6 +151,12 @@ def _untangle_sweep_nb(V, F, sptr, sidx, order, R, moved):  # pragma: no cover -
             k += 1
         x, y, t = _best_point_nb(nx, ny, c, s, k)
         if t > t_now + 1e-9 * reach:
+            # the margin is concave along the way to the best point: at 2 t_now / (t_now - t) of
+            # the way it is at least -t_now > 0, so a tangled star needs to go no farther
+            if t_now < 0.0 < t:
+                lam = min(1.0, 2.0 * t_now / (t_now - t))
+                x *= lam
+                y *= lam
             V[v, 0] = px + x * e1x + y * e2x
             V[v, 1] = py + x * e1y + y * e2y
             V[v, 2] = pz + x * e1z + y * e2z
@@ -225,10 +234,12 @@ class _Untangler:
         self.folded = folded_faces(self.V, self.F, self.orientation)
 
     # -- the per-vertex linear programs ------------------------------------------------
-    def sweep(self) -> int:
-        """One Gauss-Seidel sweep of the optimal points; returns the number of vertices moved."""
+    def sweep(self, rings: int = 0) -> int:
+        """One Gauss-Seidel sweep of the optimal points over the vertices within ``rings`` rings of a
+        fold (with ``rings`` > 0 also those whose star is untangled already); returns the number
+        of vertices moved."""
         F, n = self.F, self.n
-        cand = np.flatnonzero(self.near_folds(1) & self.movable & self.has_normal)
+        cand = np.flatnonzero(self.near_folds(rings) & self.movable & self.has_normal)
         if cand.size == 0:
             return 0
         # the vertices with the most folded faces around them go first
@@ -237,7 +248,7 @@ class _Untangler:
         V_old = self.V.copy()
         feet_old = None if self.feet is None else self.feet.copy()
         moved = np.zeros(n, dtype=bool)
-        _untangle_sweep_nb(self.V, F, self.sptr, self.sidx, cand, self.R, moved)
+        _untangle_sweep_nb(self.V, F, self.sptr, self.sidx, cand, self.R, rings > 0, moved)
         self.project(moved)
         # put back the moves whose faces fold anew, degenerate or leave max_distance
         for _round in range(100):
@@ -375,10 +386,11 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
             say(f"harmonic regions of {rings} rings")
         best = u.folded.sum()
         stale = 0
+        near = 0  # the vertices of folds first; their neighbours too once that is stuck
         for _ in range(sweeps):
             if not u.folded.any():
                 break
-            moved = u.sweep()
+            moved = u.sweep(near)
             report["sweeps"] += 1
             say(f"sweep {report['sweeps']} ({moved} moved)")
             if u.folded.sum() < best:
@@ -386,7 +398,9 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
                 stale = 0
             else:
                 stale += 1
-                if stale >= 3 or not moved:
+                if near == 0 and (stale >= 2 or not moved):
+                    near, stale = 1, 0
+                elif stale >= 3 or not moved:
                     break
     report["folded_after"] = int(u.folded.sum())
     report["untangled_vertices"] = int(u.ever.sum())
