@@ -189,7 +189,8 @@ def test_folded_input_is_untangled_before_remeshing():
     from meshlab_smooth.surface.orientation import folded_faces
 
     s = tangled_sphere(4)
-    out, stats = remesh_surface(s)
+    # the pleats are deeper than the default distance bound (5e-4 of the diagonal): allow 1e-2
+    out, stats = remesh_surface(s, max_distance=1e-2 * s.bounding_box_diagonal)
     assert stats["folded_faces"][0] == 204 and stats["folded_faces"][1] == 0
     assert not folded_faces(out.vertices, out.faces).any()
     V, F = out.vertices, out.faces

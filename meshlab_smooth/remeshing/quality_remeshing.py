@@ -226,26 +226,29 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     else:
         work = surface
     V0, F0 = work.vertices, topology.F
-    orientation = local_orientation(V0, F0)
-    folded = folded_faces(V0, F0, orientation)
-    cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
-                              topology=topology, folded=folded)
     limit = float(max_distance) if max_distance is not None else MAX_DISTANCE * diag
     curve_tol = float(curve_tolerance) if curve_tolerance is not None else CURVE_TOLERANCE * diag
-    kind = cons.kind.copy()
-    kind[_curve_bends(V0, topology, cons.locked, kind, curve_tol)] = FIXED
-    n_fixed = int((kind == FIXED).sum())
-    inp = InputSurface(V0, F0, cons.curve_edges, curve_through=kind == SLIDE)
-    feet = inp.initial_feet()
-    # folded input faces are untangled first (on the input surface, within a max_distance the user
-    # gave: a pleat is farther from its untangled surface than the default bound); the untangled
-    # mesh is then the input of everything below: the normals of folded input faces would make
-    # every later check keep the folds
+    # folded input faces are untangled first, on the input surface and within the distance bound
+    # (a deep pleat needs a larger max_distance than the default); the untangled mesh is then the
+    # input of everything below (the normals of folded input faces would make later checks keep
+    # the folds), its features found as on any input; folds left stay as they were
+    orientation = local_orientation(V0, F0)
+    folded = folded_faces(V0, F0, orientation)
     V1, untangled = V0, None
     if folded.any():
-        V1, _, untangled = untangle_folds(V0, F0, kind == FREE, orientation, None if planar else inp, feet,
-                                          max_distance)
-        inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE)
+        cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
+                                  topology=topology, folded=folded)
+        inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE)
+        V1, _, untangled = untangle_folds(V0, F0, cons.kind == FREE, orientation, None if planar else inp,
+                                          inp.initial_feet(), limit)
+    work1 = work if V1 is V0 else SurfaceMesh(V1, F0)
+    cons = vertex_constraints(work1, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
+                              topology=topology)
+    kind = cons.kind.copy()
+    kind[_curve_bends(V1, topology, cons.locked, kind, curve_tol)] = FIXED
+    n_fixed = int((kind == FIXED).sum())
+    inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE)
+    feet = inp.initial_feet()
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))
         h_face = np.full(F0.shape[0], float(target_length))
