@@ -191,7 +191,7 @@ def test_folded_input_is_untangled_before_remeshing():
     s = tangled_sphere(4)
     # the pleats are deeper than the default distance bound (5e-4 of the diagonal): allow 1e-2
     out, stats = remesh_surface(s, max_distance=1e-2 * s.bounding_box_diagonal)
-    assert stats["folded_faces"][0] == 204 and stats["folded_faces"][1] == 0
+    assert stats["folded_faces"][0] == folded_faces(s.vertices, s.faces).sum() > 150 and stats["folded_faces"][1] == 0
     assert not folded_faces(out.vertices, out.faces).any()
     V, F = out.vertices, out.faces
     C = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])

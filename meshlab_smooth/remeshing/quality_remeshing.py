@@ -52,7 +52,7 @@ from meshlab_smooth.smoothing.untangle import untangle_folds
 from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, FREE, SLIDE, VertexMoves, vertex_constraints
 from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
 from meshlab_smooth.surface.mesh import SurfaceMesh
-from meshlab_smooth.surface.orientation import folded_faces, local_orientation
+from meshlab_smooth.surface.orientation import against_orientation, folded_faces, local_orientation
 from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows, more_rows
 from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.topology import Topology
@@ -237,7 +237,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     V1, untangled = V0, None
     if folded.any():
         cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
-                                  topology=topology, folded=folded)
+                                  topology=topology, folded=against_orientation(V0, F0, orientation))
         inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE)
         V1, _, untangled = untangle_folds(V0, F0, cons.kind == FREE, orientation, None if planar else inp,
                                           inp.initial_feet(), limit)

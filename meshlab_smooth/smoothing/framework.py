@@ -78,7 +78,7 @@ from meshlab_smooth.surface.geometry import (
 )
 from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.surface.mesh import SurfaceMesh
-from meshlab_smooth.surface.orientation import folded_faces, local_orientation
+from meshlab_smooth.surface.orientation import against_orientation, folded_faces, local_orientation
 from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
@@ -151,7 +151,7 @@ class _Run:
         folded = folded_faces(work.vertices, topology.F, orientation)
         self.cons = vertex_constraints(work, boundary=boundary, feature_angle=feature_angle,
                                        selected=selected, pinned=pinned, locked=locked, topology=topology,
-                                       geom=geom, folded=folded)
+                                       geom=geom, folded=against_orientation(work.vertices, topology.F, orientation))
         self.V = np.array(work.vertices, dtype=np.float64, copy=True)
         self.max_distance = None if (max_distance is None or self.planar) else float(max_distance)
         self.project = bool(project) and not self.planar

@@ -9,9 +9,13 @@ Each free vertex of a folded face (then, where that is stuck, each free
 neighbour) moves, one after the other (Gauss-Seidel), in the tangent plane of
 the surface's local orientation, towards the point that maximises the smallest
 signed distance to the lines of its link edges, no farther than needed for a
-margin as large as the violation was (the margin is concave along the way): a linear program in the plane (x, y and the margin
-t) whose optimum is where three constraints meet, found by trying every
-triple (stars are small). With a positive margin every triangle of the star
+margin as large as the violation was (the margin is concave along the way).
+The point is the optimum of a linear program in the plane (x, y and the
+margin t), where three constraints meet, found by trying every triple (stars
+are small). Once a mesh has folds, every face against the orientation is mended
+with them (:func:`~meshlab_smooth.surface.orientation.against_orientation`: tilted
+faces the strict rule does not call folds, and that the smoothers cannot turn).
+With a positive margin every triangle of the star
 is positively oriented; with a negative one the worst violation is as small
 as it can be, so the objective is finite and improves for inverted stars as
 in the untangling of Freitag and Plassmann ("Local optimization-based
@@ -35,7 +39,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, cross3, dot3, norm3
-from meshlab_smooth.surface.orientation import folded_faces
+from meshlab_smooth.surface.orientation import against_orientation, folded_faces
 from meshlab_smooth.surface.topology import vertex_stars_csr
 
 #: largest number of untangling sweeps
@@ -173,6 +177,9 @@ class _Untangler:
     """The positions, feet and checks one untangling run shares between its two kinds of moves."""
 
     def __init__(self, V, F, movable, orientation, surface, feet, max_distance):
+        # once a mesh has folds, every face against the orientation is mended with them (tilted
+        # faces beside folds are not folds by the strict rule, but the smoothers cannot turn them)
+        self.mend = folded_faces if not folded_faces(V, F, orientation).any() else against_orientation
         self.V = np.array(V, dtype=np.float64, copy=True)
         self.F = np.ascontiguousarray(F, dtype=np.int64)
         self.n = self.V.shape[0]
@@ -192,7 +199,7 @@ class _Untangler:
         self.has_normal = ln > 0
         R[self.has_normal] /= ln[self.has_normal, None]
         self.R = R
-        self.folded = folded_faces(self.V, self.F, orientation)
+        self.folded = self.mend(self.V, self.F, orientation)
         self.ever = np.zeros(self.n, dtype=bool)
 
     def near_folds(self, rings: int) -> np.ndarray:
@@ -231,7 +238,7 @@ class _Untangler:
 
     def finish(self, moved: np.ndarray):
         self.ever |= moved
-        self.folded = folded_faces(self.V, self.F, self.orientation)
+        self.folded = self.mend(self.V, self.F, self.orientation)
 
     # -- the per-vertex linear programs ------------------------------------------------
     def sweep(self, rings: int = 0) -> int:
@@ -372,7 +379,8 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
         at most 20).
     """
     u = _Untangler(V, F, movable, orientation, surface, feet, max_distance)
-    report = {"folded_before": int(u.folded.sum()), "untangled_vertices": 0, "sweeps": 0, "regions": 0}
+    report = {"folded_before": int(folded_faces(u.V, u.F, orientation).sum()), "untangled_vertices": 0,
+              "sweeps": 0, "regions": 0}
 
     def say(what):
         if progress:
@@ -402,7 +410,8 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
                     near, stale = 1, 0
                 elif stale >= 3 or not moved:
                     break
-    report["folded_after"] = int(u.folded.sum())
+    left = folded_faces(u.V, u.F, u.orientation)
+    report["folded_after"] = int(left.sum())
     report["untangled_vertices"] = int(u.ever.sum())
-    report["remaining_faces"] = np.flatnonzero(u.folded)[:20].tolist()
+    report["remaining_faces"] = np.flatnonzero(left)[:20].tolist()
     return u.V, u.feet, report

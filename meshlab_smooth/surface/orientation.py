@@ -16,6 +16,8 @@ orientation is unknown and no face is called folded.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from meshlab_smooth.surface.geometry import cross3, dot3, norm3, unit_scale
@@ -27,6 +29,12 @@ ORIENTATION_RINGS = 2
 COHERENT_SHARE = 0.5
 #: the widest patch tried is this many times ``rings`` wide
 WIDEST_PATCH = 4
+#: degrees; a fold turns back on a neighbour by more than this at its rim (a crease does not)
+DOUBLED_BACK_ANGLE = 150.0
+#: degrees; a face this far from the local orientation is turned over, crease or not
+REVERSED_ANGLE = 135.0
+#: faces against the orientation within this many vertex rings of a fold are part of it
+FOLD_RINGS = 2
 
 
 def _spread(F: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
@@ -84,8 +92,69 @@ def local_orientation(V: np.ndarray, F: np.ndarray, rings: int = ORIENTATION_RIN
         width *= 2
 
 
+def _doubled_back(C: np.ndarray, F: np.ndarray, candidate: np.ndarray, reversed_: np.ndarray) -> np.ndarray:
+    """(m,) bool: the ``candidate`` faces in an edge-connected group of candidates of which one
+    doubles back on an edge neighbour (normals more than ``DOUBLED_BACK_ANGLE`` apart) or is
+    ``reversed_``."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = F.shape[0]
+    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(m), 3)
+    key = E[:, 0].astype(np.int64) * (int(F.max()) + 1) + E[:, 1]
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    same = np.flatnonzero(k[1:] == k[:-1])
+    a, b = owner[order[same]], owner[order[same + 1]]
+    L = norm3(C)
+    L[L == 0] = 1.0
+    cosd = dot3(C[a], C[b]) / (L[a] * L[b])
+    seed = candidate & reversed_
+    back = cosd < math.cos(math.radians(DOUBLED_BACK_ANGLE))
+    seed[a[back & candidate[a]]] = True
+    seed[b[back & candidate[b]]] = True
+    both = candidate[a] & candidate[b]
+    g = coo_matrix((np.ones(int(both.sum())), (a[both], b[both])), shape=(m, m))
+    _, lab = connected_components(g, directed=False)
+    has_seed = np.bincount(lab, weights=seed, minlength=lab.max() + 1) > 0
+    out = candidate & has_seed[lab]
+    # faces against the orientation that touch a fold (two vertex rings) belong to it: a fold
+    # tilts its neighbours over with it
+    for _ in range(FOLD_RINGS):
+        near = np.zeros(int(F.max()) + 1, dtype=bool)
+        near[F[out].reshape(-1)] = True
+        grown = out | (candidate & near[F].any(axis=1))
+        if np.array_equal(grown, out):
+            break
+        out = grown
+    return out
+
+
+def against_orientation(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
+    """(m,) bool: faces whose area vector points against the known local orientation at all
+    (folds, and faces beside sharp creases that lean the other way): their normals are not
+    trusted for feature curves.
+
+    Parameters: as :func:`folded_faces`.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    V = V * unit_scale(V)
+    F = np.asarray(F, dtype=np.int64)
+    O, known = local_orientation(V, F) if orientation is None else orientation
+    C = cross3(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    return known & (dot3(C, O) < 0.0)
+
+
 def folded_faces(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
-    """(m,) bool: faces whose area vector points against the known local orientation.
+    """(m,) bool: faces whose area vector points against the known local orientation, in groups
+    that double back on the surface around them.
+
+    Next to a sharp crease the patch around a face leans towards the other side, and a face on
+    the steep side may point a little against it without any fold; a fold overlaps its
+    neighbours, so at its rim it turns back by more than ``DOUBLED_BACK_ANGLE`` (150 deg), or it
+    is turned over by more than ``REVERSED_ANGLE`` (135 deg): only groups of faces against the
+    orientation with such a face are folds.
 
     Parameters
     ----------
@@ -99,4 +168,8 @@ def folded_faces(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
     F = np.asarray(F, dtype=np.int64)
     O, known = local_orientation(V, F) if orientation is None else orientation
     C = cross3(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    return known & (dot3(C, O) < 0.0)
+    d = dot3(C, O)
+    against = known & (d < 0.0)
+    if not against.any():
+        return against
+    return _doubled_back(C, F, against, d < math.cos(math.radians(REVERSED_ANGLE)) * norm3(C))
