@@ -240,7 +240,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
                                   topology=topology, folded=against_orientation(V0, F0, orientation))
         inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE)
         V1, _, untangled = untangle_folds(V0, F0, cons.kind == FREE, orientation, None if planar else inp,
-                                          inp.initial_feet(), limit)
+                                          inp.initial_feet(), limit, folded=folded)
     work1 = work if V1 is V0 else SurfaceMesh(V1, F0)
     cons = vertex_constraints(work1, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
                               topology=topology)

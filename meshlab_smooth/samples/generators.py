@@ -118,8 +118,7 @@ def tangled_sphere(subdiv: int = 5, noise: float = 0.3, seed: int = 0) -> Surfac
     m = ms.current_mesh()
     V = np.array(m.vertex_matrix(), dtype=np.float64)
     F = np.array(m.face_matrix(), dtype=np.int64)
-    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    h = float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    h = SurfaceMesh(V, F).mean_edge_length
     r = np.linalg.norm(V, axis=1, keepdims=True)
     n = V / r
     d = np.random.default_rng(seed).normal(size=V.shape) * (noise * h)
@@ -154,8 +153,7 @@ def tangled_surface(surface: SurfaceMesh, noise: float = 0.3, normal_noise: floa
 
     V = np.asarray(surface.vertices, dtype=np.float64)
     F = np.asarray(surface.faces, dtype=np.int64)
-    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    h = float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+    h = surface.mean_edge_length
     normals = FaceGeometry(V, F).vertex_normals()
     rng = np.random.default_rng(seed)
     d = rng.normal(size=V.shape) * (noise * h)

@@ -167,7 +167,7 @@ class _Run:
             # repair the folds first: the checks below would keep every fold as it is
             self.V, self.feet, self.untangle = untangle_folds(
                 self.V, topology.F, self.cons.kind == FREE, orientation, self.input if self.project else None,
-                self.feet, self.max_distance, progress=progress)
+                self.feet, self.max_distance, progress=progress, folded=folded)
             if self.max_distance is not None:
                 touched = np.any(self.V[topology.F] != work.vertices[topology.F], axis=(1, 2))
                 self.dev_ub[touched] = self.max_distance

@@ -176,10 +176,12 @@ def _faces_of(mask: np.ndarray, F: np.ndarray) -> np.ndarray:
 class _Untangler:
     """The positions, feet and checks one untangling run shares between its two kinds of moves."""
 
-    def __init__(self, V, F, movable, orientation, surface, feet, max_distance):
+    def __init__(self, V, F, movable, orientation, surface, feet, max_distance, folded=None):
+        #: the folds the run starts from (the strict rule)
+        self.folded_before = folded_faces(V, F, orientation) if folded is None else np.asarray(folded, bool)
         # once a mesh has folds, every face against the orientation is mended with them (tilted
         # faces beside folds are not folds by the strict rule, but the smoothers cannot turn them)
-        self.mend = folded_faces if not folded_faces(V, F, orientation).any() else against_orientation
+        self.mend = against_orientation if self.folded_before.any() else folded_faces
         self.V = np.array(V, dtype=np.float64, copy=True)
         self.F = np.ascontiguousarray(F, dtype=np.int64)
         self.n = self.V.shape[0]
@@ -199,7 +201,7 @@ class _Untangler:
         self.has_normal = ln > 0
         R[self.has_normal] /= ln[self.has_normal, None]
         self.R = R
-        self.folded = self.mend(self.V, self.F, orientation)
+        self.folded = self.mend(self.V, self.F, orientation) if self.folded_before.any() else self.folded_before
         self.ever = np.zeros(self.n, dtype=bool)
 
     def near_folds(self, rings: int) -> np.ndarray:
@@ -210,13 +212,21 @@ class _Untangler:
             near[self.F[_faces_of(near, self.F)].reshape(-1)] = True
         return near
 
+    def against_at(self, faces: np.ndarray, C: np.ndarray | None = None) -> np.ndarray:
+        """(k,) bool: ``faces`` against the known orientation now (``C`` their cross products,
+        if at hand): :func:`~meshlab_smooth.surface.orientation.against_orientation` on a subset."""
+        if C is None:
+            Ff = self.F[faces]
+            C = cross3(self.V[Ff[:, 1]] - self.V[Ff[:, 0]], self.V[Ff[:, 2]] - self.V[Ff[:, 0]])
+        return self.known[faces] & (dot3(C, self.O[faces]) < 0.0)
+
     def broken(self, faces: np.ndarray) -> np.ndarray:
         """(k,) bool: faces that are newly folded, nearly degenerate or beyond ``max_distance``."""
         V, Ff = self.V, self.F[faces]
         e = [V[Ff[:, 1]] - V[Ff[:, 0]], V[Ff[:, 2]] - V[Ff[:, 1]], V[Ff[:, 0]] - V[Ff[:, 2]]]
         C = cross3(e[0], -e[2])
         l2 = np.max(np.stack([dot3(d, d) for d in e]), axis=0)
-        now_folded = self.known[faces] & (dot3(C, self.O[faces]) < 0.0)
+        now_folded = self.against_at(faces, C)
         bad = (now_folded & ~self.folded[faces]) | (norm3(C) <= NEAR_DEGENERATE_REL_TOL * l2)
         if self.max_distance is not None and self.surface is not None:
             test = np.flatnonzero(~bad)
@@ -325,9 +335,7 @@ class _Untangler:
         faces = _faces_of(moved, F)
         region = comp[pos[F[faces]].max(axis=1)]  # every such face has an inner vertex
         bad = self.broken(faces)
-        folds_after = self.known[faces] & (dot3(cross3(self.V[F[faces, 1]] - self.V[F[faces, 0]],
-                                                       self.V[F[faces, 2]] - self.V[F[faces, 0]]),
-                                                self.O[faces]) < 0.0)
+        folds_after = self.against_at(faces)
         k = comp.max() + 1
         worse = np.bincount(region, weights=bad, minlength=k) > 0
         gain = (np.bincount(region, weights=before[faces], minlength=k)
@@ -342,7 +350,8 @@ class _Untangler:
 
 
 def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientation, surface=None, feet=None,
-                   max_distance: float | None = None, sweeps: int = UNTANGLE_SWEEPS, progress: bool = False):
+                   max_distance: float | None = None, sweeps: int = UNTANGLE_SWEEPS, progress: bool = False,
+                   folded=None):
     """Move the ``movable`` vertices of folded faces (and their neighbours) until none is folded.
 
     Per-vertex optimal points first (module docstring); where folds remain, harmonic regions of
@@ -368,6 +377,9 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
         Largest number of per-vertex sweeps in each round.
     progress : bool, default False
         Print one line per sweep.
+    folded : (m,) bool array or None, default None
+        :func:`~meshlab_smooth.surface.orientation.folded_faces` of ``V, F`` against
+        ``orientation``, if the caller has it already (None: computed here).
 
     Returns
     -------
@@ -378,9 +390,8 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
         ``regions`` (harmonic regions kept), ``remaining_faces`` (ids of the faces still folded,
         at most 20).
     """
-    u = _Untangler(V, F, movable, orientation, surface, feet, max_distance)
-    report = {"folded_before": int(folded_faces(u.V, u.F, orientation).sum()), "untangled_vertices": 0,
-              "sweeps": 0, "regions": 0}
+    u = _Untangler(V, F, movable, orientation, surface, feet, max_distance, folded)
+    report = {"folded_before": int(u.folded_before.sum()), "untangled_vertices": 0, "sweeps": 0, "regions": 0}
 
     def say(what):
         if progress:

@@ -62,11 +62,7 @@ def sin_min_angle_nb(ta, l0, l1, l2):  # pragma: no cover - compiled
 
 def sin_min_angle(P: np.ndarray, F: np.ndarray) -> np.ndarray:
     """:func:`sin_min_angle_nb` of every face ``F`` (m, 3) in positions ``P`` (n, 3), in parallel."""
-    P = np.ascontiguousarray(P, dtype=np.float64)
-    F = np.ascontiguousarray(F, dtype=np.int64)
-    if P.shape[1] != 3:
-        P = np.ascontiguousarray(np.c_[P, np.zeros((P.shape[0], 3 - P.shape[1]))])
-    return _sin_min_angles_nb(P, F)
+    return _sin_min_angles_nb(np.ascontiguousarray(P, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64))
 
 
 @kernel(parallel=True)

@@ -131,6 +131,18 @@ def _doubled_back(C: np.ndarray, F: np.ndarray, candidate: np.ndarray, reversed_
     return out
 
 
+def _against(V: np.ndarray, F: np.ndarray, orientation):
+    """Cross products (m, 3), their dot products with the orientation (m,) and the faces against
+    a known orientation (m,) bool, at unit scale."""
+    V = np.asarray(V, dtype=np.float64)
+    V = V * unit_scale(V)
+    F = np.asarray(F, dtype=np.int64)
+    O, known = local_orientation(V, F) if orientation is None else orientation
+    C = cross3(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    d = dot3(C, O)
+    return C, d, known & (d < 0.0)
+
+
 def against_orientation(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
     """(m,) bool: faces whose area vector points against the known local orientation at all
     (folds, and faces beside sharp creases that lean the other way): their normals are not
@@ -138,12 +150,7 @@ def against_orientation(V: np.ndarray, F: np.ndarray, orientation=None) -> np.nd
 
     Parameters: as :func:`folded_faces`.
     """
-    V = np.asarray(V, dtype=np.float64)
-    V = V * unit_scale(V)
-    F = np.asarray(F, dtype=np.int64)
-    O, known = local_orientation(V, F) if orientation is None else orientation
-    C = cross3(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    return known & (dot3(C, O) < 0.0)
+    return _against(V, F, orientation)[2]
 
 
 def folded_faces(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
@@ -163,13 +170,8 @@ def folded_faces(V: np.ndarray, F: np.ndarray, orientation=None) -> np.ndarray:
         A :func:`local_orientation` result to measure against (e.g. the input's, for a
         mesh whose vertices moved); None computes it from ``V, F``.
     """
-    V = np.asarray(V, dtype=np.float64)
-    V = V * unit_scale(V)
-    F = np.asarray(F, dtype=np.int64)
-    O, known = local_orientation(V, F) if orientation is None else orientation
-    C = cross3(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    d = dot3(C, O)
-    against = known & (d < 0.0)
+    C, d, against = _against(V, F, orientation)
     if not against.any():
         return against
+    F = np.asarray(F, dtype=np.int64)
     return _doubled_back(C, F, against, d < math.cos(math.radians(REVERSED_ANGLE)) * norm3(C))

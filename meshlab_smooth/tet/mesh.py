@@ -113,6 +113,18 @@ def _parity3(f: np.ndarray) -> np.ndarray:
     return ((f[:, 0] > f[:, 1]).astype(np.int8) + (f[:, 0] > f[:, 2]) + (f[:, 1] > f[:, 2])) % 2
 
 
+def _face_incidence(tets: np.ndarray):
+    """The faces of ``tets`` (m, 4): ``oriented`` (4m, 3) outward tet faces, the unique ``faces``,
+    ``inv`` (4m,) the unique face of each, ``counts``, and ``order`` / ``ptr``: the tet faces
+    grouped by unique face (CSR)."""
+    oriented = tets[:, LOCAL_FACES].reshape(-1, 3)
+    faces, inv, counts = unique_rows(np.sort(oriented, axis=1))
+    order = np.argsort(inv, kind="stable")
+    ptr = np.zeros(len(faces) + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    return oriented, faces, inv, counts, order, ptr
+
+
 def listed_reversed(points: np.ndarray, tets: np.ndarray, sign: np.ndarray) -> np.ndarray:
     """(m,) bool: tets listed in the other vertex order than the mesh around them.
 
@@ -127,11 +139,7 @@ def listed_reversed(points: np.ndarray, tets: np.ndarray, sign: np.ndarray) -> n
     from scipy.sparse.csgraph import connected_components
 
     m = len(tets)
-    oriented = tets[:, LOCAL_FACES].reshape(-1, 3)
-    _, inv, counts = unique_rows(np.sort(oriented, axis=1))
-    order = np.argsort(inv, kind="stable")
-    ptr = np.zeros(counts.size + 1, dtype=np.int64)
-    np.cumsum(counts, out=ptr[1:])
+    oriented, _, _, counts, order, ptr = _face_incidence(tets)
     pair = np.flatnonzero(counts == 2)
     h0, h1 = order[ptr[pair]], order[ptr[pair] + 1]
     a, b = h0 // 4, h1 // 4
@@ -377,11 +385,7 @@ class TetMesh:
     @cached_property
     def _face_data(self):
         m = len(self.tets)
-        oriented = self.tets[:, LOCAL_FACES].reshape(-1, 3)  # (4m, 3), outward
-        faces, inv, counts = unique_rows(np.sort(oriented, axis=1))
-        order = np.argsort(inv, kind="stable")
-        ptr = np.zeros(len(faces) + 1, dtype=np.int64)
-        np.cumsum(counts, out=ptr[1:])
+        oriented, faces, inv, counts, order, ptr = _face_incidence(self.tets)
         face_tets = np.full((len(faces), 2), -1, dtype=np.int64)
         face_local = np.full((len(faces), 2), -1, dtype=np.int64)
         first = order[ptr[:-1]]
