@@ -16,8 +16,8 @@ of an equilateral mesh with our face count); and ``smoothing`` (our fixed-vertex
 flips and the polish, ``max_distance`` 5e-4 of the diagonal, the remesher's default).
 
 Columns, computed by the same code for every run: faces, min angle, p1 of the min angle, two-sided
-Hausdorff distance (pymeshlab's sampled distance both ways, as a fraction of the diagonal), the
-sharp-edge distance (points on the input's edges sharper than 60 degrees to the result, exact), and
+Hausdorff distance (both ways on dense samples, :mod:`meshlab_smooth.surface.distance`, as a
+fraction of the diagonal), the sharp-edge distance (points on the input's edges sharper than 60 degrees to the result, exact), and
 wall-clock seconds (ours after one warm-up call that compiles the kernels).
 
     .venv/bin/python benchmarks/bench_surface_remeshing.py [--only NAME ...]
@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_surface_smoothing import SHARED, feature_hausdorff, hausdorff, load_input
+from bench_surface_smoothing import SHARED, distances, feature_hausdorff, load_input
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "surface_remeshing.json"
@@ -73,8 +73,7 @@ def measure(reference, result, seconds: float) -> dict:
     from meshlab_smooth.quality.triangle import triangle_quality
 
     q = triangle_quality(result.vertices, result.faces, "min_angle")
-    out_to_in = hausdorff(reference, result)[0]
-    in_to_out = hausdorff(result, reference)[0] * result.bounding_box_diagonal / reference.bounding_box_diagonal
+    out_to_in, in_to_out = distances(reference, result)
     return {"faces": int(result.n_faces), "min_angle": float(q.min()), "p1": float(np.percentile(q, 1)),
             "hausdorff": float(max(out_to_in, in_to_out)), "sharp_edges": feature_hausdorff(reference, result),
             "seconds": float(seconds)}

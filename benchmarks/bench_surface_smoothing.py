@@ -7,30 +7,33 @@ Inputs
     every mesh of ``../shared/meshes/surface`` (skipped with a message if absent), after
     merging duplicate and nearly coincident vertices (``featuretype.stl`` is a triangle soup).
 
-Runs per input
-    every method of :data:`meshlab_smooth.smoothing.METHODS`, with and without Delaunay
-    flips, default parameters (``<method>+flips`` / ``<method>``); the *best* configuration
-    (``best``: ``BEST_METHOD`` with flips, the polish pass, and ``max_distance`` set to
-    ``BEST_DISTANCE`` of the diagonal on the torus, and to ``GUARD_FACTOR`` (0.7) x the
-    Hausdorff distance of pymeshlab's remeshing on every other curved mesh, so that it is
-    compared at no larger distance; ``best_sequential`` is the same with the sequential schedule); pymeshlab ``meshing_isotropic_explicit_remeshing`` with splitflag=False,
-    collapseflag=False (swap + smooth + reproject only, default 10 iterations);
-    pymeshlab ``apply_coord_laplacian_smoothing`` (default 3 steps); trimesh
-    ``filter_laplacian`` (default 10 iterations, with the volume constraint on closed meshes).
+Runs per input (every tool's budget as stated; every run timed in memory around the one call)
+    pymeshlab ``meshing_isotropic_explicit_remeshing`` with splitflag=False, collapseflag=False
+    (swap + smooth + reproject only, 10 iterations: its default); pymeshlab
+    ``apply_coord_laplacian_smoothing`` (3 steps, its default); trimesh ``filter_laplacian``
+    (10 iterations, with the volume constraint on closed meshes); ours, every method of
+    :data:`meshlab_smooth.smoothing.METHODS` with and without Delaunay flips at its defaults
+    (``<method>+flips`` / ``<method>``: up to 50 sweeps, stopped by the tolerance or the stall rule,
+    then the polish pass; the default ``max_distance``, 2e-3 of the diagonal, two-sided);
+    ``equal_distance``: ``BEST_METHOD`` with flips and ``max_distance`` set to pymeshlab's
+    two-sided distance on that mesh (the same shape budget as pymeshlab's remeshing; its
+    sequential-schedule twin ``equal_distance_sequential`` without ``--quick``); ``unbounded``:
+    the same without a distance bound (what the bound costs).
 
 Columns
     min angle, p1 of the min angle, share of triangles under 30 degrees, max angle, max radius
-    ratio, one-sided Hausdorff max and mean from the result to the input (pymeshlab
-    ``get_hausdorff_distance``, 10 samples per face plus vertices and edges) as a fraction of
-    the input's bounding-box diagonal, the same from the input's feature edges (dihedral > 60
-    degrees, sampled every 1/10 of their length) to the result (``feat_h``: are features
-    kept?), iterations, seconds.
+    ratio; the distances from the result to the input (``to in``) and from the input to the
+    result (``to res``), both on dense samples (vertices and a 6 x 6 barycentric grid on every face,
+    exact point-surface distances: :mod:`meshlab_smooth.surface.distance`), as fractions of the
+    input's bounding-box diagonal; from the input's feature edges (dihedral > 60 degrees, sampled
+    every 1/10 of their length) to the result (``feat_h``: are features kept?); sweeps or
+    iterations; seconds.
 
 Speed case (``--meshes`` must include ``sphere1m``; on by default without ``--quick``)
     pymeshlab ``create_sphere(subdiv=8)`` (1.3M faces) with every vertex jittered tangentially by
-    up to 0.3 edge lengths: one iteration of pymeshlab's swap+smooth+reproject remeshing, one
-    iteration of the best method with flips and projection (vectorized schedule, no polish),
-    and one sweep of the sequential schedule, each in its own subprocess with its peak RSS.
+    up to 0.3 edge lengths: pymeshlab's swap+smooth+reproject remeshing, 10 iterations; our full
+    default run (``BEST_METHOD``, bounded, polish) on both cores and serially
+    (``MESHLAB_SMOOTH_THREADS=1``), each in its own subprocess with its peak RSS.
 
 Usage::
 
@@ -46,6 +49,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import resource
 import subprocess
@@ -62,11 +66,6 @@ SHARED = ROOT.parent / "shared" / "meshes" / "surface"
 
 #: the method the README names as the best (with flips and the polish pass)
 BEST_METHOD = "odt"
-#: the best configuration's max_distance on the torus, as a fraction of the diagonal
-BEST_DISTANCE = 0.95e-3
-#: on the other curved meshes, max_distance = this x pymeshlab's Hausdorff distance: the guard is
-#: checked at sample points, and the dense one-sided Hausdorff distance exceeds it by up to ~30%
-GUARD_FACTOR = 0.7
 
 
 def _rss_mb() -> float:
@@ -130,19 +129,13 @@ def jittered_sphere(subdiv: int, jitter: float = 0.3, seed: int = 0):
 
 
 # ------------------------------------------------------------------ measures
-def hausdorff(reference, result) -> tuple[float, float]:
-    """One-sided Hausdorff (max, mean) from ``result`` to ``reference``, as fractions of the diagonal."""
-    import pymeshlab
-
-    from meshlab_smooth.surface.convert import to_pymeshlab
+def distances(reference, result) -> tuple[float, float]:
+    """(result to input, input to result) on dense samples, as fractions of the input's diagonal."""
+    from meshlab_smooth.surface.distance import two_sided_distance
 
     diag = reference.bounding_box_diagonal
-    ms = pymeshlab.MeshSet()
-    ms.add_mesh(to_pymeshlab(reference))
-    ms.add_mesh(to_pymeshlab(result))
-    h = ms.get_hausdorff_distance(sampledmesh=1, targetmesh=0, samplevert=True, sampleedge=True,
-                                  sampleface=True, samplenum=10 * result.n_faces)
-    return h["max"] / diag, h["mean"] / diag
+    to_input, to_result = two_sided_distance(result, reference)
+    return to_input / diag, to_result / diag
 
 
 def feature_hausdorff(reference, result, angle: float = 60.0) -> float | None:
@@ -167,15 +160,16 @@ def quality_row(reference, result) -> dict:
 
     m = all_triangle_metrics(result.vertices, result.faces)
     a = m["min_angle"]
-    hmax, hmean = hausdorff(reference, result)
+    to_input, to_result = distances(reference, result)
     return {
         "min_angle": float(a.min()),
         "p1_min_angle": float(np.percentile(a, 1, method="lower")),
         "under_30": float((a < 30.0).mean()),
         "max_angle": float(m["max_angle"].max()),
         "max_radius_ratio": float(m["radius_ratio"].max()),
-        "hausdorff_max": hmax,
-        "hausdorff_mean": hmean,
+        "to_input": to_input,
+        "to_result": to_result,
+        "hausdorff": max(to_input, to_result),
         "feature_hausdorff": feature_hausdorff(reference, result),
         "euler_ok": bool(result.euler_characteristic == reference.euler_characteristic
                          and result.is_manifold and result.n_vertices == reference.n_vertices),
@@ -237,11 +231,10 @@ def bench_mesh(name, methods, quick, log):
         rows.append(row)
         log(format_row(row))
 
-    iso_h = None
     out, info = run_pymeshlab(surface, "meshing_isotropic_explicit_remeshing", splitflag=False,
                               collapseflag=False, iterations=10)
     add("pymeshlab_isotropic", out, info)
-    iso_h = rows[-1]["hausdorff_max"]
+    iso_h = rows[-1]["hausdorff"]
     out, info = run_pymeshlab(surface, "apply_coord_laplacian_smoothing", stepsmoothnum=3)
     add("pymeshlab_laplacian", out, info)
     out, info = run_trimesh(surface)
@@ -251,19 +244,18 @@ def bench_mesh(name, methods, quick, log):
         for flips in (True, False):
             out, info = run_ours(surface, method, flips, **kw)
             add(f"{method}{'+flips' if flips else ''}", out, info)
-    # the best configuration, compared at no larger distance than pymeshlab's remeshing
     if planar:
-        limit = None
-    elif name == "torus":
-        limit = BEST_DISTANCE * diag
-    else:
-        limit = GUARD_FACTOR * iso_h * diag if iso_h and iso_h > 0 else None
-    out, info = run_ours(surface, BEST_METHOD, True, max_distance=limit, **kw)
-    add("best", out, info, best_method=BEST_METHOD, max_distance=None if limit is None else limit / diag)
-    if not quick:
-        out, info = run_ours(surface, BEST_METHOD, True, max_distance=limit, schedule="sequential")
-        add("best_sequential", out, info, best_method=BEST_METHOD,
-            max_distance=None if limit is None else limit / diag)
+        return rows  # planar meshes stay in their plane: no distance to compare
+    # the same shape budget as pymeshlab's remeshing: its two-sided distance
+    limit = iso_h * diag if iso_h > 0 else None
+    if limit is not None:
+        out, info = run_ours(surface, BEST_METHOD, True, max_distance=limit, **kw)
+        add("equal_distance", out, info, max_distance=iso_h)
+        if not quick:
+            out, info = run_ours(surface, BEST_METHOD, True, max_distance=limit, schedule="sequential")
+            add("equal_distance_sequential", out, info, max_distance=iso_h)
+    out, info = run_ours(surface, BEST_METHOD, True, max_distance=math.inf, **kw)
+    add("unbounded", out, info)
     return rows
 
 
@@ -278,51 +270,45 @@ def speed_child(kind: str, path: str) -> None:
     rss0 = _rss_mb()
     if kind == "pymeshlab":
         out, info = run_pymeshlab(surface, "meshing_isotropic_explicit_remeshing", splitflag=False,
-                                  collapseflag=False, iterations=1)
+                                  collapseflag=False, iterations=10)
         seconds = info["seconds"]
     else:
-        from meshlab_smooth.samples.generators import square_delaunay
         from meshlab_smooth.smoothing import smooth_surface
 
-        schedule = "sequential" if kind == "sequential" else "vectorized"
         # warm up the numba kernels (or load them from the cache) outside the timing
-        smooth_surface(jittered_sphere(2), method=BEST_METHOD, iterations=1, schedule=schedule, polish=False)
-        smooth_surface(square_delaunay(n_interior=30, n_per_side=4), method=BEST_METHOD, iterations=1,
-                       schedule=schedule, polish=False)
+        smooth_surface(jittered_sphere(2), method=BEST_METHOD, iterations=2)
         t0 = time.perf_counter()
-        out, stats = smooth_surface(surface, method=BEST_METHOD, iterations=1, delaunay_flips=True,
-                                    schedule=schedule, polish=False, tolerance=0.0)
+        out, stats = smooth_surface(surface, method=BEST_METHOD)
         seconds = time.perf_counter() - t0
     print(json.dumps({"kind": kind, "faces": surface.n_faces, "seconds": seconds, "peak_rss_mb": _rss_mb(),
                       "rss_after_input_mb": rss0}))
 
 
-def bench_speed(log, subdiv: int = 8, sequential_subdiv: int = 8) -> dict:
+def bench_speed(log, subdiv: int = 8) -> dict:
     """The 1M-face speed case: every run in its own subprocess, input from a .npz file."""
     import tempfile
 
-    out = {"subdiv": subdiv, "sequential_subdiv": sequential_subdiv}
+    out = {"subdiv": subdiv}
     with tempfile.TemporaryDirectory() as tmp:
-        paths = {}
-        for sd in {subdiv, sequential_subdiv}:
-            s = jittered_sphere(sd)
-            paths[sd] = str(Path(tmp) / f"sphere{sd}.npz")
-            np.savez(paths[sd], V=s.vertices, F=s.faces)
-            del s
-        for kind, sd in (("pymeshlab", subdiv), ("ours", subdiv), ("sequential", sequential_subdiv)):
-            cmd = [sys.executable, str(Path(__file__).resolve()), "--speed-child", kind, "--speed-input", paths[sd]]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
+        path = str(Path(tmp) / f"sphere{subdiv}.npz")
+        s = jittered_sphere(subdiv)
+        np.savez(path, V=s.vertices, F=s.faces)
+        del s
+        for kind in ("pymeshlab", "ours", "ours_serial"):
+            cmd = [sys.executable, str(Path(__file__).resolve()), "--speed-child", kind, "--speed-input", path]
+            env = dict(os.environ, MESHLAB_SMOOTH_THREADS="1") if kind == "ours_serial" else None
+            proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
             if proc.returncode != 0:
                 log(f"  speed case {kind} failed: {proc.stderr.strip().splitlines()[-1:]}")
                 continue
             rec = json.loads(proc.stdout.strip().splitlines()[-1])
             out[kind] = rec
-            log(f"  {kind:>10}: {rec['faces']} faces, one iteration {rec['seconds']:.2f} s, "
+            what = "10 iterations" if kind == "pymeshlab" else "full default run"
+            log(f"  {kind:>11}: {rec['faces']} faces, {what} {rec['seconds']:.2f} s, "
                 f"peak RSS {rec['peak_rss_mb']:.0f} MB (after reading the input {rec['rss_after_input_mb']:.0f} MB)")
     if "pymeshlab" in out and "ours" in out:
         out["ratio_ours_to_pymeshlab"] = out["ours"]["seconds"] / out["pymeshlab"]["seconds"]
-        log(f"  ours / pymeshlab time: {out['ratio_ours_to_pymeshlab']:.2f} (target <= 0.5), "
-            f"peak RSS {out['ours']['peak_rss_mb']:.0f} MB (target < 1536)")
+        log(f"  ours / pymeshlab time: {out['ratio_ours_to_pymeshlab']:.2f} (target <= 1)")
     return out
 
 
@@ -331,7 +317,7 @@ def bench_speed(log, subdiv: int = 8, sequential_subdiv: int = 8) -> dict:
 COLUMNS = [("mesh", "mesh", 18, "{:<18}"), ("run", "run", 27, "{:<27}"), ("min_angle", "min", 6, "{:>6.2f}"),
            ("p1_min_angle", "p1", 6, "{:>6.2f}"), ("under_30", "<30deg", 7, "{:>7.2%}"),
            ("max_angle", "max", 6, "{:>6.1f}"), ("max_radius_ratio", "max RR", 8, "{:>8.3g}"),
-           ("hausdorff_max", "H max", 8, "{:>8.2e}"), ("hausdorff_mean", "H mean", 8, "{:>8.2e}"),
+           ("to_input", "to in", 8, "{:>8.2e}"), ("to_result", "to res", 8, "{:>8.2e}"),
            ("feature_hausdorff", "feat H", 8, "{:>8.2e}"), ("iterations", "it", 4, "{:>4}"),
            ("seconds", "s", 7, "{:>7.2f}")]
 
@@ -348,28 +334,39 @@ def header() -> str:
     return " ".join(f"{h:<{w}}" if i < 2 else f"{h:>{w}}" for i, (_, h, w, _) in enumerate(COLUMNS))
 
 
+#: the organic (smooth, scanned or sculpted) benchmark meshes of the default-run targets
+ORGANIC = ("torus", "blub.obj", "bob.obj", "hand_lowres.obj", "mountain.obj", "spot.obj")
+
+
 def targets(rows, speed) -> dict:
-    """Which benchmark targets are met (see the issue)."""
+    """Which benchmark targets are met (see the issues), per mesh."""
     by = {}
     for r in rows:
         by.setdefault(r["mesh"], {})[r["run"]] = r
+    default = f"{BEST_METHOD}+flips"
     t = {}
-    if "torus" in by and "best" in by["torus"]:
-        b = by["torus"]["best"]
-        t["torus_min_angle_ge_35_and_hausdorff_le_1e-3"] = bool(b["min_angle"] >= 35 and b["hausdorff_max"] <= 1e-3)
-    if "square" in by and "best" in by["square"]:
-        t["square_min_angle_ge_30"] = bool(by["square"]["best"]["min_angle"] >= 30)
-    shared = {}
+    if default in by.get("square", {}):
+        t["square_min_angle_ge_30"] = bool(by["square"][default]["min_angle"] >= 30)
+    organic = {m: bool(runs[default]["hausdorff"] <= 2e-3 and runs[default]["min_angle"] >= 30)
+               for m, runs in by.items() if m in ORGANIC and default in runs}
+    if organic:
+        t["organic_default_hausdorff_le_2e-3_and_min_angle_ge_30"] = organic
+    equal, speed_ok = {}, {}
     for mesh, runs in by.items():
-        if mesh in ("square", "torus") or "best" not in runs or "pymeshlab_isotropic" not in runs:
+        p = runs.get("pymeshlab_isotropic")
+        if p is None:
             continue
-        b, p = runs["best"], runs["pymeshlab_isotropic"]
-        shared[mesh] = bool(b["min_angle"] > p["min_angle"] and b["hausdorff_max"] <= p["hausdorff_max"])
-    if shared:
-        t["shared_higher_min_angle_at_no_larger_hausdorff"] = shared
+        if "equal_distance" in runs:
+            b = runs["equal_distance"]
+            equal[mesh] = bool(b["min_angle"] > p["min_angle"] and b["hausdorff"] <= p["hausdorff"] * (1 + 1e-9))
+        if default in runs:
+            speed_ok[mesh] = bool(runs[default]["seconds"] <= 1.5 * p["seconds"])
+    if equal:
+        t["higher_min_angle_at_pymeshlab_distance"] = equal
+    if speed_ok:
+        t["default_within_1.5x_pymeshlab_time"] = speed_ok
     if speed.get("ratio_ours_to_pymeshlab") is not None:
-        t["speed_half_of_pymeshlab"] = bool(speed["ratio_ours_to_pymeshlab"] <= 0.5)
-        t["peak_memory_below_1.5GB"] = bool(speed["ours"]["peak_rss_mb"] < 1536)
+        t["sphere1m_default_run_no_slower_than_pymeshlab_10_iterations"] = bool(speed["ratio_ours_to_pymeshlab"] <= 1.0)
     return t
 
 
@@ -384,8 +381,6 @@ def main(argv=None) -> int:
     p.add_argument("--speed-child", help=argparse.SUPPRESS)
     p.add_argument("--speed-input", help=argparse.SUPPRESS)
     p.add_argument("--subdiv", type=int, default=8, help="sphere subdivision level of the speed case (8: 1.3M faces)")
-    p.add_argument("--sequential-subdiv", type=int, default=8,
-                   help="sphere subdivision level of the sequential schedule's speed case")
     args = p.parse_args(argv)
     if args.speed_child:
         speed_child(args.speed_child, args.speed_input)
@@ -410,7 +405,7 @@ def main(argv=None) -> int:
     for name in meshes:
         if name == "sphere1m":
             log(f"speed case (create_sphere(subdiv={args.subdiv}), jittered):")
-            speed = bench_speed(log, args.subdiv, args.sequential_subdiv)
+            speed = bench_speed(log, args.subdiv)
             continue
         if name not in ("square", "torus") and not (SHARED / name).exists():
             log(f"  {name}: not found in {SHARED}, skipped")

@@ -185,7 +185,7 @@ def test_non_manifold_vertex_of_the_cow_is_held():
     assert surface.nonmanifold_vertices.tolist() == [44]
     r = ms.apply_coord_odt_smoothing()
     assert r["held_vertices"] == 1 and r["flips"] > 0
-    assert r["after_min_angle"] > r["before_min_angle"] + 5
+    assert r["after_min_angle"] > r["before_min_angle"] + 1  # within the default distance bound
     out = ms.current_surface()
     np.testing.assert_array_equal(out.vertices[44], surface.vertices[44])
     star = lambda s: sorted(map(tuple, np.sort(s.faces[np.any(s.faces == 44, axis=1)], axis=1)))  # noqa: E731

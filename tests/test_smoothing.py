@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -237,8 +239,9 @@ def test_curved_feature_curves_are_kept_exactly():
     on_cap = np.isclose(np.abs(s.vertices[:, 2]), 0.5)
     side = s.faces[(~on_cap[s.faces]).any(axis=1)]  # faces with a vertex off the caps
     rim = on_cap & np.isin(np.arange(s.n_vertices), side)
-    # without the stall rule: the rims slide once the free vertices have settled
-    out, stats = smooth_surface(s, method="odt", feature_angle=60.0, stall=False)
+    # without the stall rule: the rims slide once the free vertices have settled; without a distance
+    # bound (the default one keeps the coarse side's faces, and so the rims, nearly where they are)
+    out, stats = smooth_surface(s, method="odt", feature_angle=60.0, stall=False, max_distance=math.inf)
     _check_invariants(s, out)
     assert stats["feature_edges"] == rim.sum()  # two closed rims
     corners = rim & np.isclose(np.hypot(s.vertices[:, 0], s.vertices[:, 1]), 1.0)

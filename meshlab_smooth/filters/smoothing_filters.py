@@ -32,7 +32,7 @@ from meshlab_smooth.surface.manifold import held_vertices
 from ..errors import FilterError
 from ..flips.surface_flip import flip_to_delaunay
 from ..quality.summary import triangle_quality_summary
-from ..smoothing import smooth_surface
+from ..smoothing import DEFAULT_MAX_DISTANCE, smooth_surface
 from ..smoothing.framework import check_input
 from .params import Param
 from .registry import register_filter
@@ -66,8 +66,9 @@ def _params(iterations: int = 50):
                     "Edges whose faces' normals differ by more than this are features: never flipped, their "
                     "vertices slide along them. 180 disables features.", minimum=0.0, maximum=180.0),
         Param.abs_perc("max_distance", pymeshlab.PercentageValue(0.0), "Max distance from the input",
-                       "Refuse moves and flips that take the surface (sampled per face) farther than this from "
-                       "the input surface. 0: no limit (vertices still stay on the input surface)."),
+                       "Largest distance between the result and the input surface, both ways (moves and flips "
+                       f"that would exceed it are refused). 0: {100 * DEFAULT_MAX_DISTANCE:g}% of the diagonal; "
+                       "the diagonal (the maximum): no limit (vertices still stay on the input surface)."),
         Param.bool("selected", False, "Affect only selected vertices",
                    "Move only the selected vertices (and flip only edges touching them)."),
         Param.enum("schedule", ["vectorized", "sequential"], "vectorized", "Schedule",

@@ -214,9 +214,11 @@ def flip_test_nb(f, i, V, P2, M, R, buf):  # pragma: no cover - compiled
         if G.limit > 0.0:
             feet = G.feet
             foot = feet[c]
-            if face_far_nb(V, c, a, d, foot, feet[a], feet[d], G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps):
+            if face_far_nb(V, c, a, d, foot, feet[a], feet[d], G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps,
+                           G.two_sided):
                 return -1
-            if face_far_nb(V, d, b, c, feet[d], feet[b], foot, G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps):
+            if face_far_nb(V, d, b, c, feet[d], feet[b], foot, G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps,
+                           G.two_sided):
                 return -1
             # the new diagonal passes farthest from the old surface where it crosses the old
             # diagonal (not at its midpoint unless the quad is symmetric): sample there too
@@ -349,12 +351,13 @@ def non_delaunay_nb(V, P2, M, R):  # pragma: no cover - compiled
     allowed, planar, gap_ratio, cos_ref, angle_tol = R.allowed, R.planar, R.gap_ratio, R.cos_ref, R.angle_tol
     G = R.guard
     V0, F0, vptr, vidx, feet, limit, max_steps = G.V0, G.F0, G.vptr, G.vidx, G.feet, G.limit, G.max_steps
+    two_sided = G.two_sided
     m = F.shape[0]
     out = np.zeros(F.shape, np.bool_)
     for ch in prange((m + _CHUNK - 1) // _CHUNK):
         M1 = FlipMesh(F, N, vf, locked, RN)
         R1 = FlipRules(allowed, planar, gap_ratio, cos_ref, angle_tol,
-                       DistanceGuard(V0, F0, vptr, vidx, feet, limit, max_steps))
+                       DistanceGuard(V0, F0, vptr, vidx, feet, limit, max_steps, two_sided))
         buf = np.empty(512, np.int64)
         for f in range(ch * _CHUNK, min(m, (ch + 1) * _CHUNK)):
             for i in range(3):

@@ -276,7 +276,7 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
             if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
                 return False
         if limit > 0.0 and face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr,
-                                       I.vidx, limit, I.max_steps):
+                                       I.vidx, limit, I.max_steps, I.two_sided):
             return False
     return new_min >= min(old_min, COLLAPSE_QUALITY_FLOOR)
 

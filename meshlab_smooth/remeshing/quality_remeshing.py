@@ -238,7 +238,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     if folded.any():
         cons = vertex_constraints(work, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
                                   topology=topology, folded=against_orientation(V0, F0, orientation))
-        inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE)
+        inp = InputSurface(V0, F0, cons.curve_edges, curve_through=cons.kind == SLIDE, two_sided=False)
         V1, _, untangled = untangle_folds(V0, F0, cons.kind == FREE, orientation, None if planar else inp,
                                           inp.initial_feet(), limit, folded=folded)
     work1 = work if V1 is V0 else SurfaceMesh(V1, F0)
@@ -247,7 +247,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     kind = cons.kind.copy()
     kind[_curve_bends(V1, topology, cons.locked, kind, curve_tol)] = FIXED
     n_fixed = int((kind == FIXED).sum())
-    inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE)
+    # the sampled check from the faces' side: the two-sided one refuses too many of the operations
+    # that mend slivers (whose planes are ill-defined), and a refused mend can leave a worse face
+    inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE, two_sided=False)
     feet = inp.initial_feet()
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))

@@ -10,7 +10,7 @@ surface layer's (:mod:`meshlab_smooth.surface.projection`,
 :mod:`meshlab_smooth.surface.features`).
 """
 
-from meshlab_smooth.smoothing.framework import SCHEDULES, check_input, smooth_surface
+from meshlab_smooth.smoothing.framework import DEFAULT_MAX_DISTANCE, SCHEDULES, check_input, smooth_surface
 from meshlab_smooth.smoothing.methods import METHODS, TARGETS, method_name
 
-__all__ = ["METHODS", "TARGETS", "method_name", "SCHEDULES", "check_input", "smooth_surface"]
+__all__ = ["METHODS", "TARGETS", "method_name", "SCHEDULES", "DEFAULT_MAX_DISTANCE", "check_input", "smooth_surface"]

@@ -130,7 +130,8 @@ class _Run:
     """Everything one smoothing run keeps between iterations (working coordinates)."""
 
     def __init__(self, surface, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-                 max_normal_angle, project, name, pinned=None, locked=None, untangle=True, progress=False):
+                 max_normal_angle, project, name, pinned=None, locked=None, untangle=True, progress=False,
+                 bound_untangling=True):
         self.method = method
         n = surface.n_vertices
         surface.validate(require_manifold=False, name=name)
@@ -165,10 +166,16 @@ class _Run:
                          "untangled_vertices": 0, "sweeps": 0, "remaining_faces": np.flatnonzero(folded)[:20].tolist()}
         if untangle and folded.any():
             # repair the folds first: the checks below would keep every fold as it is
+            limit = self.max_distance if bound_untangling else None
             self.V, self.feet, self.untangle = untangle_folds(
                 self.V, topology.F, self.cons.kind == FREE, orientation, self.input if self.project else None,
-                self.feet, self.max_distance, progress=progress, folded=folded)
-            if self.max_distance is not None:
+                self.feet, limit, progress=progress, folded=folded)
+            if self.max_distance is not None and limit is None and self.project:
+                # a fold is no shape to keep: the default bound holds against the untangled surface
+                self.input = InputSurface(self.V, work.faces, self.cons.curve_edges,
+                                          curve_through=self.cons.kind == SLIDE)
+                self.feet = self.input.initial_feet()
+            elif self.max_distance is not None:
                 touched = np.any(self.V[topology.F] != work.vertices[topology.F], axis=(1, 2))
                 self.dev_ub[touched] = self.max_distance
             geom = FaceGeometry(self.V, topology.F)
@@ -372,6 +379,21 @@ def _star_min(q: np.ndarray, F: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
+#: the default ``max_distance`` of :func:`smooth_surface`, as a fraction of the bounding-box diagonal:
+#: from ``benchmarks/bench_surface_smoothing.py``, the 1st percentile of the smallest angle on the organic
+#: meshes is within ~1 deg of the unbounded run's at this distance, and 2-6 deg lower at half of it
+DEFAULT_MAX_DISTANCE = 2e-3
+
+
+def resolve_max_distance(max_distance: float | None, diagonal: float) -> float | None:
+    """The absolute bound a smoothing run uses: ``max_distance``, or the default (:data:`DEFAULT_MAX_DISTANCE`
+    x ``diagonal``) for None; None (no bound) for a value of at least the diagonal (no face of a surface
+    whose vertices stay on the input can be that far from it)."""
+    if max_distance is None:
+        return DEFAULT_MAX_DISTANCE * diagonal
+    return None if max_distance >= diagonal else float(max_distance)
+
+
 def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 50, tolerance: float = 1e-3,
                    delaunay_flips: bool = True, boundary: str = "fixed", feature_angle: float | None = 60.0,
                    max_distance: float | None = None, selected=None, schedule: str = "vectorized",
@@ -403,8 +425,15 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         Degrees; edges with a larger dihedral angle are features (their vertices slide
         along the feature curve, corners stay fixed; features never flip). None: no features.
     max_distance : float or None, default None
-        Refuse moves that take a sampled point of the star farther than this (absolute
-        length) from the input surface. None: no limit (vertices still stay on the input).
+        Largest distance (absolute length) between the result and the input, both ways: a
+        move or flip is refused if a point of a changed face would be farther than this from
+        the input, or a point of the input farther than this from the result (checked at the
+        face's samples, the input vertices under it and where its edges cross the input's).
+        None: :data:`DEFAULT_MAX_DISTANCE` x the bounding-box diagonal; ``math.inf`` (or any
+        value of at least the diagonal): no limit (vertices still stay on the input). Planar
+        meshes stay in their plane and ignore it. Folds are untangled within a bound you give;
+        with the default they are untangled first without it (a fold is no shape to keep) and
+        the bound then holds against the untangled surface.
     selected : (n,) bool array or None, default None
         Only these vertices move, and only edges touching them flip. None: all.
     schedule : {"vectorized", "sequential"}, default "vectorized"
@@ -449,7 +478,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     stats : dict
         method, schedule, iterations, converged, per-sweep lists (moved, rejected, flips,
         max_move as a fraction of the mean edge length), seconds, vertex counts by kind,
-        ``folded_faces`` (before, after: faces folded against the local orientation,
+        ``max_distance`` (the absolute bound used; None: none), ``folded_faces`` (before, after: faces folded against the local orientation,
         :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
         the faces still folded, at most 20) and ``untangle`` (the untangling report).
     """
@@ -477,8 +506,12 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
             max_normal_angle=max_normal_angle, backtracks=backtracks, polish=polish, hold=hold,
             texture_seams=texture_seams, untangle=untangle, stall=stall, name=name)
         out.vertices = out.vertices / scale
+        if stats.get("max_distance") is not None:
+            stats["max_distance"] /= scale
         stats["seconds"] = time.perf_counter() - t0
         return out, stats
+    bound_untangling = max_distance is not None
+    max_distance = resolve_max_distance(max_distance, surface.bounding_box_diagonal)
     part = manifold_part(surface) if needs_part(surface) else None
     work = surface if part is None else part.surface
     pinned = None if hold is None else np.asarray(hold, dtype=bool)
@@ -500,13 +533,13 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         seams = seam_halfedges(work, work.face_attributes["wedge_texcoord"])
     run = _Run(work, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
                max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None,
-               untangle=untangle, progress=progress)
+               untangle=untangle, progress=progress, bound_untangling=bound_untangling)
     stats = {
         "method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
         "planar": run.planar, "iterations": 0, "converged": False,
         "moved": [], "rejected": [], "flips": [], "max_move": [],
         "free": run.cons.n_free, "sliding": run.cons.n_slide, "fixed": run.cons.n_fixed,
-        "feature_edges": run.cons.n_feature_edges,
+        "feature_edges": run.cons.n_feature_edges, "max_distance": run.max_distance,
         "held_vertices": int(part.held_input.sum()) if part is not None else int(np.sum(pinned)) if pinned is not None else 0,
     }
     rule = StallRule(run.allowed) if stall else None

@@ -54,6 +54,11 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
     kind = K.kind
     star = np.empty(512, np.int64)
     P2 = V[:, :2]
+    # the trial points of one compass step: smallest angle, position, input face, curve segment
+    trial_q = np.empty(max(directions, 2))
+    trial_y = np.empty((max(directions, 2), 3))
+    trial_f = np.empty(max(directions, 2), np.int64)
+    trial_s = np.empty(max(directions, 2), np.int64)
     moved = 0
     nflips = 0
     for v in cands:
@@ -104,11 +109,9 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
         q0 = star_quality_nb(v, x0, x1, x2, V, F, star, count)
         improved = False
         for _ in range(max_iter):
-            bq = q0
-            found = False
-            by0, by1, by2 = x0, x1, x2
-            bfoot = foot
-            bseg = seg
+            # score every direction first (cheap), then check the best ones until one passes: the
+            # validity and distance checks cost far more than the star quality
+            nc = 0
             for k in range(ndir):
                 if ndir == 2:
                     sgn = 1.0 if k == 0 else -1.0
@@ -123,18 +126,39 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
                 y0, y1, y2, yf, ys = place_nb(v, x0 + h * c0, x1 + h * c1, x2 + h * c2, kind, project, I, feet,
                                               segs)
                 q = star_quality_nb(v, y0, y1, y2, V, F, star, count)
-                if q <= bq + 1e-12:
+                if q <= q0 + 1e-12:
                     continue
+                trial_q[nc] = q
+                trial_y[nc, 0], trial_y[nc, 1], trial_y[nc, 2] = y0, y1, y2
+                trial_f[nc] = yf
+                trial_s[nc] = ys
+                nc += 1
+            found = False
+            bq = q0
+            by0, by1, by2 = x0, x1, x2
+            bfoot = foot
+            bseg = seg
+            for _k in range(nc):
+                j = 0
+                for t in range(1, nc):
+                    if trial_q[t] > trial_q[j]:
+                        j = t
+                if trial_q[j] == -np.inf:
+                    break
+                y0, y1, y2 = trial_y[j, 0], trial_y[j, 1], trial_y[j, 2]
+                q = trial_q[j]
+                trial_q[j] = -np.inf
                 if not star_valid_nb(v, y0, y1, y2, V, F, star, count, M.RN, R.cos_ref):
                     continue
-                if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, yf, V, F, star, count, I, feet,
+                if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, trial_f[j], V, F, star, count, I, feet,
                                                            max_distance):
                     continue
                 bq = q
                 found = True
                 by0, by1, by2 = y0, y1, y2
-                bfoot = yf
-                bseg = ys
+                bfoot = trial_f[j]
+                bseg = trial_s[j]
+                break
             if found:
                 x0, x1, x2 = by0, by1, by2
                 foot = bfoot

@@ -160,7 +160,7 @@ def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance)
             ff[k] = foot if F[f, k] == v else feet[F[f, k]]
         # np.int64 corners: literal 0, 1, 2 would make numba compile another specialization
         if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], I.V0, I.F0, I.vptr, I.vidx,
-                       max_distance, I.max_steps):
+                       max_distance, I.max_steps, I.two_sided):
             return False
     return True
 

@@ -187,13 +187,18 @@ SAMPLE_WEIGHTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.
                            [2 / 3, 1 / 6, 1 / 6], [1 / 6, 2 / 3, 1 / 6], [1 / 6, 1 / 6, 2 / 3]])
 
 
+#: most input faces one triangle's distance check visits (the faces around the corners of the input
+#: faces under its corners, grown over the input vertices under it)
+RING_CAPACITY = 512
+
 #: input vertices whose projection is outside a triangle by less than this (in barycentric
 #: coordinates) are sampled at the nearest point of the triangle's edge
 EDGE_BAND = 0.25
 
 
 @kernel
-def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover
+def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps,
+                     two_sided):  # pragma: no cover - compiled
     """Largest distance to the input of the sample points of triangle ``(P[a], P[b], P[c])``.
 
     Samples: the 7 points of :data:`SAMPLE_WEIGHTS`; then, over the input faces
@@ -203,9 +208,17 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     within :data:`EDGE_BAND` in barycentric coordinates), and the points where
     the triangle's edges cross their edges seen along the triangle's normal.
     The input's own creases and corners are where a flat triangle over it is
-    farthest from it, and fixed barycentric samples miss them. The dense
-    distance can still exceed the sampled one, by up to ~30% on coarse inputs.
-    Walks start at input face ``foot`` (0 is returned if ``foot`` < 0).
+    farthest from it, and fixed barycentric samples miss them.
+
+    ``two_sided``: an input vertex over the triangle (its foot inside it, or just
+    outside it over a ridge, :data:`RIDGE_OFFSET_ANGLE`) and an input crease point
+    over an edge count their offset from the triangle, which bounds both their
+    distance to the result and that of the triangle's point to the input (input
+    faces facing away, the far side of a thin part, are sampled from the triangle's
+    side). Without it only the distance of the triangle's points to the input is
+    sampled, and the input's bumps under a triangle may be farther from the result
+    (by up to ~1.6x on coarse inputs). Walks start at input face ``foot`` (0 is
+    returned if ``foot`` < 0).
 
     With ``limit`` > 0 this is a check, made cheap by upper bounds: a sample
     whose distance to the input faces under the corners (or, for an input
@@ -253,7 +266,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     tl = math.sqrt(tnx * tnx + tny * tny + tnz * tnz)
     tnx, tny, tnz = tnx / tl, tny / tl, tnz / tl
     # the input faces around the corners of the input faces under the triangle's corners
-    rings = np.empty(128, np.int64)
+    rings = np.empty(RING_CAPACITY, np.int64)
     nr = 0
     for k in range(3):
         g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
@@ -272,8 +285,16 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                     rings[nr] = g
                     nr += 1
     bounded = limit > 0.0
-    for r in range(nr):
+    r = 0
+    while r < nr:
         g = rings[r]
+        r += 1
+        # two-sided: does input face g face the way the triangle does (not the far side of a thin part)?
+        g0, g1, g2 = F0[g, 0], F0[g, 1], F0[g, 2]
+        gux, guy, guz = V0[g1, 0] - V0[g0, 0], V0[g1, 1] - V0[g0, 1], V0[g1, 2] - V0[g0, 2]
+        gwx, gwy, gwz = V0[g2, 0] - V0[g0, 0], V0[g2, 1] - V0[g0, 1], V0[g2, 2] - V0[g0, 2]
+        same_side = two_sided and ((guy * gwz - guz * gwy) * tnx + (guz * gwx - gux * gwz) * tny
+                                   + (gux * gwy - guy * gwx) * tnz) > 0.0
         for i in range(3):
             q = F0[g, i]
             q2 = F0[g, (i + 1) % 3]
@@ -286,6 +307,18 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
             gamma = (uu * dw - uw * du) / den
             alpha = 1.0 - beta - gamma
             near = min(alpha, beta, gamma) > -EDGE_BAND
+            if near and two_sided:
+                # the input under a large triangle reaches past the rings of its corners: grow them
+                for t in range(vptr[q], vptr[q + 1]):
+                    h = vidx[t]
+                    seen = False
+                    for k in range(nr):
+                        if rings[k] == h:
+                            seen = True
+                            break
+                    if not seen and nr < rings.shape[0]:
+                        rings[nr] = h
+                        nr += 1
             if near:
                 inside = True
                 if alpha > 0.0 and beta > 0.0 and gamma > 0.0:
@@ -307,7 +340,15 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                               + (V0[q, 2] - P[e0, 2]) * ez) / ee
                     inside = 0.0 < tt < 1.0
                     px, py, pz = P[e0, 0] + tt * ex, P[e0, 1] + tt * ey, P[e0, 2] + tt * ez
-                if inside:
+                if inside and same_side and (alpha > 0.0 and beta > 0.0 and gamma > 0.0
+                                             or _offset_along_normal(V0[q, 0] - px, V0[q, 1] - py,
+                                                                     V0[q, 2] - pz, tnx, tny, tnz)):
+                    # both ways at once: |q - p| >= the distance of q to the result and of p to the input
+                    d2 = (V0[q, 0] - px) ** 2 + (V0[q, 1] - py) ** 2 + (V0[q, 2] - pz) ** 2
+                    worst = max(worst, d2)
+                    if bounded and d2 > lim2:
+                        return math.sqrt(worst)
+                elif inside:
                     d2, f = _sample_distance(px, py, pz, V0[q, 0], V0[q, 1], V0[q, 2], f, g, foot, feet_b,
                                              feet_c, V0, F0, vptr, vidx, lim2, bounded, max_steps)
                     worst = max(worst, d2)
@@ -325,8 +366,12 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                     V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0], V0[q2, 1], V0[q2, 2])
                 if not ok:
                     continue
-                d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr, vidx,
-                                         lim2, bounded, max_steps)
+                if same_side:
+                    # the input's crease point over the edge: |s - p| bounds both ways
+                    d2 = (sx - px) ** 2 + (sy - py) ** 2 + (sz - pz) ** 2
+                else:
+                    d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr,
+                                             vidx, lim2, bounded, max_steps)
                 worst = max(worst, d2)
                 if bounded and d2 > lim2:
                     return math.sqrt(worst)
@@ -358,6 +403,21 @@ def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vid
     return d2, f
 
 
+#: an input vertex just outside a triangle (within :data:`EDGE_BAND`) counts its distance to the
+#: triangle's edge as its distance to the result when that offset is within this angle of the
+#: triangle's normal: it lies over a ridge of the result (no neighbour is under it) rather than
+#: beside the triangle in its plane (where the neighbour across the edge covers it)
+RIDGE_OFFSET_ANGLE = 35.0
+_RIDGE_COS2 = math.cos(math.radians(RIDGE_OFFSET_ANGLE)) ** 2
+
+
+@kernel
+def _offset_along_normal(dx, dy, dz, nx, ny, nz):  # pragma: no cover - compiled
+    """True if offset ``d`` is within :data:`RIDGE_OFFSET_ANGLE` of the unit normal ``n`` (either way)."""
+    h = dx * nx + dy * ny + dz * nz
+    return h * h >= _RIDGE_COS2 * (dx * dx + dy * dy + dz * dz)
+
+
 @kernel
 def _crossing_in_plane(nx, ny, nz, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):  # pragma: no cover
     """Where segment ``ab`` crosses segment ``cd`` seen along the unit normal ``n`` (``cd``
@@ -387,21 +447,22 @@ def _crossing_in_plane(nx, ny, nz, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, d
 
 
 @kernel
-def face_far_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
+def face_far_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps, two_sided):  # pragma: no cover
     """True if a sample point of triangle ``(P[a], P[b], P[c])`` (input faces ``fa, fb, fc`` under its
     corners) is farther than ``limit`` from the input (:func:`face_distance_nb`)."""
-    return face_distance_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps) > limit
+    return face_distance_nb(P, a, b, c, fa, fb, fc, V0, F0, vptr, vidx, limit, max_steps, two_sided) > limit
 
 
 @kernel(parallel=True)
-def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
+def faces_distance_nb(P, F, faces, feet, V0, F0, vptr, vidx, limit, max_steps,
+                      two_sided):  # pragma: no cover - compiled
     """(k,) :func:`face_distance_nb` of every face id in ``faces``, walking from the foot of its first corner
     (in parallel)."""
     out = np.zeros(faces.shape[0])
     for t in prange(faces.shape[0]):
         f = faces[t]
         out[t] = face_distance_nb(P, F[f, 0], F[f, 1], F[f, 2], feet[F[f, 0]], feet[F[f, 1]], feet[F[f, 2]],
-                                  V0, F0, vptr, vidx, limit, max_steps)
+                                  V0, F0, vptr, vidx, limit, max_steps, two_sided)
     return out
 
 
@@ -432,6 +493,7 @@ class InputArrays(NamedTuple):
     sidx: np.ndarray
     through: np.ndarray  #: (n,) bool, vertices a curve walk may pass
     max_steps: int  #: walk steps before giving up
+    two_sided: bool  #: distance checks bound both ways (:func:`face_distance_nb`)
 
 
 class DistanceGuard(NamedTuple):
@@ -444,12 +506,13 @@ class DistanceGuard(NamedTuple):
     feet: np.ndarray  #: (n,) the input face under every current vertex
     limit: float  #: largest distance; <= 0: no guard
     max_steps: int
+    two_sided: bool
 
 
 def no_distance_guard(n_vertices: int) -> DistanceGuard:
     """A :class:`DistanceGuard` that never refuses (limit -1) for a mesh of ``n_vertices``."""
     return DistanceGuard(np.zeros((1, 3)), np.zeros((1, 3), dtype=np.int64), np.zeros(2, dtype=np.int64),
-                         np.zeros(1, dtype=np.int64), np.full(n_vertices, -1, dtype=np.int64), -1.0, 0)
+                         np.zeros(1, dtype=np.int64), np.full(n_vertices, -1, dtype=np.int64), -1.0, 0, True)
 
 
 class InputSurface:
@@ -469,14 +532,19 @@ class InputSurface:
         exactly two curve segments).
     max_steps : int, default 8
         Walk steps before falling back to the k-d tree.
+    two_sided : bool, default True
+        Distance checks bound the distance both ways, the input's points under a face to the
+        face too (:func:`face_distance_nb`); False: from the face's side only.
     """
 
-    def __init__(self, vertices, faces, curve_edges=None, curve_through=None, max_steps: int = 8):
+    def __init__(self, vertices, faces, curve_edges=None, curve_through=None, max_steps: int = 8,
+                 two_sided: bool = True):
         self.V0 = np.ascontiguousarray(vertices, dtype=np.float64).copy()
         self.F0 = np.ascontiguousarray(faces, dtype=np.int64).copy()
         n = self.V0.shape[0]
         self.vptr, self.vidx = vertex_stars_csr(self.F0, n)
         self.max_steps = int(max_steps)
+        self.two_sided = bool(two_sided)
         if curve_edges is None:
             curve_edges = np.zeros((0, 2), dtype=np.int64)
         self.S = np.ascontiguousarray(curve_edges, dtype=np.int64).reshape(-1, 2)
@@ -503,13 +571,13 @@ class InputSurface:
         """The flip kernels' distance guard: within ``max_distance`` (None: no guard) of this surface,
         with ``feet`` (updated in place by the caller) the input faces under the current vertices."""
         return DistanceGuard(self.V0, self.F0, self.vptr, self.vidx, feet,
-                             -1.0 if max_distance is None else float(max_distance), self.max_steps)
+                             -1.0 if max_distance is None else float(max_distance), self.max_steps, self.two_sided)
 
     @property
     def arrays(self) -> InputArrays:
         """This surface and its curves as one argument of the one-vertex kernels."""
         return InputArrays(self.V0, self.F0, self.vptr, self.vidx, self.S, self.sptr, self.sidx, self.through,
-                           self.max_steps)
+                           self.max_steps, self.two_sided)
 
     def faces_distance(self, P: np.ndarray, F: np.ndarray, faces: np.ndarray, feet: np.ndarray,
                        limit: float = -1.0) -> np.ndarray:
@@ -517,7 +585,8 @@ class InputSurface:
         with ``limit`` > 0 a value over the limit may be the first one found); ``feet`` are the input
         faces under the vertices of ``P``."""
         return faces_distance_nb(np.ascontiguousarray(P), F, np.ascontiguousarray(faces, dtype=np.int64), feet,
-                                 self.V0, self.F0, self.vptr, self.vidx, float(limit), self.max_steps)
+                                 self.V0, self.F0, self.vptr, self.vidx, float(limit), self.max_steps,
+                                 self.two_sided)
 
     def initial_feet(self) -> np.ndarray:
         """(n,) one input face incident to every input vertex (-1 if unreferenced)."""
