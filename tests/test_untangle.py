@@ -68,7 +68,12 @@ def test_a_closed_box_has_no_known_orientation():
 def test_tangled_sphere_is_untangled_then_smoothed():
     s = tangled_sphere(4)
     before = int(folded_faces(s.vertices, s.faces).sum())
-    out, stats = smooth_surface(s)
+    # within the default distance bound (2e-3 of the diagonal) the deepest pleats of this coarse
+    # sphere stay, counted; a bound of 1e-2 lets every one unfold
+    _, stats = smooth_surface(s)
+    assert 0 <= stats["folded_faces"][1] <= 0.02 * before
+    assert len(stats["folded_remaining"]) == min(stats["folded_faces"][1], 20)
+    out, stats = smooth_surface(s, max_distance=1e-2 * s.bounding_box_diagonal)
     assert stats["folded_faces"] == [before, 0]
     assert stats["folded_remaining"] == []
     assert not radial_folds(out).any()
@@ -154,7 +159,8 @@ def test_marching_cubes_tangled_by_noise_needs_and_gets_harmonic_regions():
     s = tangled_surface(bumpy_torus_isosurface(voxel_size=0.05), noise=0.3, seed=0)
     before = folded_faces(s.vertices, s.faces).sum()
     assert before > 1000
-    out, stats = smooth_surface(s)
+    # noise pleats deeper than the default distance bound: give the untangling room
+    out, stats = smooth_surface(s, max_distance=1e-2 * s.bounding_box_diagonal)
     assert stats["folded_faces"] == [before, 0]
     assert stats["untangle"]["regions"] >= 1
     assert not folded_faces(out.vertices, out.faces).any()
@@ -163,12 +169,15 @@ def test_marching_cubes_tangled_by_noise_needs_and_gets_harmonic_regions():
 
 
 def test_filter_reports_folds_and_can_keep_them():
+    import pymeshlab
+
     import meshlab_smooth as mls
 
     for untangle, left in ((True, 0), (False, None)):
         ms = mls.MeshSet()
         ms.add_surface(tangled_sphere(3), "tangled")
-        result = ms.apply_coord_odt_smoothing(untangle=untangle)
+        # 1% of the diagonal: this coarse sphere's pleats are deeper than the default bound
+        result = ms.apply_coord_odt_smoothing(untangle=untangle, max_distance=pymeshlab.PercentageValue(1.0))
         s = tangled_sphere(3)
         assert result["before_folded_faces"] == folded_faces(s.vertices, s.faces).sum() > 20
         if left is None:

@@ -130,8 +130,7 @@ class _Run:
     """Everything one smoothing run keeps between iterations (working coordinates)."""
 
     def __init__(self, surface, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-                 max_normal_angle, project, name, pinned=None, locked=None, untangle=True, progress=False,
-                 bound_untangling=True):
+                 max_normal_angle, project, name, pinned=None, locked=None, untangle=True, progress=False):
         self.method = method
         n = surface.n_vertices
         surface.validate(require_manifold=False, name=name)
@@ -166,16 +165,10 @@ class _Run:
                          "untangled_vertices": 0, "sweeps": 0, "remaining_faces": np.flatnonzero(folded)[:20].tolist()}
         if untangle and folded.any():
             # repair the folds first: the checks below would keep every fold as it is
-            limit = self.max_distance if bound_untangling else None
             self.V, self.feet, self.untangle = untangle_folds(
                 self.V, topology.F, self.cons.kind == FREE, orientation, self.input if self.project else None,
-                self.feet, limit, progress=progress, folded=folded)
-            if self.max_distance is not None and limit is None and self.project:
-                # a fold is no shape to keep: the default bound holds against the untangled surface
-                self.input = InputSurface(self.V, work.faces, self.cons.curve_edges,
-                                          curve_through=self.cons.kind == SLIDE)
-                self.feet = self.input.initial_feet()
-            elif self.max_distance is not None:
+                self.feet, self.max_distance, progress=progress, folded=folded)
+            if self.max_distance is not None:
                 touched = np.any(self.V[topology.F] != work.vertices[topology.F], axis=(1, 2))
                 self.dev_ub[touched] = self.max_distance
             geom = FaceGeometry(self.V, topology.F)
@@ -431,9 +424,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         face's samples, the input vertices under it and where its edges cross the input's).
         None: :data:`DEFAULT_MAX_DISTANCE` x the bounding-box diagonal; ``math.inf`` (or any
         value of at least the diagonal): no limit (vertices still stay on the input). Planar
-        meshes stay in their plane and ignore it. Folds are untangled within a bound you give;
-        with the default they are untangled first without it (a fold is no shape to keep) and
-        the bound then holds against the untangled surface.
+        meshes stay in their plane and ignore it. Untangling keeps to it too: a fold deeper
+        than the bound stays (and is counted in ``folded_faces``).
     selected : (n,) bool array or None, default None
         Only these vertices move, and only edges touching them flip. None: all.
     schedule : {"vectorized", "sequential"}, default "vectorized"
@@ -510,7 +502,6 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
             stats["max_distance"] /= scale
         stats["seconds"] = time.perf_counter() - t0
         return out, stats
-    bound_untangling = max_distance is not None
     max_distance = resolve_max_distance(max_distance, surface.bounding_box_diagonal)
     part = manifold_part(surface) if needs_part(surface) else None
     work = surface if part is None else part.surface
@@ -533,7 +524,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         seams = seam_halfedges(work, work.face_attributes["wedge_texcoord"])
     run = _Run(work, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
                max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None,
-               untangle=untangle, progress=progress, bound_untangling=bound_untangling)
+               untangle=untangle, progress=progress)
     stats = {
         "method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
         "planar": run.planar, "iterations": 0, "converged": False,
