@@ -373,8 +373,9 @@ def _star_min(q: np.ndarray, F: np.ndarray, n: int) -> np.ndarray:
 
 
 #: the default ``max_distance`` of :func:`smooth_surface`, as a fraction of the bounding-box diagonal:
-#: from ``benchmarks/bench_surface_smoothing.py``, the 1st percentile of the smallest angle on the organic
-#: meshes is within ~1 deg of the unbounded run's at this distance, and 2-6 deg lower at half of it
+#: in ``benchmarks/bench_surface_smoothing.py`` the 1st percentile of the smallest angle at this distance
+#: is within 2 deg of the unbounded run's on 5 of the 6 organic meshes (the coarse hand: 33.6 vs 39.7),
+#: which move by 2.5e-3 to 1.3e-2 of the diagonal without a bound
 DEFAULT_MAX_DISTANCE = 2e-3
 
 
