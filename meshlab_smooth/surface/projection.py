@@ -273,17 +273,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
         if g0 < 0:
             continue
         for j in range(3):
-            u = F0[g0, j]
-            for t in range(vptr[u], vptr[u + 1]):
-                g = vidx[t]
-                seen = False
-                for r in range(nr):
-                    if rings[r] == g:
-                        seen = True
-                        break
-                if not seen and nr < rings.shape[0]:
-                    rings[nr] = g
-                    nr += 1
+            nr = _add_faces_around(F0[g0, j], vptr, vidx, rings, nr)
     bounded = limit > 0.0
     r = 0
     while r < nr:
@@ -309,16 +299,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
             near = min(alpha, beta, gamma) > -EDGE_BAND
             if near and two_sided:
                 # the input under a large triangle reaches past the rings of its corners: grow them
-                for t in range(vptr[q], vptr[q + 1]):
-                    h = vidx[t]
-                    seen = False
-                    for k in range(nr):
-                        if rings[k] == h:
-                            seen = True
-                            break
-                    if not seen and nr < rings.shape[0]:
-                        rings[nr] = h
-                        nr += 1
+                nr = _add_faces_around(q, vptr, vidx, rings, nr)
             if near:
                 inside = True
                 if alpha > 0.0 and beta > 0.0 and gamma > 0.0:
@@ -376,6 +357,23 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                 if bounded and d2 > lim2:
                     return math.sqrt(worst)
     return math.sqrt(worst)
+
+
+@kernel
+def _add_faces_around(u, vptr, vidx, rings, nr):  # pragma: no cover - compiled
+    """Append the input faces around vertex ``u`` not yet in ``rings[:nr]`` (up to its capacity);
+    returns the new count."""
+    for t in range(vptr[u], vptr[u + 1]):
+        g = vidx[t]
+        seen = False
+        for r in range(nr):
+            if rings[r] == g:
+                seen = True
+                break
+        if not seen and nr < rings.shape[0]:
+            rings[nr] = g
+            nr += 1
+    return nr
 
 
 @kernel
