@@ -374,8 +374,8 @@ def _star_min(q: np.ndarray, F: np.ndarray, n: int) -> np.ndarray:
 
 #: the default ``max_distance`` of :func:`smooth_surface`, as a fraction of the bounding-box diagonal:
 #: in ``benchmarks/bench_surface_smoothing.py`` the 1st percentile of the smallest angle at this distance
-#: is within 2 deg of the unbounded run's on 5 of the 6 organic meshes (the coarse hand: 33.6 vs 39.7),
-#: which move by 2.5e-3 to 1.3e-2 of the diagonal without a bound
+#: is within 2 deg of the unbounded run's on 5 of the 6 organic meshes (the coarse hand: 33.6 vs 39.7);
+#: without a bound all but the torus move by 2.5e-3 to 1.3e-2 of the diagonal
 DEFAULT_MAX_DISTANCE = 2e-3
 
 
@@ -471,8 +471,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     stats : dict
         method, schedule, iterations, converged, per-sweep lists (moved, rejected, flips,
         max_move as a fraction of the mean edge length), seconds, vertex counts by kind,
-        ``max_distance`` (the absolute bound used; None: none), ``folded_faces`` (before, after: faces folded against the local orientation,
-        :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
+        ``max_distance`` (the absolute bound used; None: none), ``folded_faces`` (before, after:
+        faces folded against the local orientation, :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
         the faces still folded, at most 20) and ``untangle`` (the untangling report).
     """
     method = method_name(method)
