@@ -472,7 +472,8 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         method, schedule, iterations, converged, per-sweep lists (moved, rejected, flips,
         max_move as a fraction of the mean edge length), seconds, vertex counts by kind,
         ``max_distance`` (the absolute bound used; None: none), ``folded_faces`` (before, after:
-        faces folded against the local orientation, :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
+        faces folded against the local orientation,
+        :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
         the faces still folded, at most 20) and ``untangle`` (the untangling report).
     """
     method = method_name(method)
