@@ -17,8 +17,8 @@ flips and the polish, ``max_distance`` 5e-4 of the diagonal, the remesher's defa
 
 Columns, computed by the same code for every run: faces, min angle, p1 of the min angle, two-sided
 Hausdorff distance (both ways on dense samples, :mod:`meshlab_smooth.surface.distance`, as a
-fraction of the diagonal), the sharp-edge distance (points on the input's edges sharper than 60 degrees to the result, exact), and
-wall-clock seconds (ours after one warm-up call that compiles the kernels).
+fraction of the diagonal), the sharp-edge distance (points on the input's edges sharper than 60
+degrees to the result, exact), and wall-clock seconds (ours after one warm-up call that compiles the kernels).
 
     .venv/bin/python benchmarks/bench_surface_remeshing.py [--only NAME ...]
 

@@ -15,6 +15,7 @@ from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.quality.triangle import min_angle
 from meshlab_smooth.samples.generators import jittered_patch, square_delaunay
 from meshlab_smooth.smoothing import METHODS, smooth_surface
+from meshlab_smooth.surface.distance import barycentric_grid
 from meshlab_smooth.surface.projection import InputSurface
 
 
@@ -45,8 +46,7 @@ def _sphere(subdiv: int = 2, jitter: float = 0.25, seed: int = 0) -> SurfaceMesh
 
 def _distance_to_input(inp: SurfaceMesh, out: SurfaceMesh, k: int = 6) -> np.ndarray:
     """Dense one-sided distance of every output face to the input surface (barycentric grid)."""
-    B = np.array([(i / k, j / k, 1 - (i + j) / k) for i in range(k + 1) for j in range(k + 1 - i)])
-    P = np.einsum("bk,mkd->mbd", B, out.vertices[out.faces]).reshape(-1, 3)
+    P = np.einsum("bk,mkd->mbd", barycentric_grid(k), out.vertices[out.faces]).reshape(-1, 3)
     return InputSurface(inp.vertices, inp.faces).distances(P).reshape(out.n_faces, -1).max(axis=1)
 
 

@@ -55,10 +55,11 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
     star = np.empty(512, np.int64)
     P2 = V[:, :2]
     # the trial points of one compass step: smallest angle, position, input face, curve segment
-    trial_q = np.empty(max(directions, 2))
-    trial_y = np.empty((max(directions, 2), 3))
-    trial_f = np.empty(max(directions, 2), np.int64)
-    trial_s = np.empty(max(directions, 2), np.int64)
+    most = max(directions, 2)
+    trial_q = np.empty(most)
+    trial_y = np.empty((most, 3))
+    trial_f = np.empty(most, np.int64)
+    trial_s = np.empty(most, np.int64)
     moved = 0
     nflips = 0
     for v in cands:
@@ -134,38 +135,26 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
                 trial_s[nc] = ys
                 nc += 1
             found = False
-            bq = q0
-            by0, by1, by2 = x0, x1, x2
-            bfoot = foot
-            bseg = seg
             for _k in range(nc):
                 j = 0
                 for t in range(1, nc):
                     if trial_q[t] > trial_q[j]:
                         j = t
-                if trial_q[j] == -np.inf:
-                    break
                 y0, y1, y2 = trial_y[j, 0], trial_y[j, 1], trial_y[j, 2]
                 q = trial_q[j]
-                trial_q[j] = -np.inf
+                trial_q[j] = -np.inf  # checked: never the best again
                 if not star_valid_nb(v, y0, y1, y2, V, F, star, count, M.RN, R.cos_ref):
                     continue
                 if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, trial_f[j], V, F, star, count, I, feet,
                                                            max_distance):
                     continue
-                bq = q
-                found = True
-                by0, by1, by2 = y0, y1, y2
-                bfoot = trial_f[j]
-                bseg = trial_s[j]
+                x0, x1, x2 = y0, y1, y2
+                foot = trial_f[j]
+                seg = trial_s[j]
+                q0 = q
+                found = improved = True
                 break
-            if found:
-                x0, x1, x2 = by0, by1, by2
-                foot = bfoot
-                seg = bseg
-                q0 = bq
-                improved = True
-            else:
+            if not found:
                 h *= 0.5
                 if h < hmin:
                     break

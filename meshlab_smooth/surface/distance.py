@@ -1,7 +1,6 @@
 """Two-sided distance between two surfaces, measured on dense samples.
 
-This is the measure a ``max_distance`` bound is checked against (tests, benchmarks, the
-quality summary): every vertex, and a barycentric grid of ``level`` x ``level`` sub-triangles
+This is the measure a ``max_distance`` bound is checked against (tests, benchmarks): every vertex, and a barycentric grid of ``level`` x ``level`` sub-triangles
 on every face (its nodes include points along every edge), of one surface; the exact distance
 of each sample to the other surface (:meth:`meshlab_smooth.surface.projection.InputSurface.distances`);
 then the same the other way. The result is the largest of each side (a sampled one-sided
@@ -36,11 +35,9 @@ def dense_samples(surface: SurfaceMesh, level: int = DEFAULT_SAMPLE_LEVEL) -> np
     return np.vstack([surface.vertices, P])
 
 
-def one_sided_distance(source: SurfaceMesh, target: SurfaceMesh, level: int = DEFAULT_SAMPLE_LEVEL,
-                       target_index: InputSurface | None = None) -> float:
+def one_sided_distance(source: SurfaceMesh, target: SurfaceMesh, level: int = DEFAULT_SAMPLE_LEVEL) -> float:
     """Largest distance from the dense samples of ``source`` to the surface ``target``."""
-    index = target_index if target_index is not None else InputSurface(target.vertices, target.faces)
-    d = index.distances(dense_samples(source, level))
+    d = InputSurface(target.vertices, target.faces).distances(dense_samples(source, level))
     return float(d.max()) if d.size else 0.0
 
 
