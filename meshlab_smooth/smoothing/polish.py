@@ -34,7 +34,7 @@ from meshlab_smooth.smoothing.vertex_ops import (
     flip_around_nb,
     movable_star_nb,
     place_nb,
-    star_close_nb,
+    star_far_slot_nb,
     star_quality_nb,
     star_valid_nb,
 )
@@ -109,6 +109,7 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
         seg = segs[v]
         q0 = star_quality_nb(v, x0, x1, x2, V, F, star, count)
         improved = False
+        far = np.int64(0)  # the star slot that last left the distance bound: checked first
         for _ in range(max_iter):
             # score every direction first (cheap), then check the best ones until one passes: the
             # validity and distance checks cost far more than the star quality
@@ -145,9 +146,12 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
                 trial_q[j] = -np.inf  # checked: never the best again
                 if not star_valid_nb(v, y0, y1, y2, V, F, star, count, M.RN, R.cos_ref):
                     continue
-                if max_distance > 0.0 and not star_close_nb(v, y0, y1, y2, trial_f[j], V, F, star, count, I, feet,
-                                                           max_distance):
-                    continue
+                if max_distance > 0.0:
+                    slot = star_far_slot_nb(v, y0, y1, y2, trial_f[j], V, F, star, count, I, feet, max_distance,
+                                            far)
+                    if slot >= 0:
+                        far = slot
+                        continue
                 x0, x1, x2 = y0, y1, y2
                 foot = trial_f[j]
                 seg = trial_s[j]
@@ -172,7 +176,7 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
 
 def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, max_distance: float | None,
                  allowed=None, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, delaunay_flips: bool = True,
-                 directions: int = 12, max_iter: int = 40) -> dict:
+                 directions: int = 12, max_iter: int = 15) -> dict:
     """Polish the vertices of every face whose smallest angle is under ``angle`` degrees.
 
     Parameters
@@ -201,8 +205,9 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         Flip around each moved vertex.
     directions : int, default 12
         Compass directions in the tangent plane.
-    max_iter : int, default 40
-        Largest number of compass steps per vertex.
+    max_iter : int, default 15
+        Largest number of compass steps per vertex (40 polished no better on the shared organic
+        meshes, in p1 or min angle, and took 10-25% longer).
 
     Returns ``{"sweeps", "moved", "flips"}``.
     """
@@ -213,6 +218,9 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
     total_moved = 0
     total_flips = 0
     done = 0
+    # vertices tried in an earlier sweep that did not move, and whose star has not changed since: the
+    # search is deterministic in the star, so trying them again would find the same nothing
+    settled = np.zeros(n, dtype=bool)
     for _ in range(sweeps):
         q = sin_min_angle(V, st.F)
         bad = np.flatnonzero(q < limit)
@@ -222,9 +230,10 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         verts = st.F[bad].reshape(-1)
         _, first = np.unique(verts, return_index=True)
         cands = verts[np.sort(first)]  # vertices of the worst faces first
-        cands = cands[moves.kind[cands] != FIXED]
+        cands = cands[(moves.kind[cands] != FIXED) & ~settled[cands]]
         if cands.size == 0:
             break
+        V_before, F_before = V.copy(), st.F.copy()
         moved, nflips = polish_nb(
             np.ascontiguousarray(cands, dtype=np.int64), V, st.mesh, st.rules(allowed), moves,
             project, surface_input.arrays, feet, segs, -1.0 if max_distance is None else max_distance,
@@ -234,4 +243,12 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         total_flips += int(nflips)
         if moved == 0:
             break
+        # a star changes when a vertex of it moves or a flip changes one of its faces
+        shifted = np.any(V != V_before, axis=1)
+        flipped = np.any(st.F != F_before, axis=1)
+        changed = np.zeros(n, dtype=bool)
+        changed[st.F[flipped | shifted[st.F].any(axis=1)].reshape(-1)] = True
+        changed[F_before[flipped].reshape(-1)] = True
+        settled[cands] = True
+        settled &= ~changed
     return {"sweeps": done, "moved": total_moved, "flips": total_flips}

@@ -146,14 +146,20 @@ def place_nb(v, x0, x1, x2, kind, project, I, feet, segs):  # pragma: no cover -
 
 
 @kernel
-def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance):  # pragma: no cover - compiled
-    """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
-    of the input (:func:`meshlab_smooth.surface.projection.face_far_nb`); always True if ``max_distance`` <= 0."""
+def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance,
+                     first):  # pragma: no cover - compiled
+    """The slot in ``star`` of a face farther than ``max_distance`` from the input with ``v`` at ``x``
+    over input face ``foot`` (:func:`meshlab_smooth.surface.projection.face_far_nb`), or -1 if every face
+    is within it (always -1 if ``max_distance`` <= 0). Slot ``first`` is checked first: the face that
+    failed the last trial of a vertex usually fails the next one, and one check then decides."""
     if max_distance <= 0.0:
-        return True
+        return -1
     P = np.empty((3, 3))
     ff = np.empty(3, np.int64)
-    for t in range(count):
+    for j in range(count):
+        t = first if j == 0 else (0 if j == first else j)
+        if t >= count:
+            t = j
         f = star[t]
         _face_points(P, V, F, f, v, x0, x1, x2)
         for k in range(3):
@@ -161,8 +167,15 @@ def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance)
         # np.int64 corners: literal 0, 1, 2 would make numba compile another specialization
         if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], I.V0, I.F0, I.vptr, I.vidx,
                        max_distance, I.max_steps, I.two_sided):
-            return False
-    return True
+            return t
+    return -1
+
+
+@kernel
+def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance):  # pragma: no cover - compiled
+    """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
+    of the input (:func:`star_far_slot_nb`); always True if ``max_distance`` <= 0."""
+    return star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, np.int64(0)) < 0
 
 
 @kernel

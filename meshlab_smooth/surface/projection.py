@@ -267,13 +267,14 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     tnx, tny, tnz = tnx / tl, tny / tl, tnz / tl
     # the input faces around the corners of the input faces under the triangle's corners
     rings = np.empty(RING_CAPACITY, np.int64)
+    seen = np.full(_SEEN_SIZE, -1, np.int64)
     nr = 0
     for k in range(3):
         g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
         if g0 < 0:
             continue
         for j in range(3):
-            nr = _add_faces_around(F0[g0, j], vptr, vidx, rings, nr)
+            nr = _add_faces_around(F0[g0, j], vptr, vidx, rings, nr, seen)
     bounded = limit > 0.0
     r = 0
     while r < nr:
@@ -299,7 +300,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
             near = min(alpha, beta, gamma) > -EDGE_BAND
             if near and two_sided:
                 # the input under a large triangle reaches past the rings of its corners: grow them
-                nr = _add_faces_around(q, vptr, vidx, rings, nr)
+                nr = _add_faces_around(q, vptr, vidx, rings, nr, seen)
             if near:
                 inside = True
                 if alpha > 0.0 and beta > 0.0 and gamma > 0.0:
@@ -359,18 +360,26 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     return math.sqrt(worst)
 
 
+#: slots of the hash set of the input faces in a ring (a power of two, twice the capacity: short probes)
+_SEEN_SIZE = 2 * RING_CAPACITY
+_SEEN_MASK = _SEEN_SIZE - 1
+
+
 @kernel
-def _add_faces_around(u, vptr, vidx, rings, nr):  # pragma: no cover - compiled
+def _add_faces_around(u, vptr, vidx, rings, nr, seen):  # pragma: no cover - compiled
     """Append the input faces around vertex ``u`` not yet in ``rings[:nr]`` (up to its capacity);
-    returns the new count."""
+    returns the new count. ``seen`` is the open-addressing hash set of ``rings[:nr]`` (-1: empty
+    slot): a large triangle over a fine input meets a thousand input vertices, and a linear scan of
+    the ring for each of their faces made the check quadratic."""
     for t in range(vptr[u], vptr[u + 1]):
+        if nr >= rings.shape[0]:
+            break
         g = vidx[t]
-        seen = False
-        for r in range(nr):
-            if rings[r] == g:
-                seen = True
-                break
-        if not seen and nr < rings.shape[0]:
+        h = (g * 2654435761) & _SEEN_MASK
+        while seen[h] >= 0 and seen[h] != g:
+            h = (h + 1) & _SEEN_MASK
+        if seen[h] < 0:
+            seen[h] = g
             rings[nr] = g
             nr += 1
     return nr
