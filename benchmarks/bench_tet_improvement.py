@@ -8,13 +8,18 @@ sec. 4.3):
 * torus: trimesh ``torus(major_radius=1, minor_radius=0.4, major_sections=96,
   minor_sections=32)``, TetGen ``pYa1.5e-4O0`` (~40k tets);
 * spot, bob, blub from ../shared/meshes/surface (TetGen ``pYa<V>O0``, V the regular tet
-  of the mean surface edge; skipped when absent), and ../shared/meshes/tet/elbow.mesh.
+  of the mean surface edge; skipped when absent), and ../shared/meshes/tet/elbow.mesh;
+* capsule (trimesh ``capsule(height=2, radius=0.5, count=[24, 24])``: its cylinder is one ring
+  of long thin triangles, ~5.5k tets) and annulus (``annulus(0.6, 1.0, 0.4, sections=96)``
+  subdivided twice, ~57k tets): the issue's two cases of a slow, unbounded run.
 
 Rows per input: the input; ``mmg3d_O3 -optim -nosurf`` with and without ``-noinsert``
 (the binary of the ``mmgpy`` package), run first; ours with the vertex set fixed
 (smoothing + flips + edge removal, ``insert_nodes=False``); ours with node insertion
-(the solid-angle paper's operators and Stellar-style cavity insertion), given 8x MMG's seconds on
-that input (``BUDGET_X_MMG``, checked between rounds); on the icosphere
+(the solid-angle paper's operators and Stellar-style cavity insertion) at its defaults, that is
+within its own default time budget (``default_time_limit``: nothing taken from MMG's run), and
+with ``--unlimited`` also without a time limit; per input the targets: the default run within
+3x MMG's seconds (``TARGET_X_MMG``), a higher min dihedral and no more slivers; on the icosphere
 and torus also the thesis's smoothing with naive vs guarded immediate Delaunay
 flipping (its Table 4.4 effect); gmsh ``optimize('Netgen')`` on the mesh read from a
 .msh file, in a child process, its output validated (exact orientation, conforming
@@ -30,9 +35,9 @@ boundary triangles has a better worst tet) and our share of it.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--only NAME ...]
+    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--unlimited] [--only NAME ...]
 
-``--quick``: icosphere and torus only, no thesis rows. ``--large``: also a >= 1M-tet
+``--quick``: icosphere, torus, capsule and annulus only, no thesis rows. ``--large``: also a >= 1M-tet
 icosphere: one improvement round of ours against MMG's run, each in its own process
 with its peak memory. Not a timed test: results go to stdout (a table) and
 benchmarks/results/tet_improvement.json, rewritten after every row.
@@ -61,16 +66,11 @@ sys.path.insert(0, str(ROOT))
 
 from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh  # noqa: E402
 from meshlab_smooth.tet.mesh import TetMesh  # noqa: E402
-from meshlab_smooth.tet.quality import REGULAR_SOLID_ANGLE, SOLID_ANGLE_BOUND, quality_summary  # noqa: E402
-
-#: Numbers measured before on the icosphere / torus inputs (the issue): min dihedral
-#: (deg) / min normalized solid angle / seconds.
-REFERENCE = {
-    "icosphere": {"mmg_noinsert": (19.1, 0.18, 1.2), "mmg": (21.2, 0.21, 1.2), "gmsh_netgen": (25.7, 0.19, 1.9),
-                  "stellar": (38.6, 0.03, 128)},
-    "torus": {"mmg_noinsert": (14.2, 0.15, 1.4), "mmg": (16.0, 0.18, 1.3), "gmsh_netgen": (19.5, 0.19, 1.6),
-              "stellar": (34.0, 0.03, 323)},
-}
+from meshlab_smooth.tet.quality import (  # noqa: E402
+    REGULAR_SOLID_ANGLE,
+    SOLID_ANGLE_BOUND,
+    quality_summary,
+)
 
 
 # ------------------------------------------------------------------ inputs
@@ -87,6 +87,24 @@ def torus() -> TetMesh:
 
     s = trimesh.creation.torus(major_radius=1, minor_radius=0.4, major_sections=96, minor_sections=32)
     return generate_tet_mesh(s.vertices, s.faces, switches="pYa0.00015O0Q", name="torus")
+
+
+def capsule() -> TetMesh:
+    """A capsule whose cylinder is one ring of long thin triangles (aspect ~15): the frozen
+    boundary pins its tets low, and MMG's run is slow per tet."""
+    import trimesh
+
+    s = trimesh.creation.capsule(height=2.0, radius=0.5, count=[24, 24])
+    return generate_tet_mesh(s.vertices, s.faces, name="capsule")
+
+
+def annulus() -> TetMesh:
+    """A thick ring (annulus 0.6-1.0, height 0.4, 96 sections) whose long radial and vertical
+    triangles are subdivided twice (12,288 faces, the thin ones stay thin; ~57k tets)."""
+    import trimesh
+
+    s = trimesh.creation.annulus(r_min=0.6, r_max=1.0, height=0.4, sections=96).subdivide().subdivide()
+    return generate_tet_mesh(s.vertices, s.faces, name="annulus")
 
 
 def shared_surface(name: str) -> TetMesh | None:
@@ -297,12 +315,11 @@ def print_row(name, method, row):
     print(" ".join(cells), flush=True)
 
 
-#: Our node-operator run gets this many times MMG's seconds on the same input
-#: (checked between rounds, so a run may end up to one round later).
-BUDGET_X_MMG = 8.0
+#: The issue's target for our default run: at most this many times MMG's seconds on the same input.
+TARGET_X_MMG = 3.0
 
 
-def bench_input(name, tet, thesis_rows, results, save):
+def bench_input(name, tet, thesis_rows, results, save, unlimited=False):
     from meshlab_smooth.tet.improve.bounds import boundary_bounds
 
     ref = boundary_key(tet)
@@ -334,11 +351,14 @@ def bench_input(name, tet, thesis_rows, results, save):
         else:
             add(key, *res)
             mmg_sec = res[1]
-    budget = BUDGET_X_MMG * mmg_sec if mmg_sec else None
     out, sec, st = run_ours(tet, insert=False)
     add("ours_fixed_vertices", out, sec, {"stats": st})
-    out, sec, st = run_ours(tet, insert=True, time_limit=budget)
-    add("ours_node_operators", out, sec, {"stats": st, "time_limit": budget})
+    # the default run: its own time budget (improve_tet_mesh's default_time_limit), nothing from MMG
+    out, sec, st = run_ours(tet, insert=True)
+    add("ours_node_operators", out, sec, {"stats": st, "time_limit": st.get("time_limit")})
+    if unlimited:
+        out, sec, st = run_ours(tet, insert=True, time_limit=float("inf"))
+        add("ours_node_operators_unlimited", out, sec, {"stats": st})
     if thesis_rows:
         for method in ("smart_laplacian", "cvt"):
             for mode in ("naive", "guarded"):
@@ -354,27 +374,27 @@ def bench_input(name, tet, thesis_rows, results, save):
 
 
 def targets(results):
+    """Per input: the issue's targets for the default run against MMG in the same run ("not run"
+    when MMG did not run: no pasted figures stand in for it)."""
     out = {}
-    for name in ("icosphere", "torus"):
-        if name not in results:
-            continue
-        r = results[name]
-        if "ours_fixed_vertices" not in r or "ours_node_operators" not in r:
+    for name, r in results.items():
+        if "ours_node_operators" not in r:
             continue  # a partial run
-        fixed, ins = r["ours_fixed_vertices"], r["ours_node_operators"]
-        mmg_ni = r.get("mmg_noinsert", {})
+        ins = r["ours_node_operators"]
         mmg = r.get("mmg", {})
-        ref_ni = mmg_ni.get("min_dihedral", REFERENCE[name]["mmg_noinsert"][0])
-        mmg_sec = mmg.get("seconds", REFERENCE[name]["mmg"][2])
-        out[name] = {
-            "target1_fixed_min_dihedral_ge_mmg_noinsert": bool(fixed["min_dihedral"] >= ref_ni and fixed["slivers"] == 0),
-            "target2_min_dihedral_ge_30": bool(ins["min_dihedral"] >= 30.0),
-            "target2_min_solid_ge_0.25": bool(ins["min_solid_norm"] >= 0.25),
-            "target2_no_slivers": bool(ins["slivers"] == 0),
-            "target2_time_le_10x_mmg": bool(ins["seconds"] <= 10 * mmg_sec),
-            "time_ratio_to_mmg": ins["seconds"] / mmg_sec,
-            "target3_solid_angle_vs_conjecture": ins["min_solid_norm"] / (SOLID_ANGLE_BOUND / REGULAR_SOLID_ANGLE),
-        }
+        t = {"default_seconds": ins["seconds"], "default_time_limit": ins.get("time_limit")}
+        if "seconds" not in mmg:
+            t["mmg"] = "not run: " + mmg.get("error", "no MMG")
+        else:
+            t["time_ratio_to_mmg"] = ins["seconds"] / mmg["seconds"]
+            t[f"time_le_{TARGET_X_MMG:g}x_mmg"] = bool(ins["seconds"] <= TARGET_X_MMG * mmg["seconds"])
+            t["min_dihedral_above_mmg"] = bool(ins["min_dihedral"] > mmg["min_dihedral"])
+            t["slivers_le_mmg"] = bool(ins["slivers"] <= mmg["slivers"])
+        if name in ("icosphere", "torus"):
+            t["min_dihedral_ge_30"] = bool(ins["min_dihedral"] >= 30.0)
+            t["min_solid_ge_0.25"] = bool(ins["min_solid_norm"] >= 0.25)
+            t["solid_angle_vs_conjecture"] = ins["min_solid_norm"] / (SOLID_ANGLE_BOUND / REGULAR_SOLID_ANGLE)
+        out[name] = t
     return out
 
 
@@ -482,16 +502,18 @@ def main(argv=None):
     if argv[:1] == ["--large-worker"]:
         return _large_worker(argv[1], argv[2])
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--quick", action="store_true", help="icosphere and torus only, no thesis rows")
+    ap.add_argument("--quick", action="store_true", help="the generated inputs only, no thesis rows")
     ap.add_argument("--large", action="store_true", help="also the >= 1M-tet icosphere sweep vs MMG")
-    ap.add_argument("--only", nargs="*", help="run only these inputs (icosphere torus spot bob blub elbow)")
+    ap.add_argument("--only", nargs="*", help="run only these inputs (icosphere torus capsule annulus spot bob blub "
+                    "elbow)")
+    ap.add_argument("--unlimited", action="store_true", help="also our node-operator run without a time limit")
     ap.add_argument("--output", default=str(RESULTS), help="JSON file (default benchmarks/results/tet_improvement.json)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     warm_up()
     print(f"(numba kernels ready in {time.perf_counter() - t0:.1f} s)")
     print(" ".join(f"{h:<10}" if i == 0 else (f"{h:<22}" if i == 1 else h) for i, h in enumerate(HEAD)))
-    inputs = [("icosphere", icosphere), ("torus", torus)]
+    inputs = [("icosphere", icosphere), ("torus", torus), ("capsule", capsule), ("annulus", annulus)]
     if not args.quick:
         inputs += [(n, lambda n=n: shared_surface(n)) for n in ("spot", "bob", "blub")] + [("elbow", elbow)]
     if args.only:
@@ -499,7 +521,7 @@ def main(argv=None):
     results: dict = {}
     doc = {"command": "benchmarks/bench_tet_improvement.py " + " ".join(argv),
            "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
-           "reference_measured_before": REFERENCE, "budget_x_mmg": BUDGET_X_MMG, "results": results,
+           "target_x_mmg": TARGET_X_MMG, "results": results,
            "complete": False}
     out_path = Path(args.output)
     out_path.parent.mkdir(parents=True, exist_ok=True)
@@ -515,7 +537,7 @@ def main(argv=None):
             print(f"{name:<10} skipped (absent from {SHARED} or not usable)")
             continue
         bench_input(name, tet, thesis_rows=not args.quick and name in ("icosphere", "torus"), results=results,
-                    save=save)
+                    save=save, unlimited=args.unlimited)
     for name, t in targets(results).items():
         print(f"{name}: " + ", ".join(f"{k}={v if not isinstance(v, float) else round(v, 3)}" for k, v in t.items()))
     for name, t in bound_shares(results).items():

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._core import MAX_STAR, WorkMesh
 from meshlab_smooth.tet.improve.node_operators import contract_edge, split_edge, split_face, split_tet
 from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
@@ -126,3 +127,65 @@ def test_pipeline_quality_choices(ball):
     for quality in ("min_dihedral", "solid_angle"):
         out, st = improve_tet_mesh(ball, quality=quality, insert_nodes=False, max_rounds=2)
         check_invariants(ball, out)
+
+
+def _thin_capsule() -> TetMesh:
+    """A capsule whose cylinder is one ring of long thin triangles: node insertion keeps finding
+    work on it (unbounded, it grew 5.5k -> 18k tets and ran 70 s before the growth cap held)."""
+    import trimesh
+
+    from meshlab_smooth.tet.generate import generate_tet_mesh
+
+    s = trimesh.creation.capsule(height=2.0, radius=0.5, count=[12, 12])
+    return generate_tet_mesh(s.vertices, s.faces)
+
+
+def test_default_time_budget_scales_with_the_mesh(ball):
+    from meshlab_smooth.tet.improve.pipeline import STAGES, default_time_limit
+
+    _, st = improve_tet_mesh(ball, max_rounds=2)
+    wm = WorkMesh(ball)
+    slivers = int(np.count_nonzero(wm.Q[:wm.high] < STAGES[0]))
+    assert slivers > 0
+    assert st["time_limit"] == pytest.approx(default_time_limit(ball.n_tets, slivers))
+    assert default_time_limit(10 * ball.n_tets, slivers) > default_time_limit(ball.n_tets, slivers)
+    assert default_time_limit(ball.n_tets, 10 * slivers) > default_time_limit(ball.n_tets, slivers)
+    _, st = improve_tet_mesh(ball, max_rounds=2, time_limit=float("inf"))
+    assert st["time_limit"] == float("inf") and not st["timed_out"]
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(MeshInputError, match="time_limit"):
+            improve_tet_mesh(ball, time_limit=bad)
+
+
+def test_time_limit_ends_the_run_with_a_valid_mesh():
+    tet = _thin_capsule()
+    out, st = improve_tet_mesh(tet, time_limit=0.3)
+    assert st["timed_out"]
+    # checked between rounds, sweeps and chunks of a sweep: one chunk may run past it
+    assert st["seconds"] < 0.3 + 5.0
+    check_invariants(tet, out)
+    assert st["final_min_quality"] >= st["initial_min_quality"]
+
+
+def test_growth_cap_holds_within_a_round():
+    from meshlab_smooth.tet.improve.pipeline import GROWTH_PER_OPERATION, improve_work_mesh
+
+    tet = _thin_capsule()
+    wm = WorkMesh(tet, spare=0.5)
+    st = improve_work_mesh(wm, max_growth=1.2, time_limit=60.0)
+    assert st["insertions"] + st["cavity_insertions"] > 0
+    # the cap is checked before every chunk of an insertion sweep, and a chunk is small enough
+    # that it cannot overshoot by more than one operation's tets
+    assert wm.n_tets <= 1.2 * tet.n_tets + 2 * GROWTH_PER_OPERATION
+    check_invariants(tet, wm.to_tetmesh())
+
+
+def test_fixed_vertex_phase_runs_first_and_progress_names_the_stage(capsys):
+    _, st = improve_tet_mesh(_thin_capsule(), max_rounds=2, verbose=True, time_limit=float("inf"))
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines and all("bad tets left" in ln and " of " in ln for ln in lines)
+    phases = [ln.split("(")[1].split(",")[0] for ln in lines]
+    assert phases[0] == "vertices fixed" and phases[-1] == "node operators"
+    assert phases == sorted(phases, key=lambda p: p != "vertices fixed")  # one switch, never back
+    assert st["fixed_phase_min_quality"] >= st["initial_min_quality"]
+    assert st["final_min_quality"] >= st["fixed_phase_min_quality"]

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from ..errors import FilterError, MeshLabSmoothError  # noqa: F401
 from ..tet import improve as tet_improve  # its kernels compile on first use of a function
+from ..tet.improve.pipeline import BUDGET_BASE, BUDGET_PER_SLIVER, BUDGET_PER_TET
 from ..tet.quality import quality_summary
 from .params import Param
 from .registry import register_filter
@@ -172,7 +173,8 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
         _BOUNDARY,
         Param.int("max_iterations", 30, "Max rounds", "Rounds over the queue of bad tets.", minimum=1),
         Param.float("max_time", 0.0, "Time limit (s)", "No new round starts after this many seconds; "
-                    "0: no limit.", minimum=0.0),
+                    f"0: the default budget, which grows with the mesh ({BUDGET_BASE:g} s + {BUDGET_PER_TET * 1e3:g} ms "
+                    f"per tet + {BUDGET_PER_SLIVER * 1e3:g} ms per sliver).", minimum=0.0),
         Param.bool("verbose", False, "Verbose", "Print one progress line per round."),
     ],
 )

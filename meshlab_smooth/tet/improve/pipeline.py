@@ -14,7 +14,12 @@ hang on frozen boundary vertices. Rounds run in stages of rising threshold
 (:data:`STAGES`, then ``threshold``: the slivers first, then the wide queue); a
 stage ends after ``patience`` rounds without progress: a better worst tet or,
 once the worst tet owns a frozen boundary triangle on which no better tet exists
-(its quality cannot rise), 1% fewer tets below the threshold. Every accepted change
+(its quality cannot rise), 1% fewer tets below the threshold. With node insertion, a first
+phase runs the stages with the vertex set fixed (flips, edge removal, smoothing: cheap, and they
+lift most of the mesh), then the node operators join. The run has a time budget by default
+(:func:`default_time_limit`, growing with the tets and the slivers of the input), and node
+insertion stops at ``max_growth`` times the input's tets (checked between small chunks of the
+insertion sweeps, so that it holds). Every accepted change
 strictly raises the local minimum, so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
 the boundary triangles and the volume are exactly those of the input.
@@ -62,6 +67,18 @@ CAVITY_RELAX_FROM = 0.9
 #: triangles (a raw marching-cubes surface) pins the worst tets, insertion would otherwise go
 #: on for minutes (105k -> 464k tets in 8 min on the bundled torus) without lifting them.
 MAX_GROWTH = 2.0
+#: A round counts as progress when it lifts the worst quality by this share (or, at the frozen
+#: boundary's bound, removes 1% of the bad tets): ``patience`` rounds without it end a stage. Any
+#: gain at all let the wide stage crawl on (a 756-tet annulus: 10 rounds, 7 s, for 6% of its worst).
+MIN_GAIN = 0.005
+#: The default time budget (:func:`default_time_limit`), seconds: a base, a share per input tet
+#: and a larger share per input sliver (a tet below the first stage's threshold): the work grows
+#: with both. MMG's ``-optim -nosurf`` took about 0.3 s + 0.02 ms per tet on fair TetGen meshes
+#: (icosphere, torus) and about 0.8 ms more per such sliver on bad ones (annulus, capsule:
+#: benchmarks/bench_tet_improvement.py); this budget is 2-3x that.
+BUDGET_BASE = 0.5
+BUDGET_PER_TET = 5e-5
+BUDGET_PER_SLIVER = 2e-3
 
 
 def _bad_mask(wm: WorkMesh, threshold: float) -> np.ndarray:
@@ -95,59 +112,77 @@ def _at_boundary_bound(wm: WorkMesh, cache: dict) -> bool:
     return False
 
 
-#: Bad tets handed to a sweep kernel at once: between chunks the time limit is checked.
+#: Most bad tets handed to a sweep kernel at once: between chunks the time limit is checked.
 CHUNK = 2048
 
 
-def _run(wm: WorkMesh, sweep, tets, *args, deadline: float | None = None):
-    """Run a sweep kernel over ``tets`` in chunks of :data:`CHUNK`, growing the arrays and
-    retrying a chunk while the kernel reports full; no new chunk starts after ``deadline``
-    (``time.perf_counter()`` seconds). Every chunk leaves a valid mesh."""
+def _run(wm: WorkMesh, sweep, tets, *args, deadline: float | None = None, tet_cap: float | None = None):
+    """Run a sweep kernel over ``tets`` in chunks, growing the arrays and retrying a chunk while
+    the kernel reports full; no new chunk starts after ``deadline`` (``time.perf_counter()``
+    seconds) or once the mesh has ``tet_cap`` tets. Every chunk leaves a valid mesh, and the
+    kernel visits the tets in the same order whatever the chunks (the same result).
+
+    Chunks start small and grow to :data:`CHUNK`; with a deadline, a chunk is sized from the
+    seconds per tet of the one before so that it ends well before the deadline (one chunk of
+    insertions on a fair mesh took 7 s, twice the budget of the whole run)."""
     total = 0
-    for start in range(0, len(tets), CHUNK):
+    start = 0
+    size = FIRST_CHUNK
+    while start < len(tets):
         if deadline is not None and start > 0 and time.perf_counter() > deadline:
             break
-        chunk = tets[start:start + CHUNK]
+        n = size
+        if tet_cap is not None:
+            room = tet_cap - wm.n_tets
+            if room <= 0:
+                break
+            # an operation adds at most a ring's worth of tets: a chunk cannot overshoot the cap much
+            n = int(min(n, max(1, room // GROWTH_PER_OPERATION)))
+        chunk = tets[start:start + n]
+        start += n
+        t0 = time.perf_counter()
         for _ in range(20):
             done, full = sweep(*wm.arrays, chunk, *args)
             total += done
             if not full:
                 break
             wm.ensure(max(len(wm.T) // 2, 1024), max(len(wm.P) // 2, 256))
+        size = min(2 * size, CHUNK)
+        if deadline is not None:
+            per_tet = (time.perf_counter() - t0) / len(chunk)
+            left = deadline - time.perf_counter()
+            if per_tet > 0:
+                size = int(min(size, max(FIRST_CHUNK // 4, 0.5 * left / per_tet)))
     return total
 
 
-def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: int = 30,
-                      time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
-                      max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
-                      contract: bool = True, patience: int = 3, band: float = np.inf,
-                      cavity: bool = True, max_growth: float = MAX_GROWTH, progress=None) -> dict:
-    """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics."""
-    if edge_choice not in ("LE", "LT"):
-        raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
-    ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
-    t0 = time.perf_counter()
-    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "insertions": 0,
-             "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
-             "stopped_at_boundary_bound": False}
+#: The first chunk of a sweep (:func:`_run`), tets.
+FIRST_CHUNK = 64
+
+
+#: Most tets one node operator or cavity insertion adds (an edge split of a ring of 20 tets:
+#: 20; a cavity is re-filled with about twice its tets): the chunk size that keeps ``max_growth``.
+GROWTH_PER_OPERATION = 32
+
+
+def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, cavity: bool, max_rounds: int,
+            threshold: float, max_ring: int, ec: int, smooth_iter: int, patience: int, band: float,
+            tet_cap: float, deadline: float | None, t0: float, phase: str, progress) -> None:
+    """Rounds over the queue of bad tets, stage after stage, until the last stage stalls."""
     bound_cache: dict = {}
     stall = 0
-    best = stats["initial_min_quality"]
+    best = wm.min_quality()
     # stages of rising thresholds: the worst tets first get all the effort, then a
     # wider queue polishes what the first stage could not reach
     stages = [t for t in STAGES if t < threshold] + [threshold]
     stage = 0
-    deadline = None if time_limit is None else t0 + time_limit
-
-    tet_cap = max_growth * wm.n_tets
 
     def over_time() -> bool:
         return deadline is not None and time.perf_counter() > deadline
 
-    rnd = 0
     stage_rounds = 0
     n_bad_best = None
-    while True:
+    while not over_time():
         threshold = min(stages[stage], wm.min_quality() + band)
         bad = _bad(wm, threshold)
         if len(bad) == 0:
@@ -176,25 +211,26 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         if inserting and not over_time():
             wm.ensure(4096, 1024)
             n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
-                     smooth_iter, deadline=deadline)
+                     smooth_iter, deadline=deadline, tet_cap=tet_cap)
             stats["insertions"] += n
-        if inserting and cavity and not over_time():
+        if inserting and cavity and not over_time() and wm.n_tets < tet_cap:
             n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
                      smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM,
-                     deadline=deadline)
+                     deadline=deadline, tet_cap=tet_cap)
             stats["cavity_insertions"] += n
-        rnd += 1
         stage_rounds += 1
-        stats["rounds"] = rnd
+        stats["rounds"] += 1
         q = wm.min_quality()
         n_bad = int(np.count_nonzero(_bad_mask(wm, threshold)))
         if progress is not None:
-            progress(rnd, q, n_bad, time.perf_counter() - t0)
-        # progress: a better worst tet, or (once the worst is pinned by a frozen
+            progress(stats["rounds"], f"{phase}, queue < {threshold:.2f}", q, n_bad, wm.n_tets,
+                     time.perf_counter() - t0)
+        # progress: a worst tet better by MIN_GAIN, or (once the worst is pinned by a frozen
         # boundary triangle) clearly fewer tets below the stage's threshold
         at_bound = _at_boundary_bound(wm, bound_cache)
         stats["stopped_at_boundary_bound"] = at_bound
-        if q > best + 1e-9 or (at_bound and n_bad_best is not None and n_bad < 0.99 * n_bad_best):
+        if q > best * (1.0 + MIN_GAIN) + 1e-9 or (at_bound and n_bad_best is not None
+                                                  and n_bad < 0.99 * n_bad_best):
             best = max(best, q)
             stall = 0
         else:
@@ -204,13 +240,73 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             if stage + 1 == len(stages):
                 break
             stage, stage_rounds, stall, n_bad_best = stage + 1, 0, 0, None
-        if over_time():
-            break
+
+
+def default_time_limit(n_tets: int, n_slivers: int) -> float:
+    """The default time budget of :func:`improve_tet_mesh`, seconds: :data:`BUDGET_BASE` plus
+    :data:`BUDGET_PER_TET` per input tet plus :data:`BUDGET_PER_SLIVER` per input tet below the
+    first stage's quality threshold (``STAGES[0]``)."""
+    return BUDGET_BASE + BUDGET_PER_TET * n_tets + BUDGET_PER_SLIVER * n_slivers
+
+
+def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: int = 30,
+                      time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
+                      max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
+                      contract: bool = True, patience: int = 3, band: float = np.inf,
+                      cavity: bool = True, max_growth: float = MAX_GROWTH, progress=None) -> dict:
+    """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics.
+
+    ``time_limit`` None or inf: no limit. ``progress(round, stage, worst, bad, tets, seconds)`` is
+    called after every round."""
+    if edge_choice not in ("LE", "LT"):
+        raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
+    ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
+    t0 = time.perf_counter()
+    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "insertions": 0,
+             "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
+             "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
+    deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
+    common = dict(cavity=cavity, max_rounds=max_rounds, threshold=threshold, max_ring=max_ring, ec=ec,
+                  smooth_iter=smooth_iter, patience=patience, band=band, tet_cap=max_growth * wm.n_tets,
+                  deadline=deadline, t0=t0, progress=progress)
+    if insert_nodes:
+        # flips, edge removal and smoothing first, to their stall: they are cheap and lift most
+        # of the mesh, so a run stopped by its time limit has spent it where it pays (on a capsule
+        # of long thin boundary triangles the node operators alone left 334 slivers after
+        # 3x MMG's time, this phase alone 42 in the same time)
+        _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed", **common)
+        stats["fixed_phase_min_quality"] = wm.min_quality()
+        stats["fixed_phase_seconds"] = time.perf_counter() - t0
+    _rounds(wm, stats, insert_nodes=insert_nodes, contract=contract and insert_nodes,
+            phase="node operators" if insert_nodes else "vertices fixed", **common)
     stats["final_min_quality"] = wm.min_quality()
     stats["seconds"] = time.perf_counter() - t0
+    stats["timed_out"] = deadline is not None and time.perf_counter() > deadline
     stats["n_points"] = int(wm.cnt[C_NPTS])
     stats["n_tets"] = wm.n_tets
     return stats
+
+
+_kernels_ready = False
+
+
+def _load_kernels() -> float:
+    """Compile or load every kernel of the pipeline once per process, on a small TetGen ball, so
+    that a time budget is spent on the user's mesh and not on numba; returns the seconds."""
+    global _kernels_ready
+    if _kernels_ready:
+        return 0.0
+    import trimesh
+
+    from meshlab_smooth.tet.generate import generate_tet_mesh
+
+    t0 = time.perf_counter()
+    s = trimesh.creation.icosphere(subdivisions=1)
+    wm = WorkMesh(generate_tet_mesh(s.vertices, s.faces), spare=0.5)
+    improve_work_mesh(wm, max_rounds=1)
+    wm.to_tetmesh()
+    _kernels_ready = True
+    return time.perf_counter() - t0
 
 
 def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: bool = True,
@@ -236,7 +332,11 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     max_rounds : int, default 30
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
-        Seconds after which no new round starts; default none.
+        Seconds after which no new round, sweep or chunk of a sweep starts. Default (None): the
+        budget :func:`default_time_limit` gives the input (0.5 s + 0.05 ms per tet + 2 ms per
+        tet below the first stage's threshold, about a 10 deg dihedral); ``math.inf``:
+        no limit. ``stats["time_limit"]`` says what was used, ``stats["timed_out"]`` whether it
+        ended the run.
     threshold : float, default 0.5
         Quality below which a tet is queued (1 is the regular tet).
     max_ring : int, default 20
@@ -279,15 +379,26 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
             warnings.warn(f"{tet.name}: {untangled['inverted_after']} tets stay inverted after untangling (tet ids "
                           f"{untangled['remaining_tets'][:10]}): the quality pipeline did not run", stacklevel=2)
             return tet, {"untangle": untangled, "rounds": 0, "inverted_tets": untangled["inverted_after"]}
+    if time_limit is not None and not time_limit > 0:
+        raise MeshInputError(f"time_limit must be positive, None (the default budget) or inf, got {time_limit}")
+    compile_seconds = _load_kernels()
+    t_start = time.perf_counter()
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle,
                   spare=0.5 if insert_nodes else 0.2)
+    if time_limit is None:
+        time_limit = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
     progress = None
     if verbose:
-        def progress(rnd, q, nbad, sec):
-            print(f"round {rnd}: worst {quality} quality {q:.4f}, {nbad} bad tets, {sec:.1f} s", flush=True)
-    stats = improve_work_mesh(wm, insert_nodes=insert_nodes, max_rounds=max_rounds, time_limit=time_limit,
+        def progress(rnd, stage, q, nbad, ntets, sec):
+            print(f"round {rnd} ({stage}): worst {quality} quality {q:.4f}, {nbad} bad tets left, {ntets} tets, "
+                  f"{sec:.1f} of {time_limit:.0f} s", flush=True)
+    # the budget covers building the work mesh too
+    remaining = max(time_limit - (time.perf_counter() - t_start), 1e-9)
+    stats = improve_work_mesh(wm, insert_nodes=insert_nodes, max_rounds=max_rounds, time_limit=remaining,
                               threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
                               contract=contract and insert_nodes, cavity=cavity, progress=progress)
+    stats["time_limit"] = float(time_limit)
+    stats["compile_seconds"] = compile_seconds  # outside the budget
     if untangled is not None:
         stats["untangle"] = untangled
     stats["inverted_tets"] = 0
