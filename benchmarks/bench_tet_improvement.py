@@ -13,8 +13,9 @@ sec. 4.3):
   of long thin triangles, ~5.5k tets) and annulus (``annulus(0.6, 1.0, 0.4, sections=96)``
   subdivided twice, ~57k tets): the issue's two cases of a slow, unbounded run.
 
-Rows per input: the input; ``mmg3d_O3 -optim -nosurf`` with and without ``-noinsert``
-(the binary of the ``mmgpy`` package), run first; ours with the vertex set fixed
+Rows per input: the input; MMG ``-optim -nosurf`` with and without ``-noinsert``, in memory
+through mmgpy's ``MmgMesh3D.remesh`` and timed as ours is (arrays in, arrays out; the
+``mmg3d_O3`` binary with file I/O only without mmgpy), run first; ours with the vertex set fixed
 (smoothing + flips + edge removal, ``insert_nodes=False``); ours with node insertion
 (the solid-angle paper's operators and Stellar-style cavity insertion) at its defaults, that is
 within its own default time budget (``default_time_limit``: nothing taken from MMG's run), and
@@ -192,6 +193,29 @@ def mmg_binary() -> str | None:
 
 
 def run_mmg(tet: TetMesh, noinsert: bool):
+    """MMG's ``-optim -nosurf [-noinsert]``, timed the way ours is: in memory (mmgpy's
+    ``MmgMesh3D.remesh``: arrays in, arrays out, no files); the ``mmg3d_O3`` binary with file I/O
+    only when mmgpy is not installed. Returns ((mesh, seconds), None) or (None, why)."""
+    try:
+        import mmgpy
+    except ImportError:
+        return _run_mmg_binary(tet, noinsert)
+    t0 = time.perf_counter()
+    m = mmgpy.MmgMesh3D(np.ascontiguousarray(tet.points, dtype=np.float64),
+                        np.ascontiguousarray(tet.tets, dtype=np.int32))
+    opts = {"optim": 1, "nosurf": 1, "verbose": -1}
+    if noinsert:
+        opts["noinsert"] = 1
+    try:
+        m.remesh(**opts)
+    except Exception as exc:  # noqa: BLE001 - a peer's failure is reported, not raised
+        return None, f"mmg failed: {exc}"
+    P, T = m.get_vertices(), m.get_elements()
+    sec = time.perf_counter() - t0
+    return (TetMesh(P, T, orient="fix", name="mmg"), sec), None
+
+
+def _run_mmg_binary(tet: TetMesh, noinsert: bool):
     import meshio
 
     exe = mmg_binary()

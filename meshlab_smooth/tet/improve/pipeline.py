@@ -303,7 +303,9 @@ def _load_kernels() -> float:
     t0 = time.perf_counter()
     s = trimesh.creation.icosphere(subdivisions=1)
     wm = WorkMesh(generate_tet_mesh(s.vertices, s.faces), spare=0.5)
-    improve_work_mesh(wm, max_rounds=1)
+    # every tet below the threshold: one round of each phase calls every sweep kernel (with the
+    # default threshold the fixed-vertex phase fixes this ball and no node kernel would compile)
+    improve_work_mesh(wm, max_rounds=1, threshold=1.01)
     wm.to_tetmesh()
     _kernels_ready = True
     return time.perf_counter() - t0
