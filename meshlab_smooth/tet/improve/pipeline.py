@@ -73,11 +73,12 @@ MAX_GROWTH = 2.0
 MIN_GAIN = 0.005
 #: The default time budget (:func:`default_time_limit`), seconds: a base, a share per input tet
 #: and a larger share per input sliver (a tet below the first stage's threshold): the work grows
-#: with both. MMG's ``-optim -nosurf`` took about 0.3 s + 0.02 ms per tet on fair TetGen meshes
-#: (icosphere, torus) and about 0.8 ms more per such sliver on bad ones (annulus, capsule:
-#: benchmarks/bench_tet_improvement.py); this budget is 2-3x that.
+#: with both. MMG's ``-optim -nosurf`` took 0.3 s + 0.016-0.027 ms per tet on fair TetGen meshes
+#: (icosphere, torus, bob, blub) and about 0.8 ms more per such sliver on bad ones (annulus,
+#: capsule: benchmarks/bench_tet_improvement.py); this budget is about twice that, leaving room
+#: for the last chunk and the output within 3x.
 BUDGET_BASE = 0.5
-BUDGET_PER_TET = 5e-5
+BUDGET_PER_TET = 3.5e-5
 BUDGET_PER_SLIVER = 2e-3
 
 
@@ -335,7 +336,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
         Seconds after which no new round, sweep or chunk of a sweep starts. Default (None): the
-        budget :func:`default_time_limit` gives the input (0.5 s + 0.05 ms per tet + 2 ms per
+        budget :func:`default_time_limit` gives the input (0.5 s + 0.035 ms per tet + 2 ms per
         tet below the first stage's threshold, about a 10 deg dihedral); ``math.inf``:
         no limit. ``stats["time_limit"]`` says what was used, ``stats["timed_out"]`` whether it
         ended the run.
