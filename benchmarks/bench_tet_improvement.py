@@ -36,9 +36,10 @@ boundary triangles has a better worst tet) and our share of it.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--unlimited] [--only NAME ...]
+    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--unlimited] [--extra] [--only NAME ...]
 
-``--quick``: icosphere, torus, capsule and annulus only, no thesis rows. ``--large``: also a >= 1M-tet
+``--quick``: icosphere, torus, capsule and annulus only, no thesis rows. ``--extra``: also the
+inputs of :func:`extra`. ``--large``: also a >= 1M-tet
 icosphere: one improvement round of ours against MMG's run, each in its own process
 with its peak memory. Not a timed test: results go to stdout (a table) and
 benchmarks/results/tet_improvement.json, rewritten after every row.
@@ -106,6 +107,29 @@ def annulus() -> TetMesh:
 
     s = trimesh.creation.annulus(r_min=0.6, r_max=1.0, height=0.4, sections=96).subdivide().subdivide()
     return generate_tet_mesh(s.vertices, s.faces, name="annulus")
+
+
+def extra(name: str) -> TetMesh:
+    """The ``--extra`` inputs (TetGen ``pYa<V>O0``, V from the mean surface edge): a 48-section cone,
+    a 2 x 1 x 0.3 box with its faces subdivided twice, a thin cylinder (radius 0.3, height 3, 40
+    sections: boundary triangles of aspect ~60) and a bumpy sphere (icosphere(4), radius modulated
+    by 15%)."""
+    import trimesh
+
+    if name == "cone":
+        s = trimesh.creation.cone(radius=1.0, height=2.0, sections=48)
+        v, f = s.vertices, s.faces
+    elif name == "box":
+        s = trimesh.creation.box([2, 1, 0.3]).subdivide().subdivide()
+        v, f = s.vertices, s.faces
+    elif name == "cylinder":
+        s = trimesh.creation.cylinder(radius=0.3, height=3.0, sections=40)
+        v, f = s.vertices, s.faces
+    else:
+        s = trimesh.creation.icosphere(4)
+        v = s.vertices * (1 + 0.15 * np.sin(3 * s.vertices[:, :1]) * np.cos(2 * s.vertices[:, 1:2]))
+        f = s.faces
+    return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), name=name)
 
 
 def shared_surface(name: str) -> TetMesh | None:
@@ -531,6 +555,7 @@ def main(argv=None):
     ap.add_argument("--only", nargs="*", help="run only these inputs (icosphere torus capsule annulus spot bob blub "
                     "elbow)")
     ap.add_argument("--unlimited", action="store_true", help="also our node-operator run without a time limit")
+    ap.add_argument("--extra", action="store_true", help="also a cone, a box, a thin cylinder and a bumpy sphere")
     ap.add_argument("--output", default=str(RESULTS), help="JSON file (default benchmarks/results/tet_improvement.json)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
@@ -540,6 +565,8 @@ def main(argv=None):
     inputs = [("icosphere", icosphere), ("torus", torus), ("capsule", capsule), ("annulus", annulus)]
     if not args.quick:
         inputs += [(n, lambda n=n: shared_surface(n)) for n in ("spot", "bob", "blub")] + [("elbow", elbow)]
+    if args.extra:
+        inputs += [(n, lambda n=n: extra(n)) for n in ("cone", "box", "cylinder", "bumpy")]
     if args.only:
         inputs = [(n, f) for n, f in inputs if n in args.only]
     results: dict = {}
