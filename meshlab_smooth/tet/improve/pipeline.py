@@ -124,8 +124,8 @@ def _run(wm: WorkMesh, sweep, tets, *args, deadline: float | None = None, tet_ca
     kernel visits the tets in the same order whatever the chunks (the same result).
 
     Chunks start small and grow to :data:`CHUNK`; with a deadline, a chunk is sized from the
-    seconds per tet of the one before so that it ends well before the deadline (one chunk of
-    insertions on a fair mesh took 7 s, twice the budget of the whole run)."""
+    seconds per tet of the one before so that it ends well before the deadline (the insertion
+    sweeps took about 0.4 ms per queued tet on a small annulus: a full chunk, about a second)."""
     total = 0
     start = 0
     size = FIRST_CHUNK
