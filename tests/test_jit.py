@@ -39,4 +39,4 @@ def test_importing_the_package_compiles_no_tet_kernels():
     code = ("import sys, meshlab_smooth, meshlab_smooth.cli.main, meshlab_smooth.study, meshlab_smooth.batch; "
             "print(sorted(m for m in sys.modules if m.startswith('meshlab_smooth.tet.improve.')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "['meshlab_smooth.tet.improve.methods']"
+    assert out.strip() == "['meshlab_smooth.tet.improve.budget', 'meshlab_smooth.tet.improve.methods']"

@@ -141,7 +141,8 @@ def _thin_capsule() -> TetMesh:
 
 
 def test_default_time_budget_scales_with_the_mesh(ball):
-    from meshlab_smooth.tet.improve.pipeline import STAGES, default_time_limit
+    from meshlab_smooth.tet.improve.budget import default_time_limit
+    from meshlab_smooth.tet.improve.pipeline import STAGES
 
     _, st = improve_tet_mesh(ball, max_rounds=2)
     wm = WorkMesh(ball)

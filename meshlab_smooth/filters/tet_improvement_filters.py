@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ..errors import FilterError, MeshLabSmoothError  # noqa: F401
 from ..tet import improve as tet_improve  # its kernels compile on first use of a function
-from ..tet.improve.pipeline import BUDGET_BASE, BUDGET_PER_SLIVER, BUDGET_PER_TET
+from ..tet.improve.budget import BUDGET_BASE, BUDGET_PER_SLIVER, BUDGET_PER_TET
 from ..tet.quality import quality_summary
 from .params import Param
 from .registry import register_filter

@@ -35,6 +35,7 @@ import numpy as np
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.improve._core import C_NPTS, V_FIXED, WorkMesh
 from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
+from meshlab_smooth.tet.improve.budget import default_time_limit
 from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
 from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
@@ -71,15 +72,6 @@ MAX_GROWTH = 2.0
 #: boundary's bound, removes 1% of the bad tets): ``patience`` rounds without it end a stage. Any
 #: gain at all let the wide stage crawl on (a 756-tet annulus: 10 rounds, 7 s, for 6% of its worst).
 MIN_GAIN = 0.005
-#: The default time budget (:func:`default_time_limit`), seconds: a base, a share per input tet
-#: and a larger share per input sliver (a tet below the first stage's threshold): the work grows
-#: with both. MMG's ``-optim -nosurf`` took 0.3 s + 0.016-0.027 ms per tet on fair TetGen meshes
-#: (icosphere, torus, bob, blub) and about 0.8 ms more per such sliver on bad ones (annulus,
-#: capsule: benchmarks/bench_tet_improvement.py); this budget is about twice that, leaving room
-#: for the last chunk and the output within 3x.
-BUDGET_BASE = 0.5
-BUDGET_PER_TET = 3.5e-5
-BUDGET_PER_SLIVER = 2e-3
 
 
 def _bad_mask(wm: WorkMesh, threshold: float) -> np.ndarray:
@@ -241,13 +233,6 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
             if stage + 1 == len(stages):
                 break
             stage, stage_rounds, stall, n_bad_best = stage + 1, 0, 0, None
-
-
-def default_time_limit(n_tets: int, n_slivers: int) -> float:
-    """The default time budget of :func:`improve_tet_mesh`, seconds: :data:`BUDGET_BASE` plus
-    :data:`BUDGET_PER_TET` per input tet plus :data:`BUDGET_PER_SLIVER` per input tet below the
-    first stage's quality threshold (``STAGES[0]``)."""
-    return BUDGET_BASE + BUDGET_PER_TET * n_tets + BUDGET_PER_SLIVER * n_slivers
 
 
 def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: int = 30,
