@@ -118,17 +118,14 @@ def extra(name: str) -> TetMesh:
 
     if name == "cone":
         s = trimesh.creation.cone(radius=1.0, height=2.0, sections=48)
-        v, f = s.vertices, s.faces
     elif name == "box":
         s = trimesh.creation.box([2, 1, 0.3]).subdivide().subdivide()
-        v, f = s.vertices, s.faces
     elif name == "cylinder":
         s = trimesh.creation.cylinder(radius=0.3, height=3.0, sections=40)
-        v, f = s.vertices, s.faces
     else:
         s = trimesh.creation.icosphere(4)
-        v = s.vertices * (1 + 0.15 * np.sin(3 * s.vertices[:, :1]) * np.cos(2 * s.vertices[:, 1:2]))
-        f = s.faces
+        s.vertices = s.vertices * (1 + 0.15 * np.sin(3 * s.vertices[:, :1]) * np.cos(2 * s.vertices[:, 1:2]))
+    v, f = s.vertices, s.faces
     return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), name=name)
 
 

@@ -131,7 +131,8 @@ def test_pipeline_quality_choices(ball):
 
 def _thin_capsule() -> TetMesh:
     """A capsule whose cylinder is one ring of long thin triangles: node insertion keeps finding
-    work on it (unbounded, it grew 5.5k -> 18k tets and ran 70 s before the growth cap held)."""
+    work on it (its 24-section twin grew 5.5k -> 18k tets, 3.3x, within 30 s before the growth cap
+    was checked inside the insertion sweeps)."""
     import trimesh
 
     from meshlab_smooth.tet.generate import generate_tet_mesh

@@ -1,7 +1,7 @@
 """Two-sided distance between two surfaces, measured on dense samples.
 
-This is the measure a ``max_distance`` bound is checked against (tests, benchmarks): every vertex, and a barycentric grid of ``level`` x ``level`` sub-triangles
-on every face (its nodes include points along every edge), of one surface; the exact distance
+This is the measure a ``max_distance`` bound is checked against (tests, benchmarks): every
+vertex, and a barycentric grid of ``level`` x ``level`` sub-triangles on every face (its nodes include points along every edge), of one surface; the exact distance
 of each sample to the other surface (:meth:`meshlab_smooth.surface.projection.InputSurface.distances`);
 then the same the other way. The result is the largest of each side (a sampled one-sided
 Hausdorff distance): a lower bound of the true value that tends to it as ``level`` grows.
