@@ -77,6 +77,36 @@ def _nearest_segments(V, S, P):
     return np.argmin(np.linalg.norm(P[:, None, :] - mid[None, :, :], axis=2), axis=1)
 
 
+@pytest.mark.parametrize("plate", [
+    dict(),  # 3 thick, a hole of radius 2 with 128 rim segments: its rim vertices slide
+    dict(thickness=12.7, radius=3.0, segments=32, counterbore=(5.0, 6.35)),  # fixed rims
+], ids=["fine-hole", "counterbore"])
+def test_thin_cad_plate_with_a_small_hole(plate):
+    # sizes follow the gap between the rims (the plate's thickness) and the spacing the curve
+    # tolerance keeps on a finely tessellated rim (coarser faces beside it left spikes: p1 24 deg)
+    from meshlab_smooth.samples.generators import plate_with_hole
+    from meshlab_smooth.surface.features import edge_dihedral_angles
+
+    s = plate_with_hole(**plate)
+    out, stats = remesh_surface(s)
+    q = triangle_quality(out.vertices, out.faces, "min_angle")
+    assert q.min() >= 25.0 and np.percentile(q, 1) >= 30.0
+    assert stats["folded_faces"] == [0, 0]  # the counterbore's floor is not a fold
+    diag = s.bounding_box_diagonal
+    assert _euler(out) == _euler(s) == 0  # genus 1
+    tm = trimesh.Trimesh(out.vertices, out.faces, process=False)
+    vol = trimesh.Trimesh(s.vertices, s.faces, process=False).volume
+    assert tm.is_winding_consistent and abs(tm.volume - vol) <= 1e-3 * vol
+    # every point of the input's sharp edges stays on the result (within 1e-4 of the diagonal)
+    sharp = edge_dihedral_angles(s) > 60.0
+    E = s.edges[sharp]
+    t = np.linspace(0.0, 1.0, 11)[None, :, None]
+    P = (s.vertices[E[:, 0], None, :] * (1 - t) + s.vertices[E[:, 1], None, :] * t).reshape(-1, 3)
+    assert InputSurface(out.vertices, out.faces).distances(P).max() <= 1e-4 * diag
+    # the faces the sizes ask for, not millions
+    assert out.n_faces <= 3 * stats["expected_faces"]
+
+
 def test_planar_square_stays_planar_with_its_boundary():
     s = square_delaunay(n_interior=60, n_per_side=6)
     out, _ = remesh_surface(s)

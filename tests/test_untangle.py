@@ -5,7 +5,13 @@ import pytest
 import trimesh
 
 from meshlab_smooth.quality.triangle import all_triangle_metrics
-from meshlab_smooth.samples.generators import bumpy_torus_isosurface, square_delaunay, tangled_sphere, tangled_surface
+from meshlab_smooth.samples.generators import (
+    bumpy_torus_isosurface,
+    plate_with_hole,
+    square_delaunay,
+    tangled_sphere,
+    tangled_surface,
+)
 from meshlab_smooth.smoothing import smooth_surface
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.orientation import folded_faces, local_orientation
@@ -48,7 +54,11 @@ def test_faces_beside_a_sharp_crease_are_no_folds():
     lambda: SurfaceMesh(*_tm(trimesh.creation.torus(3, 1))),
     lambda: SurfaceMesh(*_tm(trimesh.creation.cone(1, 3, sections=40))),
     lambda: SurfaceMesh(*_tm(trimesh.creation.box((100, 60, 0.1)))),
-], ids=["jittered-unfolded", "marching-cubes", "torus", "cone", "thin-box"])
+    # a CAD counterbore: the narrow floor ring between two walls sees the plate's bottom fan
+    # (facing the other way, far larger) in its patch; the floor was called folded (140 faces)
+    lambda: plate_with_hole(100.0, 12.7, 3.0, 32, counterbore=(5.0, 6.35)),
+    lambda: plate_with_hole(200.0, 12.7, 2.0, 16, counterbore=(3.0, 6.35)),
+], ids=["jittered-unfolded", "marching-cubes", "torus", "cone", "thin-box", "counterbore", "counterbore-coarse"])
 def test_clean_meshes_have_no_folds(make):
     s = make()
     assert not folded_faces(s.vertices, s.faces).any()

@@ -42,6 +42,9 @@ from meshlab_smooth.remeshing.sizing import (
     GRADATION,
     SizeField,
     adaptive_lengths,
+    curve_bend_spacing,
+    curve_gaps,
+    edge_sources,
     fixed_curve_spacing,
 )
 from meshlab_smooth.smoothing.framework import check_input
@@ -58,7 +61,7 @@ from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.surface.topology import Topology
 
 #: defaults as fractions of the bounding-box diagonal
-APPROX_ERROR = 2e-4
+APPROX_ERROR = 3e-4
 MIN_LENGTH = 2.5e-3
 MAX_LENGTH = 5e-2
 MAX_DISTANCE = 5e-4
@@ -74,9 +77,9 @@ SPLIT_PASSES = 4
 SPLIT_BUDGET = 2
 #: an iteration whose splits and collapses change fewer than this share of the vertices makes
 #: the next one the last
-SETTLED_SHARE = 0.01
+SETTLED_SHARE = 0.05
 #: smart ODT sweeps per iteration, and in the last one
-SMOOTHING_SWEEPS = 3
+SMOOTHING_SWEEPS = 1
 FINAL_SWEEPS = 5
 #: the polish treats the faces within this many degrees of the smallest angle or in this lowest
 #: percentage of the faces (under 40 degrees), in up to POLISH_SWEEPS passes
@@ -154,7 +157,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         One target edge length (absolute) everywhere. None: adaptive, from the curvature.
     approx_error : float or None, default None
         Adaptive sizing: wanted distance between an edge and the surface under it (absolute;
-        default 2e-4 of the bounding-box diagonal).
+        default 3e-4 of the bounding-box diagonal).
     min_length, max_length : float or None, default None
         Bounds of the adaptive target length (absolute; defaults 2.5e-3 and 5e-2 of the diagonal).
     input_resolution : float, default 0.5
@@ -176,7 +179,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         of the diagonal).
     max_normal_angle : float, default 60
         Degrees; no face turns further than this from the input normal under it.
-    smoothing_sweeps : int, default 3
+    smoothing_sweeps : int, default 1
         Smart ODT sweeps per iteration.
     final_sweeps : int, default 5
         Smart ODT sweeps in the last iteration.
@@ -251,6 +254,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     # that mend slivers (whose planes are ill-defined), and a refused mend can leave a worse face
     inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE, two_sided=False)
     feet = inp.initial_feet()
+    sources = ()
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))
         h_face = np.full(F0.shape[0], float(target_length))
@@ -261,8 +265,12 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         if lo > hi:
             raise FilterError(f"min_length {lo} is larger than max_length {hi}")
         h_in, h_face = adaptive_lengths(V1, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
-                                upper=fixed_curve_spacing(V1, cons.curve_edges, kind == FIXED))
-    size_at = SizeField(V1, h_in, h_face, GRADATION)
+                                upper=np.minimum(fixed_curve_spacing(V1, cons.curve_edges, kind == FIXED),
+                                                 curve_bend_spacing(V1, cons.curve_edges, kind == SLIDE, curve_tol,
+                                                                    corner_angle)))
+        sources = (edge_sources(V1, F0, topology.N, h_face), curve_gaps(V1, cons.curve_edges, lo, hi, lo))
+    size_at = SizeField(V1, h_in, h_face, GRADATION, sources)
+    h_in = size_at.vertex_sizes
     expected_faces = size_at.expected_faces(V1, F0)
     cos_ref = math.cos(math.radians(max_normal_angle))
     rng = np.random.default_rng(seed)

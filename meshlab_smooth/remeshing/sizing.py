@@ -31,6 +31,14 @@ NOISY_FACE_ANGLE = 10.0
 COPLANAR_ANGLE = 0.5
 #: default slope of the size field: neighbouring sizes differ by at most this times their distance
 GRADATION = 0.5
+#: two curve points face each other across a gap when the segment between them is within this
+#: (degrees) of perpendicular to the first one's curve and the two curves are within
+#: PARALLEL_ANGLE of parallel (a wall between two feature curves, a hole near a plate's edge)
+ACROSS_ANGLE = 30.0
+PARALLEL_ANGLE = 45.0
+#: the target length at a curve point is at most this times the gap across it: one row of
+#: near-equilateral triangles fits in the gap
+GAP_RATIO = 1.0
 
 
 class Curvature(NamedTuple):
@@ -184,31 +192,169 @@ def fixed_curve_spacing(V: np.ndarray, curve_edges: np.ndarray, fixed: np.ndarra
     return out
 
 
+def curve_bend_spacing(V: np.ndarray, curve_edges: np.ndarray, sliding: np.ndarray, curve_tolerance: float,
+                       corner_angle: float) -> np.ndarray:
+    """(n,) the longest curve edge the curve's bend allows at every sliding vertex (inf elsewhere).
+
+    A chord of length ``s`` across a curve of radius ``r`` is ``s^2 / (8 r)`` from it, so a curve
+    kept within ``curve_tolerance`` of the input is sampled at ``sqrt(8 r curve_tolerance)`` or
+    finer: the finely tessellated rim of a small hole keeps many short edges, and the faces along
+    it need edges of that length (a coarser size leaves spikes from the rim). ``r`` is read from
+    the turn between the vertex's two curve edges; turns sharper than ``corner_angle`` (degrees)
+    are corners, not bends. Vertices that do not slide (``sliding`` False) keep their input
+    spacing instead (:func:`fixed_curve_spacing`)."""
+    n = V.shape[0]
+    out = np.full(n, np.inf)
+    if curve_edges.shape[0] < 2:
+        return out
+    ends = np.r_[curve_edges[:, 0], curve_edges[:, 1]]
+    other = np.r_[curve_edges[:, 1], curve_edges[:, 0]]
+    order = np.argsort(ends, kind="stable")
+    ends, other = ends[order], other[order]
+    deg = np.bincount(ends, minlength=n)
+    first = np.searchsorted(ends, np.arange(n))
+    v = np.flatnonzero((deg == 2) & sliding)
+    a = V[other[first[v]]] - V[v]
+    b = V[other[first[v] + 1]] - V[v]
+    la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    cos = np.clip(-np.einsum("ij,ij->i", a, b) / np.maximum(la * lb, 1e-300), -1.0, 1.0)
+    turn = np.arccos(cos)
+    bend = (turn > 0) & (turn <= np.radians(corner_angle))
+    radius = 0.5 * (la + lb)[bend] / turn[bend]
+    out[v[bend]] = np.sqrt(8.0 * radius * curve_tolerance)
+    return out
+
+
+class SizeSources(NamedTuple):
+    """Points that carry a target length, for :class:`SizeField` (besides the input vertices)."""
+
+    points: np.ndarray  #: (k, 3) sample points
+    sizes: np.ndarray  #: (k,) the target length at each (inf: none)
+
+
+def edge_sources(V: np.ndarray, F: np.ndarray, N: np.ndarray, face_sizes: np.ndarray) -> SizeSources:
+    """Samples along the input edges carrying the smaller size of the two faces on them.
+
+    A CAD fillet or cylinder is a row of long strips whose vertices sit only at its ends; the
+    size its curvature asks for must reach the faces beside it all along its length (the flat
+    wall next to a fillet), not only near its far corners. Samples are ``face size`` apart on
+    every edge longer than that size."""
+    m = F.shape[0]
+    f, i = np.nonzero((N > np.arange(m)[:, None]) | (N < 0))
+    g = N[f, i]
+    size = np.where(g >= 0, np.minimum(face_sizes[f], face_sizes[np.maximum(g, 0)]), face_sizes[f])
+    a, b = V[F[f, i]], V[F[f, (i + 1) % 3]]
+    length = np.linalg.norm(b - a, axis=1)
+    long = np.isfinite(size) & (length > size)
+    a, b, length, size = a[long], b[long], length[long], size[long]
+    count = np.ceil(length / size).astype(np.int64) + 1
+    edge = np.repeat(np.arange(count.size), count)
+    first = np.cumsum(count) - count
+    t = (np.arange(edge.size) - first[edge]) / (count[edge] - 1)
+    return SizeSources(a[edge] + t[:, None] * (b - a)[edge], size[edge])
+
+
+def curve_gaps(V: np.ndarray, curve_edges: np.ndarray, spacing: float, reach: float,
+               min_length: float = 0.0, ratio: float = GAP_RATIO) -> SizeSources:
+    """Target lengths from the distance between feature and boundary curves (the local feature
+    size of a CAD part: a 3 mm wall between two long edges, a hole's rim near a plate's edge).
+
+    Every curve edge is sampled at ``spacing`` or finer; at each sample ``p`` on edge ``e`` the
+    gap is the distance to the nearest point of another curve edge ``e'`` (not sharing a vertex
+    with ``e``) that lies across ``e`` (the segment within ACROSS_ANGLE of perpendicular to ``e``)
+    on a curve running along it (within PARALLEL_ANGLE of parallel). Two ends of one curve facing
+    each other count (a slot), the same curve near ``p`` does not (it runs along ``e``, not
+    across it). The size there is ``ratio`` times the gap, at least ``min_length``.
+
+    Parameters
+    ----------
+    V : (n, 3) positions.
+    curve_edges : (k, 2) vertex pairs of the curve edges.
+    spacing : float
+        Longest distance between samples along an edge.
+    reach : float
+        Gaps wider than this are not looked for (they ask for no smaller size than ``reach``).
+    min_length : float, default 0
+        Lower bound of the sizes.
+    ratio : float, default GAP_RATIO
+        Size per unit of gap.
+    """
+    empty = SizeSources(np.zeros((0, 3)), np.zeros(0))
+    if curve_edges.shape[0] < 2 or not reach > 0:
+        return empty
+    a, b = V[curve_edges[:, 0]], V[curve_edges[:, 1]]
+    length = np.linalg.norm(b - a, axis=1)
+    tangent = (b - a) / np.maximum(length, 1e-300)[:, None]
+    # samples: both ends and interior points at most ``spacing`` apart (half the reach at least,
+    # so that every edge within ``reach`` of a sample has a sample within ``reach`` too)
+    step = min(spacing, 0.5 * reach)
+    count = np.maximum(np.ceil(length / step).astype(np.int64), 1) + 1
+    edge = np.repeat(np.arange(curve_edges.shape[0]), count)
+    first = np.cumsum(count) - count
+    t = (np.arange(edge.size) - first[edge]) / (count[edge] - 1)
+    P = a[edge] + t[:, None] * (b - a)[edge]
+    # a sample within reach of any point of an edge is within reach + step of one of its samples
+    pairs = cKDTree(P).query_pairs(reach + step, output_type="ndarray")
+    if pairs.size == 0:
+        return SizeSources(P, np.full(P.shape[0], np.inf))
+    i, j = np.r_[pairs[:, 0], pairs[:, 1]], np.r_[pairs[:, 1], pairs[:, 0]]
+    ei, ej = edge[i], edge[j]
+    ce = curve_edges
+    adjacent = ((ce[ei, 0:1] == ce[ej]) | (ce[ei, 1:2] == ce[ej])).any(axis=1)
+    parallel = np.abs(np.einsum("ij,ij->i", tangent[ei], tangent[ej])) > np.cos(np.radians(PARALLEL_ANGLE))
+    keep = ~adjacent & parallel
+    i, ej = i[keep], ej[keep]
+    # the nearest point of edge ej to sample i
+    d = b[ej] - a[ej]
+    s = np.clip(np.einsum("ij,ij->i", P[i] - a[ej], d) / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
+    w = a[ej] + s[:, None] * d - P[i]
+    gap = np.linalg.norm(w, axis=1)
+    across = np.abs(np.einsum("ij,ij->i", w, tangent[edge[i]])) <= gap * np.sin(np.radians(ACROSS_ANGLE))
+    i, gap = i[across & (gap <= reach)], gap[across & (gap <= reach)]
+    sizes = np.full(P.shape[0], np.inf)
+    np.minimum.at(sizes, i, np.maximum(ratio * gap, min_length))
+    return SizeSources(P, sizes)
+
+
 class SizeField:
     """Target length anywhere on the input: ``h(x) = min(face_size[f], min_k (h_k + gradation
-    |x - p_k|))`` for a point ``x`` over input face ``f``, over the input vertices ``p_k``
-    nearest to ``x`` (sizes from :func:`adaptive_lengths`).
+    |x - p_k|))`` for a point ``x`` over input face ``f``, over the size sources ``p_k`` nearest
+    to ``x``: the input vertices (sizes from :func:`adaptive_lengths`) and, if given, further
+    sources (:func:`edge_sources`, :func:`curve_gaps`).
 
     A new vertex thus feels a small size at a nearby curve even when the input face under it is a
-    long CAD sliver whose corners are far away, and the curvature of a long cylinder strip all
-    along it."""
+    long CAD sliver whose corners are far away, the curvature of a long cylinder strip all along
+    it, and the gap across a thin wall all along the wall."""
 
-    #: input vertices consulted per point
+    #: size sources consulted per point, of each kind
     NEIGHBORS = 16
 
     def __init__(self, points: np.ndarray, sizes: np.ndarray, face_sizes: np.ndarray,
-                 gradation: float = GRADATION):
-        self.points = np.asarray(points, float)
-        self.sizes = np.asarray(sizes, float)
-        self.face_sizes = np.asarray(face_sizes, float)
+                 gradation: float = GRADATION, sources: tuple[SizeSources, ...] = ()):
         self.gradation = float(gradation)
-        self.tree = cKDTree(self.points)
+        self.face_sizes = np.asarray(face_sizes, float)
+        self.sources = []
+        for extra in sources:
+            finite = np.isfinite(extra.sizes)
+            if finite.any():
+                self.sources.append((cKDTree(extra.points[finite]), extra.sizes[finite]))
+        # the vertices' own sizes take the other sources in
+        if self.sources:
+            sizes = np.minimum(sizes, self._cone(np.asarray(points, float)))
+        self.sources.append((cKDTree(np.asarray(points, float)), np.asarray(sizes, float)))
+        self.vertex_sizes = np.asarray(sizes, float)
+
+    def _cone(self, X: np.ndarray) -> np.ndarray:
+        out = np.full(len(X), np.inf)
+        for tree, sizes in self.sources:
+            k = min(self.NEIGHBORS, sizes.shape[0])
+            d, i = tree.query(X, k=k)
+            d, i = d.reshape(len(X), k), i.reshape(len(X), k)
+            out = np.minimum(out, (sizes[i] + self.gradation * d).min(axis=1))
+        return out
 
     def __call__(self, X: np.ndarray, feet: np.ndarray) -> np.ndarray:
-        k = min(self.NEIGHBORS, self.points.shape[0])
-        d, i = self.tree.query(np.asarray(X, float), k=k)
-        d, i = d.reshape(len(X), k), i.reshape(len(X), k)
-        cone = (self.sizes[i] + self.gradation * d).min(axis=1)
+        cone = self._cone(np.asarray(X, float))
         return np.minimum(cone, np.where(feet >= 0, self.face_sizes[np.maximum(feet, 0)], np.inf))
 
     def expected_faces(self, V: np.ndarray, F: np.ndarray) -> int:

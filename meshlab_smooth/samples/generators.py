@@ -70,6 +70,72 @@ def square_delaunay(n_interior: int = 300, n_per_side: int = 12, seed: int = 0) 
     return SurfaceMesh(np.c_[points, np.zeros(len(points))], tri)
 
 
+def plate_with_hole(size: float = 100.0, thickness: float = 3.0, radius: float = 2.0,
+                    segments: int = 128, counterbore: tuple[float, float] | None = None) -> SurfaceMesh:
+    """A square plate with a round hole through its middle, tessellated as CAD exporters do.
+
+    Each face of the plate is a fan from its four corners to the hole's rim (long slivers
+    towards the rim), each side wall two triangles (needles as long as the plate), every wall of
+    the hole one strip of two triangles per rim segment: a closed, consistently oriented surface
+    whose every triangle but the fans' is a sliver.
+
+    Parameters
+    ----------
+    size : float
+        Side of the square. Default 100.
+    thickness : float
+        Height of the plate (z from 0 to ``thickness``). Default 3.
+    radius : float
+        Radius of the hole. Default 2.
+    segments : int
+        Rim segments, a multiple of 4 (a rim vertex sits under each corner's sector boundary).
+        Default 128.
+    counterbore : (radius, depth) or None
+        A wider hole of this radius from the top down to this depth (a narrow floor ring between
+        two walls). Default None.
+    """
+    if segments % 4 or segments < 8:
+        raise ValueError(f"segments must be a multiple of 4 and at least 8, got {segments}")
+    outer = radius if counterbore is None else counterbore[0]
+    if not 0 < radius <= outer < 0.5 * size:
+        raise ValueError(f"the hole's radii must lie between 0 and half the size, got {radius}, {outer}")
+    if counterbore is not None and not 0 < counterbore[1] < thickness:
+        raise ValueError(f"the counterbore's depth must lie between 0 and the thickness, got {counterbore[1]}")
+    c = 0.5 * size
+    angle = 2.0 * np.pi * np.arange(segments) / segments
+    circle = np.c_[np.cos(angle), np.sin(angle)]
+    corners = c * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    # rims from the bottom up: (radius, z)
+    rims = [(radius, 0.0), (radius, thickness)]
+    if counterbore is not None:
+        depth = thickness - counterbore[1]
+        rims = [(radius, 0.0), (radius, depth), (outer, depth), (outer, thickness)]
+    V = np.r_[np.c_[corners, np.full(4, thickness)], np.c_[corners, np.zeros(4)]]
+    first = []
+    for r, z in rims:
+        first.append(V.shape[0])
+        V = np.r_[V, np.c_[r * circle, np.full(segments, z)]]
+    quarter = segments // 4
+    faces = []
+    for k in range(4):  # the top fan, counterclockwise seen from +z, and the bottom one reversed
+        t, b = first[-1], first[0]
+        for i in range(k * quarter, (k + 1) * quarter):
+            faces.append([t + i, k, t + (i + 1) % segments])
+            faces.append([b + (i + 1) % segments, 4 + k, b + i])
+        j = ((k + 1) * quarter) % segments
+        faces.append([t + j, k, (k + 1) % 4])
+        faces.append([4 + (k + 1) % 4, 4 + k, b + j])
+    for lower, upper in zip(first[:-1], first[1:]):  # walls and floor ring, facing the hole
+        for i in range(segments):
+            a, b = upper + i, upper + (i + 1) % segments
+            a0, b0 = lower + i, lower + (i + 1) % segments
+            faces += [[a, b, a0], [b, b0, a0]]
+    for k in range(4):  # the sides face outwards
+        a, b = k, (k + 1) % 4
+        faces += [[a, a + 4, b], [b, a + 4, b + 4]]
+    return SurfaceMesh(V, np.asarray(faces, np.int64))
+
+
 def jittered_patch(n: int = 24, jitter: float = 0.35, height: float = 0.15, seed: int = 0) -> SurfaceMesh:
     """Open, gently curved grid patch with jittered vertices (one boundary loop).
 

@@ -31,8 +31,11 @@ COHERENT_SHARE = 0.5
 WIDEST_PATCH = 4
 #: degrees; a fold turns back on a neighbour by more than this at its rim (a crease does not)
 DOUBLED_BACK_ANGLE = 150.0
-#: degrees; a face this far from the local orientation is turned over, crease or not
+#: degrees; a face this far from the local orientation is turned over, crease or not, if its
+#: group turns by more than FOLD_TURN_ANGLE somewhere (a fold overlaps a neighbour; a CAD floor
+#: between 90-degree walls whose patch the far side of a thin part outweighs does not)
 REVERSED_ANGLE = 135.0
+FOLD_TURN_ANGLE = 100.0
 #: faces against the orientation within this many vertex rings of a fold are part of it
 FOLD_RINGS = 2
 
@@ -95,7 +98,8 @@ def local_orientation(V: np.ndarray, F: np.ndarray, rings: int = ORIENTATION_RIN
 def _doubled_back(C: np.ndarray, F: np.ndarray, candidate: np.ndarray, reversed_: np.ndarray) -> np.ndarray:
     """(m,) bool: the ``candidate`` faces in an edge-connected group of candidates of which one
     doubles back on an edge neighbour (normals more than ``DOUBLED_BACK_ANGLE`` apart) or is
-    ``reversed_``."""
+    ``reversed_`` and turns from an edge neighbour by more than ``FOLD_TURN_ANGLE`` somewhere in
+    the group or at its rim."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -110,14 +114,21 @@ def _doubled_back(C: np.ndarray, F: np.ndarray, candidate: np.ndarray, reversed_
     L = norm3(C)
     L[L == 0] = 1.0
     cosd = dot3(C[a], C[b]) / (L[a] * L[b])
-    seed = candidate & reversed_
+    seed = np.zeros(m, dtype=bool)
     back = cosd < math.cos(math.radians(DOUBLED_BACK_ANGLE))
     seed[a[back & candidate[a]]] = True
     seed[b[back & candidate[b]]] = True
+    turn = np.zeros(m, dtype=bool)
+    sharp = cosd < math.cos(math.radians(FOLD_TURN_ANGLE))
+    turn[a[sharp]] = True
+    turn[b[sharp]] = True
     both = candidate[a] & candidate[b]
     g = coo_matrix((np.ones(int(both.sum())), (a[both], b[both])), shape=(m, m))
     _, lab = connected_components(g, directed=False)
-    has_seed = np.bincount(lab, weights=seed, minlength=lab.max() + 1) > 0
+    groups = lab.max() + 1
+    turns = np.bincount(lab, weights=turn & candidate, minlength=groups) > 0
+    seed |= candidate & reversed_ & turns[lab]
+    has_seed = np.bincount(lab, weights=seed, minlength=groups) > 0
     out = candidate & has_seed[lab]
     # faces against the orientation that touch a fold (two vertex rings) belong to it: a fold
     # tilts its neighbours over with it
