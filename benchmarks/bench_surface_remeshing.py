@@ -2,6 +2,8 @@
 
 Inputs:
 
+* CAD-tessellated plates from :func:`meshlab_smooth.samples.generators.plate_with_hole` (a small
+  hole of 128 rim segments through a 3 mm plate; a counterbored hole);
 * CAD-like solids built here with manifold3d booleans (tessellated the way CAD exporters do: fan
   caps, one strip per facet, slivers where faces meet): a plate with two holes, a block with a
   cylindrical boss, a tube; skipped, saying so, without manifold3d (``pip install -e '.[bench]'``);
@@ -149,7 +151,13 @@ def main() -> None:
     args = ap.parse_args()
     from meshlab_smooth.remeshing import remesh_surface
 
-    inputs = [(name, s, "cad") for name, s in built_solids().items()]
+    from meshlab_smooth.samples.generators import plate_with_hole
+
+    # CAD-tessellated plates our generator builds (no manifold3d needed): a small finely
+    # tessellated hole through a 3 mm plate, and a counterbored hole
+    inputs = [("plate_fine_hole", plate_with_hole(), "cad"),
+              ("plate_counterbore", plate_with_hole(100.0, 12.7, 3.0, 32, counterbore=(5.0, 6.35)), "cad")]
+    inputs += [(name, s, "cad") for name, s in built_solids().items()]
     if SHARED.is_dir():
         inputs += [(n, None, "cad") for n in CAD_SHARED] + [(n, None, "organic") for n in ORGANIC_SHARED]
     else:
