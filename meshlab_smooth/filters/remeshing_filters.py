@@ -16,6 +16,7 @@ import pymeshlab
 
 from ..errors import FilterError
 from ..remeshing import remesh_surface
+from ..remeshing.quality_remeshing import APPROX_ERROR, MAX_DISTANCE, MAX_LENGTH, MIN_LENGTH, SETTLED_SHARE
 from .params import Param
 from .registry import register_filter
 from .smoothing_filters import quality_summary_fields
@@ -44,17 +45,17 @@ def _auto(value: float) -> float | None:
                        "One target edge length everywhere. 0: adaptive, from the curvature."),
         Param.abs_perc("approx_error", pymeshlab.PercentageValue(0.0), "Approximation error",
                        "Adaptive sizing: wanted distance between an edge and the curved surface under it. "
-                       "0: 0.02% of the bounding-box diagonal (a script then suits a mesh of any size)."),
+                       f"0: {100 * APPROX_ERROR:g}% of the bounding-box diagonal (a script then suits a mesh of any size)."),
         Param.abs_perc("min_length", pymeshlab.PercentageValue(0.0), "Min edge length",
-                       "Adaptive sizing: smallest target edge length. 0: 0.25% of the diagonal."),
+                       f"Adaptive sizing: smallest target edge length. 0: {100 * MIN_LENGTH:g}% of the diagonal."),
         Param.abs_perc("max_length", pymeshlab.PercentageValue(0.0), "Max edge length",
-                       "Adaptive sizing: largest target edge length. 0: 5% of the diagonal."),
+                       f"Adaptive sizing: largest target edge length. 0: {100 * MAX_LENGTH:g}% of the diagonal."),
         Param.float("input_resolution", 0.5, "Input resolution floor",
                     "Keep target lengths above this times the spacing at which the input's curvature was "
                     "measured (its facet width: coarse scans are not refined into their own facets). 0: no "
                     "floor.", minimum=0.0),
         Param.int("iterations", 8, "Iterations", "Most split, collapse, flip and smooth rounds (the one after a round "
-                  "that changed under 1% of the vertices is the last).", minimum=0),
+                  f"that changed under {100 * SETTLED_SHARE:g}% of the vertices is the last).", minimum=0),
         Param.float("feature_angle", 60.0, "Feature angle (deg)",
                     "Edges whose faces' normals differ by more than this are feature curves and stay exact. "
                     "180 disables features.", minimum=0.0, maximum=180.0),
@@ -62,8 +63,8 @@ def _auto(value: float) -> float | None:
                     "A curve vertex where the curve turns by more than this is a corner and never moves.",
                     minimum=0.0, maximum=180.0),
         Param.abs_perc("max_distance", pymeshlab.PercentageValue(0.0), "Max distance from the input",
-                       "Largest sampled distance of any changed face from the input surface. 0: 0.05% of the "
-                       "diagonal."),
+                       "Largest sampled distance of any changed face from the input surface. "
+                       f"0: {100 * MAX_DISTANCE:g}% of the diagonal."),
         Param.bool("polish", True, "Polish the worst triangles",
                    "Finish with a local max-min-angle optimisation of the vertices of the triangles within "
                    "15 deg of the smallest angle or in the lowest 3% (and under 40 deg)."),

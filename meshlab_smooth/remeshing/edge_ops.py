@@ -253,7 +253,8 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
             return False
     elif curve:
         return False  # a FREE vertex has no curve edge
-    # no new edge too long, no lower smallest angle, no face farther than the limit
+    # no new edge too long, no lower smallest angle, then (the costly test, last) no face farther
+    # than the limit
     g = N[f, i]
     old_min = 1.0
     new_min = 1.0
@@ -275,10 +276,20 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
         for y in (q0, q1, q2):
             if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
                 return False
-        if limit > 0.0 and face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr,
-                                       I.vidx, limit, I.max_steps, I.two_sided):
-            return False
-    return new_min >= min(old_min, COLLAPSE_QUALITY_FLOOR)
+    if new_min < min(old_min, COLLAPSE_QUALITY_FLOOR):
+        return False
+    if limit > 0.0:
+        for t in range(count):
+            e = star[t]
+            if e == f or e == g:
+                continue
+            q0 = kept if F[e, 0] == gone else F[e, 0]
+            q1 = kept if F[e, 1] == gone else F[e, 1]
+            q2 = kept if F[e, 2] == gone else F[e, 2]
+            if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
+                           I.max_steps, I.two_sided):
+                return False
+    return True
 
 
 @kernel

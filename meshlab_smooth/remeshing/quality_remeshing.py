@@ -286,7 +286,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     rounds = []
     settled = False
     for it in range(iterations):
-        h = np.where(vsrc >= 0, h_in[np.maximum(vsrc, 0)], size_at(V, feet))
+        h = h_in[np.maximum(vsrc, 0)]
+        new = np.flatnonzero(vsrc < 0)  # input vertices keep their sizes, new ones read the field
+        h[new] = size_at(V[new], feet[new])
         # splits stop at a multiple of the vertex count the sizes ask for: never millions of
         # triangles to repair one sliver
         cap = V.shape[0] + SPLIT_BUDGET * expected_faces // 2 + 1024
