@@ -80,7 +80,7 @@ SPLIT_BUDGET = 2
 SETTLED_SHARE = 0.05
 #: smart ODT sweeps per iteration, and in the last one
 SMOOTHING_SWEEPS = 1
-FINAL_SWEEPS = 5
+FINAL_SWEEPS = 2
 #: the polish treats the faces within this many degrees of the smallest angle or in this lowest
 #: percentage of the faces (under 40 degrees), in up to POLISH_SWEEPS passes
 POLISH_MARGIN = 15.0
@@ -181,7 +181,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         Degrees; no face turns further than this from the input normal under it.
     smoothing_sweeps : int, default 1
         Smart ODT sweeps per iteration.
-    final_sweeps : int, default 5
+    final_sweeps : int, default 2
         Smart ODT sweeps in the last iteration.
     polish : bool, default True
         Polish the worst faces at the end (those within 15 degrees of the smallest angle or in the

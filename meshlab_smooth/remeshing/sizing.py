@@ -14,6 +14,13 @@ thin strips CAD exporters put on cylinders). The sizes are then limited to
 measured at (``input_resolution``: refining a coarse scan far below its own resolution samples its
 facets, not the surface), and made to vary slowly (``h_v <= h_u + gradation * |uv|``), so that
 one tiny feature does not leave a cliff of sizes around it.
+
+The feature and boundary curves limit the sizes too: across the gap between two curves that face
+each other (a thin wall, a hole near an edge: :func:`curve_gaps`), along a finely tessellated rim
+that may only be coarsened within the curve tolerance (:func:`curve_bend_spacing`) or not at all
+(:func:`fixed_curve_spacing`). :class:`SizeField` reads the sizes anywhere from the nearest size
+sources: the input vertices, samples along the input edges (:func:`edge_sources`: a CAD strip's
+size reaches the faces beside it all along the strip) and the gap samples.
 """
 
 from __future__ import annotations
