@@ -264,11 +264,14 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         hi = max_length if max_length is not None else MAX_LENGTH * diag
         if lo > hi:
             raise FilterError(f"min_length {lo} is larger than max_length {hi}")
+        # the spacing the feature curves keep: fixed rims their input spacing, sliding ones what the
+        # curve tolerance allows
+        upper = np.minimum(fixed_curve_spacing(V1, cons.curve_edges, kind == FIXED),
+                           curve_bend_spacing(V1, cons.curve_edges, kind == SLIDE, curve_tol, corner_angle))
         h_in, h_face = adaptive_lengths(V1, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
-                                upper=np.minimum(fixed_curve_spacing(V1, cons.curve_edges, kind == FIXED),
-                                                 curve_bend_spacing(V1, cons.curve_edges, kind == SLIDE, curve_tol,
-                                                                    corner_angle)))
-        sources = (edge_sources(V1, F0, topology.N, h_face), curve_gaps(V1, cons.curve_edges, lo, hi, lo))
+                                        upper=upper)
+        sources = (edge_sources(V1, F0, topology.N, h_face),
+                   curve_gaps(V1, cons.curve_edges, spacing=lo, reach=hi, min_length=lo))
     size_at = SizeField(V1, h_in, h_face, GRADATION, sources)
     h_in = size_at.vertex_sizes
     expected_faces = size_at.expected_faces(V1, F0)

@@ -158,7 +158,7 @@ def adaptive_lengths(V: np.ndarray, F: np.ndarray, N: np.ndarray, curve_half_edg
         finer than the facets. 0: no floor.
     upper : (n,) array or None, default None
         Per-vertex upper bounds applied after ``min_length`` and before the grading (see
-        :func:`fixed_curve_spacing`).
+        :func:`fixed_curve_spacing`, :func:`curve_bend_spacing`).
     """
     c = curvature(V, F, N, curve_half_edges)
     eps = float(approx_error)
@@ -349,6 +349,7 @@ class SizeField:
         if self.sources:
             sizes = np.minimum(sizes, self._cone(np.asarray(points, float)))
         self.sources.append((cKDTree(np.asarray(points, float)), np.asarray(sizes, float)))
+        #: (n,) the size at every input vertex, the other sources taken in
         self.vertex_sizes = np.asarray(sizes, float)
 
     def _cone(self, X: np.ndarray) -> np.ndarray:
