@@ -125,11 +125,11 @@ def test_curve_bend_spacing_follows_the_curve_tolerance():
     tau = 0.01
     sliding = np.zeros(s.n_vertices, dtype=bool)
     sliding[rim] = True
-    h = curve_bend_spacing(s.vertices, cons.curve_edges, sliding, tau, 30.0)
+    h = curve_bend_spacing(s.vertices, cons.curve_prev, cons.curve_next, sliding, tau, 30.0)
     assert np.allclose(h[rim], np.sqrt(8 * 2.0 * tau), rtol=0.01)
     assert np.isinf(np.delete(h, rim)).all()  # the plate's corners turn by 90 degrees: corners
     # a vertex that does not slide keeps its input spacing instead
-    assert np.isinf(curve_bend_spacing(s.vertices, cons.curve_edges, ~sliding, tau, 30.0)[rim]).all()
+    assert np.isinf(curve_bend_spacing(s.vertices, cons.curve_prev, cons.curve_next, ~sliding, tau, 30.0)[rim]).all()
 
 
 def test_edge_sources_carry_a_strip_size_along_it():

@@ -267,7 +267,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         # the spacing the feature curves keep: fixed rims their input spacing, sliding ones what the
         # curve tolerance allows
         upper = np.minimum(fixed_curve_spacing(V1, cons.curve_edges, kind == FIXED),
-                           curve_bend_spacing(V1, cons.curve_edges, kind == SLIDE, curve_tol, corner_angle))
+                           curve_bend_spacing(V1, cons.curve_prev, cons.curve_next, kind == SLIDE, curve_tol,
+                                              corner_angle))
         h_in, h_face = adaptive_lengths(V1, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
                                         upper=upper)
         sources = (edge_sources(V1, F0, topology.N, h_face),

@@ -199,30 +199,22 @@ def fixed_curve_spacing(V: np.ndarray, curve_edges: np.ndarray, fixed: np.ndarra
     return out
 
 
-def curve_bend_spacing(V: np.ndarray, curve_edges: np.ndarray, sliding: np.ndarray, curve_tolerance: float,
-                       corner_angle: float) -> np.ndarray:
+def curve_bend_spacing(V: np.ndarray, curve_prev: np.ndarray, curve_next: np.ndarray, sliding: np.ndarray,
+                       curve_tolerance: float, corner_angle: float) -> np.ndarray:
     """(n,) the longest curve edge the curve's bend allows at every sliding vertex (inf elsewhere).
 
     A chord of length ``s`` across a curve of radius ``r`` is ``s^2 / (8 r)`` from it, so a curve
     kept within ``curve_tolerance`` of the input is sampled at ``sqrt(8 r curve_tolerance)`` or
     finer: the finely tessellated rim of a small hole keeps many short edges, and the faces along
     it need edges of that length (a coarser size leaves spikes from the rim). ``r`` is read from
-    the turn between the vertex's two curve edges; turns sharper than ``corner_angle`` (degrees)
-    are corners, not bends. Vertices that do not slide (``sliding`` False) keep their input
-    spacing instead (:func:`fixed_curve_spacing`)."""
-    n = V.shape[0]
-    out = np.full(n, np.inf)
-    if curve_edges.shape[0] < 2:
-        return out
-    ends = np.r_[curve_edges[:, 0], curve_edges[:, 1]]
-    other = np.r_[curve_edges[:, 1], curve_edges[:, 0]]
-    order = np.argsort(ends, kind="stable")
-    ends, other = ends[order], other[order]
-    deg = np.bincount(ends, minlength=n)
-    first = np.searchsorted(ends, np.arange(n))
-    v = np.flatnonzero((deg == 2) & sliding)
-    a = V[other[first[v]]] - V[v]
-    b = V[other[first[v] + 1]] - V[v]
+    the turn between the vertex's two curve edges, to ``curve_prev`` and ``curve_next`` (as
+    :func:`meshlab_smooth.surface.features.vertex_constraints` gives them); turns sharper than
+    ``corner_angle`` (degrees) are corners, not bends. Vertices that do not slide (``sliding``
+    False) keep their input spacing instead (:func:`fixed_curve_spacing`)."""
+    out = np.full(V.shape[0], np.inf)
+    v = np.flatnonzero(sliding & (curve_prev >= 0) & (curve_next >= 0))
+    a = V[curve_prev[v]] - V[v]
+    b = V[curve_next[v]] - V[v]
     la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
     cos = np.clip(-np.einsum("ij,ij->i", a, b) / np.maximum(la * lb, 1e-300), -1.0, 1.0)
     turn = np.arccos(cos)
@@ -230,6 +222,15 @@ def curve_bend_spacing(V: np.ndarray, curve_edges: np.ndarray, sliding: np.ndarr
     radius = 0.5 * (la + lb)[bend] / turn[bend]
     out[v[bend]] = np.sqrt(8.0 * radius * curve_tolerance)
     return out
+
+
+def _samples_along(a: np.ndarray, b: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` (>= 2) evenly spaced points on every segment ``a``-``b``, both ends included:
+    the points and the segment of each."""
+    edge = np.repeat(np.arange(count.size), count)
+    first = np.cumsum(count) - count
+    t = (np.arange(edge.size) - first[edge]) / (count[edge] - 1)
+    return a[edge] + t[:, None] * (b - a)[edge], edge
 
 
 class SizeSources(NamedTuple):
@@ -254,11 +255,8 @@ def edge_sources(V: np.ndarray, F: np.ndarray, N: np.ndarray, face_sizes: np.nda
     length = np.linalg.norm(b - a, axis=1)
     long = np.isfinite(size) & (length > size)
     a, b, length, size = a[long], b[long], length[long], size[long]
-    count = np.ceil(length / size).astype(np.int64) + 1
-    edge = np.repeat(np.arange(count.size), count)
-    first = np.cumsum(count) - count
-    t = (np.arange(edge.size) - first[edge]) / (count[edge] - 1)
-    return SizeSources(a[edge] + t[:, None] * (b - a)[edge], size[edge])
+    P, edge = _samples_along(a, b, np.ceil(length / size).astype(np.int64) + 1)
+    return SizeSources(P, size[edge])
 
 
 def curve_gaps(V: np.ndarray, curve_edges: np.ndarray, spacing: float, reach: float,
@@ -295,11 +293,7 @@ def curve_gaps(V: np.ndarray, curve_edges: np.ndarray, spacing: float, reach: fl
     # samples: both ends and interior points at most ``spacing`` apart (half the reach at least,
     # so that every edge within ``reach`` of a sample has a sample within ``reach`` too)
     step = min(spacing, 0.5 * reach)
-    count = np.maximum(np.ceil(length / step).astype(np.int64), 1) + 1
-    edge = np.repeat(np.arange(curve_edges.shape[0]), count)
-    first = np.cumsum(count) - count
-    t = (np.arange(edge.size) - first[edge]) / (count[edge] - 1)
-    P = a[edge] + t[:, None] * (b - a)[edge]
+    P, edge = _samples_along(a, b, np.maximum(np.ceil(length / step).astype(np.int64), 1) + 1)
     # a sample within reach of any point of an edge is within reach + step of one of its samples
     pairs = cKDTree(P).query_pairs(reach + step, output_type="ndarray")
     if pairs.size == 0:
