@@ -11,7 +11,10 @@ failure leaves the MeshSet as it was.
 
 from __future__ import annotations
 
+import pymeshlab
+
 from ..errors import FilterError, MeshLabSmoothError  # noqa: F401
+from ..smoothing import DEFAULT_MAX_DISTANCE
 from ..tet import improve as tet_improve  # its kernels compile on first use of a function
 from ..tet.improve.budget import BUDGET_BASE, BUDGET_PER_SLIVER, BUDGET_PER_TET
 from ..tet.quality import quality_summary
@@ -28,6 +31,12 @@ _BOUNDARY = Param.enum(
     "boundary", ["frozen", "slide"], "frozen", "Boundary",
     "frozen: boundary vertices and triangles unchanged; slide: boundary vertices slide on planar "
     "parts of the boundary and along straight feature curves (corners fixed), 2-2 flips allowed.")
+_IMPROVE_BOUNDARY = Param.enum(
+    "boundary", ["frozen", "slide", "surface"], "frozen", "Boundary",
+    "frozen: boundary vertices and triangles unchanged; slide: boundary vertices slide on planar "
+    "parts of the boundary and along straight feature curves (corners fixed), 2-2 flips allowed; "
+    "surface: boundary vertices move on the input boundary surface and along its feature curves, "
+    "boundary edges flip, split and merge, all within Max boundary distance of the input (corners fixed).")
 _FLIP_MODE = Param.enum(
     "flip_mode", ["guarded", "naive"], "guarded", "Flip mode",
     "naive: the thesis's immediate Delaunay flipping (may multiply slivers, thesis Table 4.4); "
@@ -164,13 +173,20 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     "flips, edge removal, optimization-based smoothing and (insert_nodes) the NE/NF/NI node operators "
     "of 'On Measuring the Quality of 3-D Triangulation' and edge contraction, each kept only if it raises the worst quality of the tets it "
     "touches. The worst quality never drops, no tet is inverted, and with boundary=frozen the boundary "
-    "triangles are unchanged. Returns the operation counts and the quality summary before/after.",
+    "triangles are unchanged; with boundary=surface they move within Max boundary distance of the input. "
+    "Returns the operation counts and the quality summary before/after.",
     category="tet",
     params=[
         _QUALITY,
         Param.bool("insert_nodes", True, "Insert nodes", "Use the node operators NE/NF/NI and edge "
                    "contraction (the vertex set changes); off: smoothing and flips only."),
-        _BOUNDARY,
+        _IMPROVE_BOUNDARY,
+        Param.abs_perc("max_distance", pymeshlab.PercentageValue(0.0), "Max boundary distance",
+                       "boundary=surface: largest distance between the result's boundary and the input's, both "
+                       f"ways. 0: {100 * DEFAULT_MAX_DISTANCE:g}% of the diagonal."),
+        Param.float("feature_angle", 30.0, "Feature angle (deg)", "boundary=slide or surface: boundary edges whose "
+                    "faces' normals differ by more than this are feature curves (their vertices stay on them).",
+                    minimum=0.0, maximum=180.0),
         Param.int("max_iterations", 30, "Max rounds", "Rounds over the queue of bad tets.", minimum=1),
         Param.float("max_time", 0.0, "Time limit (s)", "No new round starts after this many seconds; "
                     f"0: the default budget, which grows with the mesh ({BUDGET_BASE:g} s + {BUDGET_PER_TET * 1e3:g} ms "
@@ -178,10 +194,12 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
         Param.bool("verbose", False, "Verbose", "Print one progress line per round."),
     ],
 )
-def apply_tet_mesh_improvement(ms, *, quality, insert_nodes, boundary, max_iterations, max_time, verbose):
+def apply_tet_mesh_improvement(ms, *, quality, insert_nodes, boundary, max_distance, feature_angle, max_iterations,
+                               max_time, verbose):
     show = bool(verbose and getattr(ms, "verbose", True))
     return _run(ms, "apply_tet_mesh_improvement", lambda tet: tet_improve.improve_tet_mesh(
         tet, quality=quality, insert_nodes=insert_nodes, boundary=boundary, max_rounds=max_iterations,
-        time_limit=max_time if max_time > 0 else None, verbose=show))
+        time_limit=max_time if max_time > 0 else None, max_distance=max_distance if max_distance > 0 else None,
+        feature_angle=feature_angle, verbose=show))
 
 

@@ -19,10 +19,13 @@ is valid iff det[b-a, c-a, d-a] > 0 by the exact ``orient3d``.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError, first_ids
 from meshlab_smooth.jit import kernel
+from meshlab_smooth.surface.projection import InputSurface
 from meshlab_smooth.tet.improve._kernels import F1, I1, I2, QUALITY_CODES, signature, tet_quality
 from meshlab_smooth.tet.mesh import TetMesh
 
@@ -30,7 +33,24 @@ from meshlab_smooth.tet.mesh import TetMesh
 V_INTERIOR = 0
 V_SURFACE = 1   # boundary vertex that may slide on its (planar) boundary fan
 V_FEATURE = 2   # on a feature curve: slides along it
-V_FIXED = 3     # corner, or any boundary vertex in frozen mode
+V_FIXED = 3     # corner, or any boundary vertex in frozen (and surface) mode
+
+#: what the boundary may do (:class:`WorkMesh`)
+BOUNDARY_MODES = ("frozen", "slide", "surface")
+# boundary kinds in surface mode (WorkMesh.BK)
+B_INTERIOR = 0
+B_SURFACE = 1  # moves on the input boundary surface
+B_CURVE = 2    # on a feature curve: moves along it
+B_CORNER = 3   # fixed
+
+
+class BoundaryArrays(NamedTuple):
+    """The surface mode's per-vertex boundary state as the kernels read it (one argument)."""
+
+    BK: np.ndarray    #: (pcap,) int8 boundary kind (B_*)
+    CV: np.ndarray    #: (pcap, 2) a curve vertex's two neighbours along its curve (-1: none)
+    feet: np.ndarray  #: (pcap,) the input boundary face under every boundary vertex
+    segs: np.ndarray  #: (pcap,) the input curve segment under every curve vertex
 
 # counters (cnt)
 C_NPTS = 0    # points in use
@@ -182,6 +202,14 @@ def _sorted3(x, y, z):
 
 
 _LF = ((1, 2, 3), (0, 3, 2), (0, 1, 3), (0, 2, 1))
+
+
+@kernel(inline="always")
+def outward_face(T, t, i):
+    """The face of tet t opposite local vertex i, ordered so that its normal points away from
+    that vertex (out of the mesh for a boundary face of a positive tet)."""
+    lf = _LF[i]
+    return T[t, lf[0]], T[t, lf[1]], T[t, lf[2]]
 
 
 @kernel
@@ -354,25 +382,33 @@ class WorkMesh:
         The input (not modified).
     quality : {"min_dihedral", "solid_angle", "combined", "radius_ratio"}, default "combined"
         Measure cached in ``Q`` and driving every quality decision.
-    boundary : {"frozen", "slide"}, default "frozen"
+    boundary : {"frozen", "slide", "surface"}, default "frozen"
         "frozen": boundary vertices fixed (boundary triangles unchanged);
         "slide": boundary vertices may slide on planar parts of the boundary and
-        along straight feature curves, corners fixed.
+        along straight feature curves, corners fixed;
+        "surface": boundary vertices move on the input boundary surface and along its
+        feature curves, boundary edges flip, within ``max_distance`` of the input
+        (:mod:`~meshlab_smooth.tet.improve.boundary_surface`: the kinds ``BK``, the input
+        ``surface``, the input faces ``feet`` and curve segments ``segs`` under the
+        vertices); ``VF`` marks them fixed, so the other operations keep them.
     feature_angle : float, default 30.0
         Boundary edges whose faces meet at more than this (degrees) are features
-        (slide mode); vertices on one or more than two feature edges are corners.
+        (slide and surface modes); vertices on one or more than two feature edges are corners.
     spare : float, default 1.0
         Extra capacity (as a fraction of the input size) for inserted tets/points.
+    max_distance : float, optional
+        Surface mode: the largest distance (absolute) of a changed boundary triangle from
+        the input boundary, both ways; None: no bound.
     """
 
     def __init__(self, tet: TetMesh, quality: str = "combined", boundary: str = "frozen",
-                 feature_angle: float = 30.0, spare: float = 1.0):
+                 feature_angle: float = 30.0, spare: float = 1.0, max_distance: float | None = None):
         if not isinstance(tet, TetMesh):
             raise MeshInputError(f"expected a TetMesh, got {type(tet).__name__}")
         if quality not in QUALITY_CODES:
             raise MeshInputError(f"quality must be one of {sorted(QUALITY_CODES)}, got {quality!r}")
-        if boundary not in ("frozen", "slide"):
-            raise MeshInputError(f"boundary must be 'frozen' or 'slide', got {boundary!r}")
+        if boundary not in BOUNDARY_MODES:
+            raise MeshInputError(f"boundary must be one of {BOUNDARY_MODES}, got {boundary!r}")
         inverted = tet.orientation() < 0
         if inverted.any():
             raise MeshInputError(
@@ -396,15 +432,41 @@ class WorkMesh:
         self.VT[tet.tets.ravel()] = np.repeat(np.arange(m), 4)
         self.VF = np.zeros(pcap, dtype=np.int8)
         bnd = tet.boundary_vertex_mask
+        # boundary kinds of the surface mode (all interior in the others)
+        self.BK = np.zeros(pcap, dtype=np.int8)
+        self.surface = None
+        self.max_distance = None if max_distance is None else float(max_distance)
         if boundary == "frozen":
             self.VF[:n][bnd] = V_FIXED
         else:
-            self.VF[:n][bnd] = V_SURFACE
             fe = tet.feature_edges(feature_angle)
             deg = np.bincount(fe.ravel(), minlength=n) if len(fe) else np.zeros(n, np.int64)
-            self.VF[:n][deg == 2] = V_FEATURE
-            self.VF[:n][(deg == 1) | (deg > 2)] = V_FIXED
-            self.VF[:n][tet.nonmanifold_boundary_vertices] = V_FIXED
+            corner = (deg == 1) | (deg > 2)
+            corner[tet.nonmanifold_boundary_vertices] = True
+            if boundary == "slide":
+                self.VF[:n][bnd] = V_SURFACE
+                self.VF[:n][deg == 2] = V_FEATURE
+                self.VF[:n][corner] = V_FIXED
+            else:
+                self.VF[:n][bnd] = V_FIXED
+                self.BK[:n][bnd] = B_SURFACE
+                self.BK[:n][deg == 2] = B_CURVE
+                self.BK[:n][corner] = B_CORNER
+                self.surface = InputSurface(tet.points, tet.boundary_faces, curve_edges=fe,
+                                            curve_through=(deg == 2) & ~corner)
+        self.feet = np.full(pcap, -1, dtype=np.int64)
+        self.segs = np.full(pcap, -1, dtype=np.int64)
+        self.CV = np.full((pcap, 2), -1, dtype=np.int64)
+        if self.surface is not None:
+            self.feet[:n] = self.surface.initial_feet()
+            self.segs[:n] = self.surface.initial_segments()
+            if len(fe):
+                ends = np.concatenate([fe, fe[:, ::-1]])
+                ends = ends[np.argsort(ends[:, 0], kind="stable")]
+                curve = np.flatnonzero(self.BK[:n] == B_CURVE)
+                first = np.searchsorted(ends[:, 0], curve)
+                self.CV[curve, 0] = ends[first, 1]
+                self.CV[curve, 1] = ends[first + 1, 1]
         self.Q = np.full(tcap, np.inf)
         self.FREE = np.zeros(tcap, dtype=np.int64)
         self.MARK = np.zeros(tcap, dtype=np.int64)
@@ -427,11 +489,20 @@ class WorkMesh:
             self.P = np.concatenate([self.P, np.zeros((extra, 3))])
             self.VT = np.concatenate([self.VT, np.full(extra, -1, np.int64)])
             self.VF = np.concatenate([self.VF, np.zeros(extra, np.int8)])
+            self.BK = np.concatenate([self.BK, np.zeros(extra, np.int8)])
+            self.feet = np.concatenate([self.feet, np.full(extra, -1, np.int64)])
+            self.segs = np.concatenate([self.segs, np.full(extra, -1, np.int64)])
+            self.CV = np.concatenate([self.CV, np.full((extra, 2), -1, np.int64)])
 
     @property
     def arrays(self):
         """(P, T, N, VT, VF, Q, FREE, MARK, cnt): the arguments of the kernels."""
         return self.P, self.T, self.N, self.VT, self.VF, self.Q, self.FREE, self.MARK, self.cnt
+
+    @property
+    def boundary_arrays(self) -> BoundaryArrays:
+        """The surface mode's boundary state (:class:`BoundaryArrays`) of the current arrays."""
+        return BoundaryArrays(self.BK, self.CV, self.feet, self.segs)
 
     # --------------------------------------------------------------- queries
     @property

@@ -91,13 +91,16 @@ def triangles_from_table(K, n, tris):
 
 
 @kernel(signature("int64", P2, I2, I2, I1, F1, I1, I1, I1, "int64", "int64", I1, I1, "int64", I2, "int64",
-                      "int64", F1, I1, "int64", "float64"))
+                      "int64", F1, I1, "int64", "float64", "boolean"))
 def apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, n, tris, nt, qm,
-                         newq, slots_out, criterion, oldmin):
+                         newq, slots_out, criterion, oldmin, open_ring):
     """Replace the ring tets by the tets of triangles ``tris[:nt]`` joined to a and b.
 
     criterion 0: accept only if every new tet is valid and the worst new quality
     beats ``oldmin``; 1: accept if valid; 2: valid and no more slivers than before.
+    ``open_ring``: (a, b) is a boundary edge with ``n`` tets and ``n + 1`` ring vertices, and the
+    two faces on the closing edge (r_0, r_n) become the boundary faces (the caller has checked that
+    the boundary keeps its shape, :mod:`~meshlab_smooth.tet.improve.boundary_surface`).
     Returns the number of new tets (0 if rejected, -1 if the arrays are full).
     """
     new = np.empty((2 * nt, 4), dtype=np.int64)
@@ -134,7 +137,7 @@ def apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, 
                 new_s += 1
         if new_s > old_s:
             return 0
-    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, ring_t, n, new, 2 * nt, newq, slots_out, False)
+    r = replace_cavity(T, N, VT, Q, FREE, MARK, cnt, ring_t, n, new, 2 * nt, newq, slots_out, open_ring)
     if r == 1:
         return 2 * nt
     if r == 2:
@@ -159,7 +162,7 @@ def try_edge_removal(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, max_ring,
         return 0
     nt = triangles_from_table(K, n, tris)
     return apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, n, tris, nt,
-                                qm, newq, slots_out, 0, oldmin)
+                                qm, newq, slots_out, 0, oldmin, False)
 
 
 def removal_buffers(max_ring: int = MAX_RING):
@@ -240,7 +243,7 @@ def remove_edge(wm, a: int, b: int, *, require_improvement: bool = True, max_rin
         return 0
     nt = triangles_from_table(K, n, tris)
     r = apply_ring_triangles(wm.P, wm.T, wm.N, wm.VT, wm.Q, wm.FREE, wm.MARK, wm.cnt, a, b, ring_t, ring_v,
-                             n, tris, nt, wm.qm, newq, slots, 1, -np.inf)
+                             n, tris, nt, wm.qm, newq, slots, 1, -np.inf, False)
     return max(r, 0)
 
 

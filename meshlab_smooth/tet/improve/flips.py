@@ -145,7 +145,7 @@ def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need
         tris[0, 1] = 1
         tris[0, 2] = 2
         return apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, 3, tris, 1,
-                                    qm, newq, slots_out, criterion, oldmin)
+                                    qm, newq, slots_out, criterion, oldmin, False)
     if need_v >= 0:
         p = -1
         for k in range(4):
@@ -161,7 +161,7 @@ def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need
             tris[0, 0], tris[0, 1], tris[0, 2] = 1, 2, 3
             tris[1, 0], tris[1, 1], tris[1, 2] = 0, 1, 3
         return apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, 4, tris, 2,
-                                    qm, newq, slots_out, criterion, oldmin)
+                                    qm, newq, slots_out, criterion, oldmin, False)
     B = np.empty((6, 6))
     K = np.zeros((6, 6), dtype=np.int64)
     best = ring_triangulation(P, a, b, ring_v, 4, qm, B, K)
@@ -169,7 +169,7 @@ def try_ring_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, criterion, need
         return 0
     nt = triangles_from_table(K, 4, tris)
     return apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, 4, tris, nt,
-                                qm, newq, slots_out, criterion, oldmin)
+                                qm, newq, slots_out, criterion, oldmin, False)
 
 
 @kernel(signature("int64", P2, I2, I2, I1, B1, F1, I1, I1, I1, "int64", "int64", "int64", "int64", "int64", I1))
@@ -389,6 +389,9 @@ def flip_tet_mesh(tet, criterion: str = "delaunay", *, mode: str = "guarded", bo
         raise MeshInputError(f"criterion must be 'delaunay' or 'quality', got {criterion!r}")
     if mode not in ("guarded", "naive"):
         raise MeshInputError(f"mode must be 'guarded' or 'naive', got {mode!r}")
+    if boundary == "surface":
+        raise MeshInputError(f"flip_tet_mesh: boundary='surface' (boundary vertices on the input surface within a distance "
+                             "bound) is a mode of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle, spare=0.3)
     stats = flip_work_mesh(wm, criterion, mode, max_passes, threshold)
     return wm.to_tetmesh(), stats

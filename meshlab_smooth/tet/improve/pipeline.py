@@ -33,7 +33,10 @@ import warnings
 import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.tet.improve._core import C_NPTS, V_FIXED, WorkMesh
+from meshlab_smooth.smoothing.framework import resolve_max_distance
+from meshlab_smooth.tet.improve._core import B_CURVE, B_SURFACE, C_NPTS, V_FIXED, WorkMesh
+from meshlab_smooth.tet.improve.boundary_surface import (boundary_collapse_sweep, boundary_flip_sweep, boundary_split_sweep,
+                                                         surface_smooth_sweep)
 from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
 from meshlab_smooth.tet.improve.budget import default_time_limit
 from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
@@ -53,6 +56,12 @@ DEFAULT_THRESHOLD = 0.5
 #: removes them before the wide queue spends its time on fair tets: on blub it ends
 #: with 0 slivers in 17 s where the single 0.5 stage left 125 after 100 s.
 STAGES: tuple = (0.15,)
+#: The stages of ``boundary="surface"``, whose vertex-fixed phase runs the first one only. With the
+#: boundary's splits and merges the worst tets move for longer, and a queue that widens in steps
+#: keeps the effort on them: spot 19.2 -> 23.8 deg, capsule 4.3 -> 4.7, bob 34.9 -> 33.0, blub
+#: 11.6 -> 11.6 within the default budget (the single 0.5 stage after 0.15, and the full
+#: vertex-fixed phase, against these).
+SURFACE_STAGES: tuple = (0.15, 0.25, 0.35)
 #: Cavity insertion settings (see :func:`~meshlab_smooth.tet.improve.cavity_insertion.insert_at`):
 #: search depth (face hops), tries per tet (best scored candidates), passes per try,
 #: neighbour relaxation rounds and the share of the old worst a smoothed star must
@@ -158,6 +167,40 @@ FIRST_CHUNK = 64
 GROWTH_PER_OPERATION = 32
 
 
+def _move_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, smooth_iter: int,
+                   deadline: float | None, split: bool, tet_cap: float) -> None:
+    """Surface mode: flip the boundary edges of the bad tets, split them (``split``: in the node
+    phase, below ``tet_cap`` tets), then move their boundary vertices on the input surface
+    (:mod:`~meshlab_smooth.tet.improve.boundary_surface`)."""
+    t0 = time.perf_counter()
+    limit = -1.0 if wm.max_distance is None else wm.max_distance
+
+    # the sweeps read the arrays afresh at every chunk: _run may grow them between chunks
+    def flips(*arrays_and_tets):
+        return boundary_flip_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
+                                   max_ring)
+
+    def collapses(*arrays_and_tets):
+        return boundary_collapse_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays,
+                                       limit)
+
+    def splits(*arrays_and_tets):
+        return boundary_split_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays,
+                                    limit, smooth_iter)
+
+    stats["boundary_flips"] += _run(wm, flips, _bad(wm, threshold), deadline=deadline)
+    if split:
+        stats["boundary_collapses"] += _run(wm, collapses, _bad(wm, threshold), deadline=deadline)
+    if split and wm.n_tets < tet_cap:
+        stats["boundary_splits"] += _run(wm, splits, _bad(wm, threshold), deadline=deadline, tet_cap=tet_cap)
+    verts = np.unique(wm.T[_bad(wm, threshold)].ravel())
+    verts = verts[(wm.BK[verts] == B_SURFACE) | (wm.BK[verts] == B_CURVE)]
+    if len(verts) and (deadline is None or time.perf_counter() < deadline):
+        stats["boundary_moved"] += surface_smooth_sweep(wm.P, wm.T, wm.N, wm.VT, wm.Q, wm.MARK, wm.cnt, verts, wm.qm,
+                                                        wm.boundary_arrays, wm.surface.arrays, limit, smooth_iter)
+    stats["boundary_seconds"] += time.perf_counter() - t0
+
+
 def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, cavity: bool, max_rounds: int,
             threshold: float, max_ring: int, ec: int, smooth_iter: int, patience: int, band: float,
             tet_cap: float, deadline: float | None, t0: float, phase: str, progress) -> None:
@@ -167,7 +210,7 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
     best = wm.min_quality()
     # stages of rising thresholds: the worst tets first get all the effort, then a
     # wider queue polishes what the first stage could not reach
-    stages = [t for t in STAGES if t < threshold] + [threshold]
+    stages = [t for t in (SURFACE_STAGES if wm.boundary == "surface" else STAGES) if t < threshold] + [threshold]
     stage = 0
 
     def over_time() -> bool:
@@ -197,6 +240,8 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
             moved = smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
                                  smooth_iter)[0]
         stats["smoothed"] += moved
+        if wm.boundary == "surface" and not over_time():
+            _move_boundary(wm, stats, threshold, max_ring, smooth_iter, deadline, insert_nodes, tet_cap)
         if contract and not over_time():
             n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold, deadline=deadline)
             stats["contractions"] += n
@@ -248,7 +293,9 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
     t0 = time.perf_counter()
-    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "insertions": 0,
+    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "boundary_flips": 0, "boundary_splits": 0, "boundary_collapses": 0, "boundary_moved": 0,
+             "boundary_seconds": 0.0,
+             "insertions": 0,
              "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
              "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
     deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
@@ -260,7 +307,12 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         # of the mesh, so a run stopped by its time limit has spent it where it pays (on a capsule
         # of long thin boundary triangles the node operators alone left 334 slivers after
         # 3x MMG's time, this phase alone 42 in the same time)
-        _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed", **common)
+        fixed = dict(common)
+        if wm.boundary == "surface":
+            # the worst tets of a moving boundary wait for its splits and merges (node phase): here
+            # the slivers only
+            fixed["threshold"] = min(SURFACE_STAGES[0], threshold)
+        _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed", **fixed)
         stats["fixed_phase_min_quality"] = wm.min_quality()
         stats["fixed_phase_seconds"] = time.perf_counter() - t0
     _rounds(wm, stats, insert_nodes=insert_nodes, contract=contract and insert_nodes,
@@ -288,7 +340,8 @@ def _load_kernels() -> float:
 
     t0 = time.perf_counter()
     s = trimesh.creation.icosphere(subdivisions=1)
-    wm = WorkMesh(generate_tet_mesh(s.vertices, s.faces), spare=0.5)
+    # surface mode runs the kernels of the other modes and those that move the boundary
+    wm = WorkMesh(generate_tet_mesh(s.vertices, s.faces), spare=0.5, boundary="surface", max_distance=0.01)
     # every tet below the threshold: one round of each phase calls every sweep kernel (with the
     # default threshold the fixed-vertex phase fixes this ball and no node kernel would compile)
     improve_work_mesh(wm, max_rounds=1, threshold=1.01)
@@ -301,7 +354,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
                      boundary: str = "frozen", max_rounds: int = 30, time_limit: float | None = None,
                      threshold: float = DEFAULT_THRESHOLD, max_ring: int = 20, edge_choice: str = "LE",
                      contract: bool = True, cavity: bool = True, feature_angle: float = 30.0,
-                     verbose: bool = False):
+                     max_distance: float | None = None, verbose: bool = False):
     """Improve a tet mesh with the combined pipeline.
 
     Parameters
@@ -314,9 +367,12 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Also use the solid-angle paper's node operators NE / NF / NI (vertex set changes).
         False keeps the vertex set fixed (smoothing and flips only; ``contract``
         is then ignored too).
-    boundary : {"frozen", "slide"}, default "frozen"
-        Boundary triangles unchanged, or boundary vertices sliding on planar fans
-        and straight feature curves (2-2 flips on coplanar boundary faces).
+    boundary : {"frozen", "slide", "surface"}, default "frozen"
+        Boundary triangles unchanged; boundary vertices sliding on planar fans
+        and straight feature curves (2-2 flips on coplanar boundary faces); or boundary
+        vertices moving on the input boundary surface and along its feature curves, and
+        boundary edges flipping, within ``max_distance`` of the input boundary
+        (:mod:`~meshlab_smooth.tet.improve.boundary_surface`; corners fixed).
     max_rounds : int, default 30
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
@@ -342,7 +398,12 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         tets within this much of the current worst, and ``max_growth``, default 2:
         no node insertion once the mesh has this many times the input's tets.)
     feature_angle : float, default 30.0
-        Feature edge angle (degrees) for ``boundary="slide"``.
+        Feature edge angle (degrees) for ``boundary="slide"`` and ``"surface"``.
+    max_distance : float, optional
+        ``boundary="surface"``: the largest distance between the result's boundary and the
+        input's, both ways (absolute; sampled on every changed boundary triangle). Default
+        (None): :data:`~meshlab_smooth.smoothing.framework.DEFAULT_MAX_DISTANCE` of the
+        bounding-box diagonal, as the surface smoothers; ``math.inf``: no bound.
     verbose : bool, default False
         Print one progress line per round.
 
@@ -371,8 +432,13 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         raise MeshInputError(f"time_limit must be positive, None (the default budget) or inf, got {time_limit}")
     compile_seconds = _load_kernels()
     t_start = time.perf_counter()
+    if max_distance is not None and not max_distance > 0:
+        raise MeshInputError(f"max_distance must be positive, None (the default) or inf, got {max_distance}")
+    limit = None
+    if boundary == "surface":
+        limit = resolve_max_distance(max_distance, float(np.linalg.norm(np.ptp(tet.points, axis=0))))
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle,
-                  spare=0.5 if insert_nodes else 0.2)
+                  spare=0.5 if insert_nodes else 0.2, max_distance=limit)
     if time_limit is None:
         time_limit = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
     progress = None
@@ -386,6 +452,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
                               threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
                               contract=contract and insert_nodes, cavity=cavity, progress=progress)
     stats["time_limit"] = float(time_limit)
+    stats["max_distance"] = limit
     stats["compile_seconds"] = compile_seconds  # outside the budget
     if untangled is not None:
         stats["untangle"] = untangled

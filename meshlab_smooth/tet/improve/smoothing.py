@@ -73,7 +73,8 @@ ACCEPT_GUARDED = 2  # valid and no more slivers in the star
 
 
 @kernel(signature("float64", P2, I2, I1, "int64", "int64", F1))
-def _star_min(P, T, star, ns, qm, qbuf):
+def star_quality_min(P, T, star, ns, qm, qbuf):
+    """Worst quality of the tets ``star[:ns]``; each one's quality into ``qbuf``."""
     worst = np.inf
     for k in range(ns):
         t = star[k]
@@ -301,7 +302,7 @@ def try_move(P, T, Q, v, x, star, ns, qm, accept, qbuf):
         old_s = _star_slivers(P, T, star, ns)
     ox, oy, oz = P[v, 0], P[v, 1], P[v, 2]
     P[v, 0], P[v, 1], P[v, 2] = x[0], x[1], x[2]
-    newmin = _star_min(P, T, star, ns, qm, qbuf)
+    newmin = star_quality_min(P, T, star, ns, qm, qbuf)
     ok = newmin > 0.0
     if ok and accept == ACCEPT_IMPROVE:
         ok = newmin >= oldmin
@@ -346,7 +347,7 @@ def optimize_vertex(P, T, Q, v, star, ns, qm, kind, frame, max_iter, qbuf):
                 L += math.sqrt(((P[w] - P[v]) ** 2).sum())
     L /= 3.0 * ns
     h = 1e-6 * L
-    worst = _star_min(P, T, star, ns, qm, qbuf)
+    worst = star_quality_min(P, T, star, ns, qm, qbuf)
     if worst <= 0.0:
         return False
     moved = False
@@ -420,7 +421,7 @@ def optimize_vertex(P, T, Q, v, star, ns, qm, kind, frame, max_iter, qbuf):
             P[v, 0] = x0[0] + alpha * d[0]
             P[v, 1] = x0[1] + alpha * d[1]
             P[v, 2] = x0[2] + alpha * d[2]
-            nw = _star_min(P, T, star, ns, qm, qbuf)
+            nw = star_quality_min(P, T, star, ns, qm, qbuf)
             if nw > worst:
                 worst = nw
                 improved = True
@@ -428,7 +429,7 @@ def optimize_vertex(P, T, Q, v, star, ns, qm, kind, frame, max_iter, qbuf):
             alpha *= 0.5
         if not improved:
             P[v, 0], P[v, 1], P[v, 2] = x0[0], x0[1], x0[2]
-            worst = _star_min(P, T, star, ns, qm, qbuf)
+            worst = star_quality_min(P, T, star, ns, qm, qbuf)
             break
         moved = True
     if moved:
@@ -525,6 +526,9 @@ def smooth_tet_mesh(tet: TetMesh, method: str = "cvt", iterations: int = 5, *, f
         raise MeshInputError(f"flip_mode must be 'guarded' or 'naive', got {flip_mode!r}")
     if iterations < 0:
         raise MeshInputError(f"iterations must be >= 0, got {iterations}")
+    if boundary == "surface":
+        raise MeshInputError(f"smooth_tet_mesh: boundary='surface' (boundary vertices on the input surface within a distance "
+                             "bound) is a mode of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle, spare=0.5)
     stats = smooth_work_mesh(wm, method, iterations, flip=flip, flip_mode=flip_mode,
                              max_iter=max_iter, time_limit=time_limit)

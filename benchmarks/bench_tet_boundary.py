@@ -1,0 +1,193 @@
+"""Benchmark: tet improvement with a boundary that moves, against MMG's surface optimisation.
+
+Per input, at one boundary budget h (``--hausd``, default 1e-3 of the bounding-box diagonal):
+
+* MMG ``-optim -hausd h -ar 30`` in memory through mmgpy (``MmgMesh3D.remesh(optim=1, hausd=h,
+  ar=30)``: its surface and volume operators, the surface within h of the input, ridges at 30 deg as
+  ours), timed arrays in, arrays out;
+* ours, ``improve_tet_mesh(boundary="surface", max_distance=h)`` at its defaults (feature angle
+  30 deg, its own default time budget: nothing taken from MMG's run), timed the same way;
+* ours with the boundary frozen (the default mode), for what the moving boundary adds.
+
+Every output is measured by one function: min dihedral, its 1st percentile, slivers (radius
+ratio > 10), tets, seconds, and the two-sided distance between its boundary and the input's
+(dense even samples of each surface plus its vertices, exact point-to-surface distances), as a
+fraction of the diagonal, and the relative volume change. A run whose boundary ends farther than h
+is marked; a missing peer is reported as "not run". Target (issue #16): at least 5 deg more min
+dihedral than MMG at equal boundary distance (<= 1e-3 of the diagonal).
+
+Inputs: capsule (a ring of long thin triangles on its cylinder) and the bench_tet_improvement
+inputs spot, bob and blub (TetGen ``pYa<V>O0`` of ../shared/meshes/surface, skipped when absent),
+plus two built here that the tet benchmark has not seen: a thin cylinder (40 long triangles around
+its side) and a coarse torus (8 x 24 sections).
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_tet_boundary.py [--only NAME ...] [--hausd 1e-3]
+
+Not a timed test: results go to stdout (a table) and benchmarks/results/tet_boundary.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+import meshlab_smooth  # noqa: E402,F401  (before pymeshlab / mmgpy: numba's threading layer)
+from bench_tet_improvement import capsule, measure, shared_surface  # noqa: E402
+
+from meshlab_smooth.surface.projection import InputSurface  # noqa: E402
+from meshlab_smooth.tet.mesh import TetMesh  # noqa: E402
+
+RESULTS = Path(__file__).parent / "results" / "tet_boundary.json"
+#: feature (ridge) angle of both tools, degrees
+FEATURE_ANGLE = 30.0
+#: the issue's margin over MMG, degrees of min dihedral
+TARGET_MARGIN = 5.0
+
+
+def built(name: str) -> TetMesh:
+    import trimesh
+
+    from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh
+
+    if name == "thin_cylinder":
+        s = trimesh.creation.cylinder(radius=0.25, height=3.0, sections=40)
+    else:  # coarse torus
+        s = trimesh.creation.torus(major_radius=1.0, minor_radius=0.3, major_sections=24, minor_sections=8)
+    v, f = s.vertices, s.faces
+    return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), mode="thesis", name=name)
+
+
+def boundary_distance(a: TetMesh, b: TetMesh, samples: int = 100000) -> float:
+    """Two-sided distance between the boundaries of ``a`` and ``b`` (absolute)."""
+    import trimesh
+
+    def points(t: TetMesh) -> np.ndarray:
+        m = trimesh.Trimesh(t.points, t.boundary_faces, process=False)
+        p, _ = trimesh.sample.sample_surface_even(m, samples, seed=0)
+        return np.vstack([p, t.points[np.unique(t.boundary_faces)]])
+
+    da = InputSurface(a.points, a.boundary_faces).distances(points(b))
+    db = InputSurface(b.points, b.boundary_faces).distances(points(a))
+    return float(max(da.max(), db.max()))
+
+
+def run_mmg(tet: TetMesh, hausd: float):
+    try:
+        import mmgpy
+    except ImportError:
+        return None, "not run: mmgpy is not installed (pip install -e '.[bench]')"
+    t0 = time.perf_counter()
+    m = mmgpy.MmgMesh3D(np.ascontiguousarray(tet.points, dtype=np.float64),
+                        np.ascontiguousarray(tet.tets, dtype=np.int32))
+    try:
+        m.remesh(optim=1, hausd=hausd, ar=FEATURE_ANGLE, verbose=-1)
+    except Exception as exc:  # noqa: BLE001 - a peer's failure is reported, not raised
+        return None, f"mmg failed: {exc}"
+    P, T = m.get_vertices(), m.get_elements()
+    sec = time.perf_counter() - t0
+    return (TetMesh(P, T, orient="fix", name="mmg"), sec), None
+
+
+def run_ours(tet: TetMesh, boundary: str, hausd: float):
+    from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
+
+    t0 = time.perf_counter()
+    out, stats = improve_tet_mesh(tet, boundary=boundary, max_distance=hausd if boundary == "surface" else None,
+                                  feature_angle=FEATURE_ANGLE)
+    return out, time.perf_counter() - t0, stats
+
+
+def row_of(tet: TetMesh, out: TetMesh, sec: float, diag: float, hausd: float) -> dict:
+    r = measure(out, sec, None)
+    d = boundary_distance(tet, out)
+    r["boundary_distance"] = d / diag
+    r["within_budget"] = bool(d <= hausd * (1 + 1e-9))
+    v0 = tet.signed_volumes().sum()
+    r["volume_change"] = float((out.signed_volumes().sum() - v0) / v0)
+    return r
+
+
+def print_row(name: str, method: str, r: dict) -> None:
+    if "error" in r:
+        print(f"{name:<14} {method:<16} {r['error']}", flush=True)
+        return
+    print(f"{name:<14} {method:<16} {r['tets']:>8d} {r['min_dihedral']:7.2f} {r['p1_min_dihedral']:7.2f} "
+          f"{r['slivers']:5d} {r['boundary_distance']:10.2e}{'' if r['within_budget'] else '!'} "
+          f"{r['volume_change']:+9.1e} {r['seconds']:7.2f}", flush=True)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--only", nargs="*", help="inputs: capsule spot bob blub thin_cylinder torus")
+    ap.add_argument("--hausd", type=float, default=1e-3, help="boundary budget, fraction of the diagonal")
+    ap.add_argument("--output", default=str(RESULTS))
+    args = ap.parse_args(argv)
+    from meshlab_smooth.tet.improve.pipeline import _load_kernels
+
+    t0 = time.perf_counter()
+    _load_kernels()
+    print(f"(numba kernels ready in {time.perf_counter() - t0:.1f} s)")
+    names = ["capsule", "spot", "bob", "blub", "thin_cylinder", "torus"]
+    if args.only:
+        names = [n for n in names if n in args.only]
+    results: dict = {}
+    doc = {"command": "benchmarks/bench_tet_boundary.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+           "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
+           "hausd": args.hausd, "feature_angle": FEATURE_ANGLE, "results": results, "targets": {}}
+    out_path = Path(args.output)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    print(f"{'input':<14} {'method':<16} {'tets':>8} {'minDih':>7} {'p1Dih':>7} {'sliv':>5} {'bnd dist':>10} "
+          f"{'volume':>9} {'sec':>7}")
+    for name in names:
+        if name == "capsule":
+            tet = capsule()
+        elif name in ("spot", "bob", "blub"):
+            tet = shared_surface(name)
+        else:
+            tet = built(name)
+        if tet is None:
+            print(f"{name:<14} skipped: absent from ../shared/meshes")
+            continue
+        diag = float(np.linalg.norm(np.ptp(tet.points, axis=0)))
+        h = args.hausd * diag
+        rows = results[name] = {}
+        rows["input"] = row_of(tet, tet, 0.0, diag, h)
+        print_row(name, "input", rows["input"])
+        res, err = run_mmg(tet, h)
+        rows["mmg_hausd"] = {"error": err} if res is None else row_of(tet, res[0], res[1], diag, h)
+        print_row(name, "mmg_hausd", rows["mmg_hausd"])
+        for boundary in ("frozen", "surface"):
+            out, sec, st = run_ours(tet, boundary, h)
+            rows[f"ours_{boundary}"] = row_of(tet, out, sec, diag, h)
+            rows[f"ours_{boundary}"]["stats"] = st
+            print_row(name, f"ours_{boundary}", rows[f"ours_{boundary}"])
+        ours, mmg = rows["ours_surface"], rows["mmg_hausd"]
+        t = {"ours_within_budget": ours["within_budget"]}
+        if "error" in mmg:
+            t["mmg"] = mmg["error"]
+        else:
+            t["margin_over_mmg"] = ours["min_dihedral"] - mmg["min_dihedral"]
+            t[f"margin_ge_{TARGET_MARGIN:g}"] = bool(t["margin_over_mmg"] >= TARGET_MARGIN)
+            t["mmg_within_budget"] = mmg["within_budget"]
+            t["time_ratio_to_mmg"] = ours["seconds"] / mmg["seconds"]
+        doc["targets"][name] = t
+        out_path.write_text(json.dumps(doc, indent=1, default=float))
+    for name, t in doc["targets"].items():
+        print(f"{name}: " + ", ".join(f"{k}={round(v, 2) if isinstance(v, float) else v}" for k, v in t.items()))
+    doc["complete"] = True
+    out_path.write_text(json.dumps(doc, indent=1, default=float))
+    print(f"wrote {args.output}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""Tet improvement with a boundary that moves on the input surface (``boundary="surface"``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from _tet_improve_helpers import check_invariants
+from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.surface.projection import InputSurface
+from meshlab_smooth.tet.improve import improve_tet_mesh, smooth_tet_mesh
+from meshlab_smooth.tet.mesh import TetMesh
+
+
+def _tets(surface, volume_factor: float = 1.0) -> TetMesh:
+    from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh
+
+    v, f = surface.vertices, surface.faces
+    return generate_tet_mesh(v, f, max_volume=volume_factor * default_max_volume(v, f), mode="thesis")
+
+
+def _boundary_is_closed_manifold(tet: TetMesh) -> None:
+    F = tet.boundary_faces
+    e = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    assert (counts == 2).all(), "a boundary edge is not on exactly two boundary triangles"
+    assert len(tet.nonmanifold_boundary_vertices) == 0
+
+
+def _euler(tet: TetMesh) -> int:
+    F = tet.boundary_faces
+    e = np.unique(np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1), axis=0)
+    return len(np.unique(F)) - len(e) + len(F)
+
+
+def _hausdorff(a: TetMesh, b: TetMesh, samples: int = 40000) -> float:
+    """Two-sided distance between the boundaries (dense samples and every vertex, exact distances)."""
+    import trimesh
+
+    def points(t):
+        m = trimesh.Trimesh(t.points, t.boundary_faces, process=False)
+        p, _ = trimesh.sample.sample_surface_even(m, samples, seed=0)
+        return np.vstack([p, t.points[np.unique(t.boundary_faces)]])
+
+    da = InputSurface(a.points, a.boundary_faces).distances(points(b))
+    db = InputSurface(b.points, b.boundary_faces).distances(points(a))
+    return float(max(da.max(), db.max()))
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    """A UV sphere: thin triangles at its poles pin the worst tets of a frozen boundary."""
+    import trimesh
+
+    return _tets(trimesh.creation.uv_sphere(radius=1.0, count=[16, 16]))
+
+
+@pytest.fixture(scope="module")
+def sphere_runs(sphere):
+    diag = float(np.linalg.norm(np.ptp(sphere.points, axis=0)))
+    frozen = improve_tet_mesh(sphere, time_limit=5)
+    surface = improve_tet_mesh(sphere, boundary="surface", max_distance=1e-3 * diag, time_limit=20)
+    return diag, frozen, surface
+
+
+def test_a_moving_boundary_lifts_what_the_frozen_one_pins(sphere_runs):
+    _, (frozen, fs), (moved, ms) = sphere_runs
+    assert ms["final_min_quality"] > 1.5 * fs["final_min_quality"]
+    assert ms["boundary_moved"] > 0 and ms["boundary_flips"] > 0
+    assert ms["boundary_splits"] > 0 and ms["boundary_collapses"] > 0
+
+
+def test_the_moved_boundary_stays_within_max_distance_both_ways(sphere, sphere_runs):
+    diag, _, (moved, ms) = sphere_runs
+    assert ms["max_distance"] == pytest.approx(1e-3 * diag)
+    h = _hausdorff(sphere, moved)
+    assert 0 < h <= ms["max_distance"] * (1 + 1e-9)
+
+
+def test_the_moved_mesh_is_valid_and_keeps_its_topology_and_volume(sphere, sphere_runs):
+    _, _, (moved, _) = sphere_runs
+    rebuilt = TetMesh(moved.points, moved.tets, orient="reject")
+    assert (rebuilt.orientation() == 1).all()
+    assert rebuilt._face_data["face_counts"].max() <= 2
+    _boundary_is_closed_manifold(moved)
+    assert _euler(moved) == _euler(sphere) == 2
+    v0, v1 = sphere.signed_volumes().sum(), moved.signed_volumes().sum()
+    assert abs(v1 - v0) <= 5e-3 * v0
+
+
+def test_a_torus_keeps_its_genus():
+    import trimesh
+
+    s = trimesh.creation.torus(major_radius=1.0, minor_radius=0.3, major_sections=24, minor_sections=8)
+    tet = _tets(s)
+    diag = float(np.linalg.norm(np.ptp(tet.points, axis=0)))
+    out, st = improve_tet_mesh(tet, boundary="surface", max_distance=2e-3 * diag, time_limit=20)
+    _boundary_is_closed_manifold(out)
+    assert _euler(out) == _euler(tet) == 0
+    assert _hausdorff(tet, out) <= st["max_distance"] * (1 + 1e-9)
+    assert st["final_min_quality"] >= st["initial_min_quality"]
+
+
+def test_a_box_keeps_its_corners_edges_and_volume():
+    """Planar faces and straight edges: every move, flip, split and merge keeps the shape exactly."""
+    import trimesh
+
+    s = trimesh.creation.box(extents=(2.0, 1.0, 0.5)).subdivide().subdivide()
+    tet = _tets(s, volume_factor=2.0)
+    out, st = improve_tet_mesh(tet, boundary="surface", time_limit=20)
+    check_invariants(tet, out, frozen=False)  # volume to 1e-9
+    corners = {tuple(p) for p in np.array(np.meshgrid([-1, 1], [-0.5, 0.5], [-0.25, 0.25])).reshape(3, -1).T}
+    kept = {tuple(p) for p in out.points} & corners
+    assert kept == corners
+    # every boundary vertex on the box's surface, every feature vertex on its edges
+    b = out.points[np.unique(out.boundary_faces)]
+    half = np.array([1.0, 0.5, 0.25])
+    on_face = np.isclose(np.abs(b), half, rtol=0, atol=1e-12)
+    assert on_face.any(axis=1).all()
+    fe = out.feature_edges(30.0)
+    f = out.points[np.unique(fe)]
+    assert (np.isclose(np.abs(f), half, rtol=0, atol=1e-12).sum(axis=1) >= 2).all()
+    assert st["final_min_quality"] >= st["initial_min_quality"]
+
+
+def test_bad_surface_mode_arguments_are_named(sphere):
+    with pytest.raises(MeshInputError, match="max_distance"):
+        improve_tet_mesh(sphere, boundary="surface", max_distance=0.0)
+    with pytest.raises(MeshInputError, match="boundary"):
+        improve_tet_mesh(sphere, boundary="moving")
+    with pytest.raises(MeshInputError, match="surface"):
+        smooth_tet_mesh(sphere, boundary="surface")
