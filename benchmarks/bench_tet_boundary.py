@@ -3,8 +3,10 @@
 Per input, at one boundary budget h (``--hausd``, default 1e-3 of the bounding-box diagonal):
 
 * MMG ``-optim -hausd h -ar 30`` in memory through mmgpy (``MmgMesh3D.remesh(optim=1, hausd=h,
-  ar=30)``: its surface and volume operators, the surface within h of the input, ridges at 30 deg as
-  ours), timed arrays in, arrays out;
+  ar=30)``: its surface and volume operators, ridges at 30 deg as ours), timed arrays in, arrays
+  out; MMG's hausd is a target, not a bound, so when its boundary ends farther than h it runs again
+  with hausd scaled down (``mmg_within``, up to :data:`MMG_RETRIES` times): the margin is taken at
+  equal boundary distance, against that run;
 * ours, ``improve_tet_mesh(boundary="surface", max_distance=h)`` at its defaults (feature angle
   30 deg, its own default time budget: nothing taken from MMG's run), timed the same way;
 * ours with the boundary frozen (the default mode), for what the moving boundary adds.
@@ -52,6 +54,8 @@ RESULTS = Path(__file__).parent / "results" / "tet_boundary.json"
 FEATURE_ANGLE = 30.0
 #: the issue's margin over MMG, degrees of min dihedral
 TARGET_MARGIN = 5.0
+#: MMG runs with a smaller hausd when its output ends farther than the budget
+MMG_RETRIES = 4
 
 
 def built(name: str) -> TetMesh:
@@ -166,12 +170,24 @@ def main(argv=None) -> None:
         res, err = run_mmg(tet, h)
         rows["mmg_hausd"] = {"error": err} if res is None else row_of(tet, res[0], res[1], diag, h)
         print_row(name, "mmg_hausd", rows["mmg_hausd"])
+        # MMG's hausd is a target, not a bound: at equal distance means its run that ends within h
+        hm = h
+        mmg = rows["mmg_hausd"]
+        for _ in range(MMG_RETRIES):
+            if "error" in mmg or mmg["within_budget"]:
+                break
+            hm *= 0.9 * h / (mmg["boundary_distance"] * diag)
+            res, err = run_mmg(tet, hm)
+            mmg = {"error": err} if res is None else row_of(tet, res[0], res[1], diag, h)
+            mmg["hausd"] = hm / diag
+        rows["mmg_within"] = mmg
+        print_row(name, "mmg_within", mmg)
         for boundary in ("frozen", "surface"):
             out, sec, st = run_ours(tet, boundary, h)
             rows[f"ours_{boundary}"] = row_of(tet, out, sec, diag, h)
             rows[f"ours_{boundary}"]["stats"] = st
             print_row(name, f"ours_{boundary}", rows[f"ours_{boundary}"])
-        ours, mmg = rows["ours_surface"], rows["mmg_hausd"]
+        ours, mmg = rows["ours_surface"], rows["mmg_within"]
         t = {"ours_within_budget": ours["within_budget"]}
         if "error" in mmg:
             t["mmg"] = mmg["error"]
@@ -179,6 +195,7 @@ def main(argv=None) -> None:
             t["margin_over_mmg"] = ours["min_dihedral"] - mmg["min_dihedral"]
             t[f"margin_ge_{TARGET_MARGIN:g}"] = bool(t["margin_over_mmg"] >= TARGET_MARGIN)
             t["mmg_within_budget"] = mmg["within_budget"]
+            t["margin_over_mmg_nominal_hausd"] = ours["min_dihedral"] - rows["mmg_hausd"]["min_dihedral"]
             t["time_ratio_to_mmg"] = ours["seconds"] / mmg["seconds"]
         doc["targets"][name] = t
         out_path.write_text(json.dumps(doc, indent=1, default=float))
