@@ -54,8 +54,11 @@ RESULTS = Path(__file__).parent / "results" / "tet_boundary.json"
 FEATURE_ANGLE = 30.0
 #: the issue's margin over MMG, degrees of min dihedral
 TARGET_MARGIN = 5.0
-#: MMG runs with a smaller hausd when its output ends farther than the budget
+#: MMG runs with a smaller hausd when its output ends farther than the budget, at most this many
+#: times (the hausd scaled by the budget over the distance reached, but at most halved per run)
 MMG_RETRIES = 4
+#: seconds after which an MMG run is stopped and reported as unfinished
+MMG_TIMEOUT = 120
 
 
 def built(name: str) -> TetMesh:
@@ -85,20 +88,41 @@ def boundary_distance(a: TetMesh, b: TetMesh, samples: int = 100000) -> float:
     return float(max(da.max(), db.max()))
 
 
-def run_mmg(tet: TetMesh, hausd: float):
+def _mmg_child(points, tets, hausd, conn) -> None:
+    import mmgpy
+
     try:
-        import mmgpy
+        t0 = time.perf_counter()
+        m = mmgpy.MmgMesh3D(points, tets)
+        m.remesh(optim=1, hausd=hausd, ar=FEATURE_ANGLE, verbose=-1)
+        P, T = m.get_vertices(), m.get_elements()
+        conn.send((P, T, time.perf_counter() - t0, None))
+    except Exception as exc:  # noqa: BLE001 - a peer's failure is reported, not raised
+        conn.send((None, None, 0.0, f"mmg failed: {exc}"))
+
+
+def run_mmg(tet: TetMesh, hausd: float):
+    """MMG in memory (arrays in, arrays out, timed inside), in a child process that is stopped after
+    :data:`MMG_TIMEOUT` seconds (a small hausd on a thin part can make it refine for minutes)."""
+    import multiprocessing as mp
+
+    try:
+        import mmgpy  # noqa: F401
     except ImportError:
         return None, "not run: mmgpy is not installed (pip install -e '.[bench]')"
-    t0 = time.perf_counter()
-    m = mmgpy.MmgMesh3D(np.ascontiguousarray(tet.points, dtype=np.float64),
-                        np.ascontiguousarray(tet.tets, dtype=np.int32))
-    try:
-        m.remesh(optim=1, hausd=hausd, ar=FEATURE_ANGLE, verbose=-1)
-    except Exception as exc:  # noqa: BLE001 - a peer's failure is reported, not raised
-        return None, f"mmg failed: {exc}"
-    P, T = m.get_vertices(), m.get_elements()
-    sec = time.perf_counter() - t0
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_mmg_child, args=(np.ascontiguousarray(tet.points, dtype=np.float64),
+                                                np.ascontiguousarray(tet.tets, dtype=np.int32), hausd, child))
+    proc.start()
+    if not parent.poll(MMG_TIMEOUT):
+        proc.kill()
+        proc.join()
+        return None, f"mmg did not finish in {MMG_TIMEOUT} s (hausd {hausd:.3g})"
+    P, T, sec, err = parent.recv()
+    proc.join()
+    if err:
+        return None, err
     return (TetMesh(P, T, orient="fix", name="mmg"), sec), None
 
 
@@ -119,6 +143,27 @@ def row_of(tet: TetMesh, out: TetMesh, sec: float, diag: float, hausd: float) ->
     v0 = tet.signed_volumes().sum()
     r["volume_change"] = float((out.signed_volumes().sum() - v0) / v0)
     return r
+
+
+def targets_of(rows: dict) -> dict:
+    """The issue's target on one input: our min dihedral against MMG's at equal boundary distance
+    (its run within the budget), or, where no MMG run ended within it, against its run at the
+    nominal hausd (which it overshot: MMG then had the looser boundary)."""
+    ours = rows["ours_surface"]
+    t = {"ours_within_budget": ours["within_budget"]}
+    mmg = rows["mmg_within"]
+    if "error" in mmg or not mmg["within_budget"]:
+        t["mmg_never_within_budget"] = True
+        mmg = rows["mmg_hausd"]
+    if "error" in mmg:
+        t["mmg"] = mmg["error"]
+        return t
+    t["mmg_compared"] = "mmg_within" if mmg is rows["mmg_within"] else "mmg_hausd"
+    t["mmg_boundary_distance"] = mmg["boundary_distance"]
+    t["margin_over_mmg"] = ours["min_dihedral"] - mmg["min_dihedral"]
+    t[f"margin_ge_{TARGET_MARGIN:g}"] = bool(t["margin_over_mmg"] >= TARGET_MARGIN)
+    t["time_ratio_to_mmg"] = ours["seconds"] / mmg["seconds"]
+    return t
 
 
 def print_row(name: str, method: str, r: dict) -> None:
@@ -176,7 +221,7 @@ def main(argv=None) -> None:
         for _ in range(MMG_RETRIES):
             if "error" in mmg or mmg["within_budget"]:
                 break
-            hm *= 0.9 * h / (mmg["boundary_distance"] * diag)
+            hm *= max(0.5, 0.9 * h / (mmg["boundary_distance"] * diag))
             res, err = run_mmg(tet, hm)
             mmg = {"error": err} if res is None else row_of(tet, res[0], res[1], diag, h)
             mmg["hausd"] = hm / diag
@@ -187,16 +232,7 @@ def main(argv=None) -> None:
             rows[f"ours_{boundary}"] = row_of(tet, out, sec, diag, h)
             rows[f"ours_{boundary}"]["stats"] = st
             print_row(name, f"ours_{boundary}", rows[f"ours_{boundary}"])
-        ours, mmg = rows["ours_surface"], rows["mmg_within"]
-        t = {"ours_within_budget": ours["within_budget"]}
-        if "error" in mmg:
-            t["mmg"] = mmg["error"]
-        else:
-            t["margin_over_mmg"] = ours["min_dihedral"] - mmg["min_dihedral"]
-            t[f"margin_ge_{TARGET_MARGIN:g}"] = bool(t["margin_over_mmg"] >= TARGET_MARGIN)
-            t["mmg_within_budget"] = mmg["within_budget"]
-            t["margin_over_mmg_nominal_hausd"] = ours["min_dihedral"] - rows["mmg_hausd"]["min_dihedral"]
-            t["time_ratio_to_mmg"] = ours["seconds"] / mmg["seconds"]
+        t = targets_of(rows)
         doc["targets"][name] = t
         out_path.write_text(json.dumps(doc, indent=1, default=float))
     for name, t in doc["targets"].items():

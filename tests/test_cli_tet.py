@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import meshio
 import pymeshlab
@@ -60,3 +61,31 @@ def test_open_surface_is_a_one_line_error(tmp_path, capsys):
     assert main(["tet", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not closed" in err[0]
+
+
+def test_improve_with_a_moving_boundary(tmp_path, capsys):
+    """``--boundary surface``: the boundary moves on the input surface, within --max-distance percent of the
+    diagonal, and the script records it."""
+    import numpy as np
+    import trimesh
+
+    from meshlab_smooth.surface.projection import InputSurface
+
+    s = trimesh.creation.uv_sphere(radius=1.0, count=[12, 12])
+    src = tmp_path / "uv.ply"
+    s.export(src)
+    out, script = tmp_path / "uv.vtu", tmp_path / "uv.mlx"
+    code = main(["tet", str(src), "--improve", "--boundary", "surface", "--max-distance", "0.1", "-o", str(out),
+                 "--save-script", str(script), "--json", "-q"])
+    assert code == 0
+    mesh = meshio.read(out)
+    tets = mesh.cells_dict["tetra"]
+    faces, counts = np.unique(np.sort(tets[:, [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]]].reshape(-1, 3), axis=1),
+                              axis=0, return_counts=True)
+    boundary = mesh.points[np.unique(faces[counts == 1])]
+    diag = float(np.linalg.norm(np.ptp(s.vertices, axis=0)))
+    assert InputSurface(s.vertices, s.faces).distances(boundary).max() <= 1e-3 * diag * (1 + 1e-9)
+    params = re.findall(r"<Param [^>]*>", script.read_text())
+    assert any('name="boundary"' in p and 'value="2"' in p for p in params)  # "surface", the third choice
+    assert main(["tet", str(src), "--improve", "--boundary", "surface", "--max-distance", "-1"]) == 1
+    assert "max-distance" in capsys.readouterr().err

@@ -15,6 +15,7 @@ from ..filters.meshset import MeshSet
 from ..filters.registry import get_filter
 from ..io.surface import check_writable_file
 from ..quality.summary import to_json_safe
+from ..smoothing import DEFAULT_MAX_DISTANCE
 from ..tet.plots import plot_quality_histograms
 from ..tet.quality import format_quality_summary, quality_summary
 from .main import subcommand
@@ -31,6 +32,12 @@ def _add_arguments(p) -> None:
     p.add_argument("--switches", default="", help="TetGen switches, replacing the preset")
     p.add_argument("--improve", action="store_true",
                    help="run apply_tet_mesh_improvement (smoothing, flips, node operators) before measuring")
+    p.add_argument("--boundary", choices=["frozen", "slide", "surface"], default="frozen",
+                   help="with --improve: boundary triangles unchanged (default), sliding on planar parts, or moving "
+                   "on the input boundary surface within --max-distance (flips, splits, merges)")
+    p.add_argument("--max-distance", type=float, default=0.0, metavar="PERCENT",
+                   help="with --boundary surface: the boundary's largest distance from the input, both ways, in "
+                   f"percent of the bounding-box diagonal (0: the default, {100 * DEFAULT_MAX_DISTANCE:g}%%)")
     p.add_argument("--ply", metavar="PREFIX",
                    help="write PREFIX_boundary.ply and PREFIX_worst.ply for MeshLab (tet quality as face quality "
                    "and face colour)")
@@ -67,7 +74,12 @@ def run_tet(args) -> int:
     if args.improve:
         if get_filter("apply_tet_mesh_improvement") is None:
             raise FilterError("--improve needs the filter apply_tet_mesh_improvement, which is not available")
-        ms.apply_tet_mesh_improvement(verbose=not args.quiet)
+        if args.max_distance < 0:
+            raise FilterError(f"--max-distance must be a percentage >= 0, got {args.max_distance}")
+        import pymeshlab
+
+        ms.apply_tet_mesh_improvement(verbose=not args.quiet, boundary=args.boundary,
+                                      max_distance=pymeshlab.PercentageValue(args.max_distance))
         after = quality_summary(ms.current_tet_mesh())
     if args.output:
         ms.save_tetrahedral_mesh(file_name=args.output)
