@@ -13,8 +13,9 @@ Per input, at one boundary budget h (``--hausd``, default 1e-3 of the bounding-b
 
 Every output is measured by one function: min dihedral, its 1st percentile, slivers (radius
 ratio > 10), tets, seconds, and the two-sided distance between its boundary and the input's
-(dense even samples of each surface plus its vertices, exact point-to-surface distances), as a
-fraction of the diagonal, and the relative volume change. A run whose boundary ends farther than h
+(:func:`meshlab_smooth.surface.distance.two_sided_distance`: every vertex and a 28-point grid on
+every face of each surface, exact distances to the other), as a fraction of the diagonal, and the
+relative volume change. A run whose boundary ends farther than h
 is marked; a missing peer is reported as "not run". Target (issue #16): at least 5 deg more min
 dihedral than MMG at equal boundary distance (<= 1e-3 of the diagonal).
 
@@ -46,7 +47,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 import meshlab_smooth  # noqa: E402,F401  (before pymeshlab / mmgpy: numba's threading layer)
 from bench_tet_improvement import capsule, measure, shared_surface  # noqa: E402
 
-from meshlab_smooth.surface.projection import InputSurface  # noqa: E402
+from meshlab_smooth.surface.distance import two_sided_distance  # noqa: E402
+from meshlab_smooth.surface.mesh import SurfaceMesh  # noqa: E402
 from meshlab_smooth.tet.mesh import TetMesh  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results" / "tet_boundary.json"
@@ -74,18 +76,10 @@ def built(name: str) -> TetMesh:
     return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), mode="thesis", name=name)
 
 
-def boundary_distance(a: TetMesh, b: TetMesh, samples: int = 100000) -> float:
-    """Two-sided distance between the boundaries of ``a`` and ``b`` (absolute)."""
-    import trimesh
-
-    def points(t: TetMesh) -> np.ndarray:
-        m = trimesh.Trimesh(t.points, t.boundary_faces, process=False)
-        p, _ = trimesh.sample.sample_surface_even(m, samples, seed=0)
-        return np.vstack([p, t.points[np.unique(t.boundary_faces)]])
-
-    da = InputSurface(a.points, a.boundary_faces).distances(points(b))
-    db = InputSurface(b.points, b.boundary_faces).distances(points(a))
-    return float(max(da.max(), db.max()))
+def boundary_distance(a: TetMesh, b: TetMesh) -> float:
+    """Two-sided distance between the boundaries of ``a`` and ``b`` (absolute;
+    :func:`meshlab_smooth.surface.distance.two_sided_distance` on their boundary surfaces)."""
+    return max(two_sided_distance(SurfaceMesh(*a.boundary_surface()[:2]), SurfaceMesh(*b.boundary_surface()[:2])))
 
 
 def _mmg_child(points, tets, hausd, conn) -> None:

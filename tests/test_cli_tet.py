@@ -87,5 +87,5 @@ def test_improve_with_a_moving_boundary(tmp_path, capsys):
     assert InputSurface(s.vertices, s.faces).distances(boundary).max() <= 1e-3 * diag * (1 + 1e-9)
     params = re.findall(r"<Param [^>]*>", script.read_text())
     assert any('name="boundary"' in p and 'value="2"' in p for p in params)  # "surface", the third choice
-    assert main(["tet", str(src), "--improve", "--boundary", "surface", "--max-distance", "-1"]) == 1
+    assert main(["tet", str(src), "--improve", "--boundary", "surface", "--max-distance", "-1"]) == 2  # bad argument
     assert "max-distance" in capsys.readouterr().err

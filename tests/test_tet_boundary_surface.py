@@ -7,7 +7,8 @@ import pytest
 
 from _tet_improve_helpers import check_invariants
 from meshlab_smooth.errors import MeshInputError
-from meshlab_smooth.surface.projection import InputSurface
+from meshlab_smooth.surface.distance import two_sided_distance
+from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.tet.improve import improve_tet_mesh, smooth_tet_mesh
 from meshlab_smooth.tet.mesh import TetMesh
 
@@ -33,18 +34,10 @@ def _euler(tet: TetMesh) -> int:
     return len(np.unique(F)) - len(e) + len(F)
 
 
-def _hausdorff(a: TetMesh, b: TetMesh, samples: int = 40000) -> float:
+def _hausdorff(a: TetMesh, b: TetMesh) -> float:
     """Two-sided distance between the boundaries (dense samples and every vertex, exact distances)."""
-    import trimesh
-
-    def points(t):
-        m = trimesh.Trimesh(t.points, t.boundary_faces, process=False)
-        p, _ = trimesh.sample.sample_surface_even(m, samples, seed=0)
-        return np.vstack([p, t.points[np.unique(t.boundary_faces)]])
-
-    da = InputSurface(a.points, a.boundary_faces).distances(points(b))
-    db = InputSurface(b.points, b.boundary_faces).distances(points(a))
-    return float(max(da.max(), db.max()))
+    return max(two_sided_distance(SurfaceMesh(*a.boundary_surface()[:2]), SurfaceMesh(*b.boundary_surface()[:2]),
+                                  level=10))
 
 
 @pytest.fixture(scope="module")

@@ -27,16 +27,13 @@ _QUALITY = Param.enum(
     "(as in 'On Measuring the Quality of 3-D Triangulation'), or both at once (combined: 30 deg of "
     "dihedral weighs like 0.25 of normalized solid angle; "
     "tets with a radius ratio above 10, the thesis's slivers, also score low).")
-_BOUNDARY = Param.enum(
-    "boundary", ["frozen", "slide"], "frozen", "Boundary",
-    "frozen: boundary vertices and triangles unchanged; slide: boundary vertices slide on planar "
-    "parts of the boundary and along straight feature curves (corners fixed), 2-2 flips allowed.")
+_FROZEN_OR_SLIDE = ("frozen: boundary vertices and triangles unchanged; slide: boundary vertices slide on planar "
+                    "parts of the boundary and along straight feature curves (corners fixed), 2-2 flips allowed")
+_BOUNDARY = Param.enum("boundary", ["frozen", "slide"], "frozen", "Boundary", _FROZEN_OR_SLIDE + ".")
 _IMPROVE_BOUNDARY = Param.enum(
     "boundary", ["frozen", "slide", "surface"], "frozen", "Boundary",
-    "frozen: boundary vertices and triangles unchanged; slide: boundary vertices slide on planar "
-    "parts of the boundary and along straight feature curves (corners fixed), 2-2 flips allowed; "
-    "surface: boundary vertices move on the input boundary surface and along its feature curves, "
-    "boundary edges flip, split and merge, all within Max boundary distance of the input (corners fixed).")
+    _FROZEN_OR_SLIDE + "; surface: boundary vertices move on the input boundary surface and along its feature "
+    "curves, boundary edges flip, split and merge, all within Max boundary distance of the input (corners fixed).")
 _FLIP_MODE = Param.enum(
     "flip_mode", ["guarded", "naive"], "guarded", "Flip mode",
     "naive: the thesis's immediate Delaunay flipping (may multiply slivers, thesis Table 4.4); "

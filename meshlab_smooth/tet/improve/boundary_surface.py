@@ -15,7 +15,13 @@ a triangle mesh:
   (a, b, r_i, r_{i+1}) is replaced, as edge removal does for interior edges
   (:mod:`~meshlab_smooth.tet.improve.edge_removal`), by the best triangulation of the polygon
   r_0 .. r_k joined to a and b: the boundary edge (a, b) becomes (r_0, r_k) (k = 2 is the 2-2 flip
-  of the thesis, sec. 2.1, on faces that need not be coplanar). Feature-curve edges never flip.
+  of the thesis, sec. 2.1, on faces that need not be coplanar). Feature-curve edges never flip;
+* **boundary edge splits**: the midpoint of a boundary edge, projected onto the input surface (a
+  curve edge's onto its input curve), becomes a vertex, then moves as above (the solid-angle
+  paper's NE on the boundary);
+* **boundary edge merges**: a surface vertex (or a curve vertex, along its curve) merges into a
+  neighbour under the link condition (:func:`collapse_is_manifold`), so the boundary stays a closed
+  manifold of the same genus.
 
 A change is kept only if the worst tet it touches gets strictly better, every new tet is positive
 by the exact ``orient3d``, no boundary triangle turns over (its normal against those of the
