@@ -355,41 +355,6 @@ def _boundary_edges_by_length(P, T, N, t, key, longest):
 
 
 @kernel
-def boundary_flip_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, Bd, I, limit, max_ring):
-    """For each tet of ``tets`` below ``threshold``, flip the first of its boundary edges whose flip
-    raises the worst quality (:func:`try_boundary_flip`; ``VF`` is not read: the arguments start as
-    every sweep's do). Returns (flips, full)."""
-    ring_v = np.empty(max_ring + 2, np.int64)
-    ring_t = np.empty(max_ring + 2, np.int64)
-    B = np.empty((max_ring + 2, max_ring + 2))
-    K = np.zeros((max_ring + 2, max_ring + 2), np.int64)
-    tris = np.empty((max_ring, 3), np.int64)
-    newq = np.empty(2 * max_ring + 8)
-    slots = np.empty(2 * max_ring + 8, np.int64)
-    buf = np.empty(MAX_STAR, np.int64)
-    key = np.empty(6)
-    done = 0
-    for idx in range(tets.shape[0]):
-        t = tets[idx]
-        if T[t, 0] < 0 or not Q[t] < threshold:
-            continue
-        _boundary_edges_by_length(P, T, N, t, key, True)
-        order = np.argsort(key)
-        for h in range(6):
-            e = order[h]
-            if key[e] == np.inf:
-                break
-            r = try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, T[t, _EDGE_I[e]], T[t, _EDGE_J[e]], t, qm, Bd,
-                                  I, limit, max_ring, ring_v, ring_t, B, K, tris, newq, slots, buf)
-            if r < 0:
-                return done, True
-            if r > 0:
-                done += 1
-                break
-    return done, False
-
-
-@kernel
 def _new_boundary_point(P, VT, VF, cnt, Bd, x, y, z, kind, foot, seg):
     """A new boundary vertex of ``kind`` at (x, y, z) over input face ``foot`` (curve segment
     ``seg``); -1 if the arrays are full."""
@@ -516,12 +481,18 @@ def try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I,
 
 
 @kernel
-def boundary_split_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, Bd, I, limit, max_iter):
-    """For each tet of ``tets`` below ``threshold`` with a boundary triangle, split the longest
-    edges of its boundary triangles first (:func:`try_boundary_split`), keeping the first that
-    helps. Returns (splits, full)."""
+def boundary_edge_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, Bd, I, limit, max_ring, max_iter,
+                        split):
+    """For each tet of ``tets`` below ``threshold`` with a boundary triangle, flip
+    (:func:`try_boundary_flip`) or, with ``split``, split (:func:`try_boundary_split`) the edges of
+    its boundary triangles, longest first, keeping the first change that helps (``VF`` is not read:
+    the arguments start as every sweep's do). Returns (changes, full)."""
     ring_v = np.empty(MAX_CAVITY + 2, np.int64)
     ring_t = np.empty(MAX_CAVITY + 2, np.int64)
+    B = np.empty((max_ring + 2, max_ring + 2))
+    K = np.zeros((max_ring + 2, max_ring + 2), np.int64)
+    tris = np.empty((max_ring, 3), np.int64)
+    newq = np.empty(2 * max_ring + 8)
     star = np.empty(MAX_STAR, dtype=np.int64)
     qbuf = np.empty(MAX_STAR)
     qsave = np.empty(MAX_STAR)
@@ -535,7 +506,8 @@ def boundary_split_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshol
         t = tets[idx]
         if T[t, 0] < 0 or not Q[t] < threshold:
             continue
-        if cnt[C_NPTS] + 2 > min(P.shape[0], Bd.BK.shape[0]) or free_capacity(T, cnt) < 2 * MAX_CAVITY:
+        if split and (cnt[C_NPTS] + 2 > min(P.shape[0], Bd.BK.shape[0])
+                      or free_capacity(T, cnt) < 2 * MAX_CAVITY):
             return done, True
         _boundary_edges_by_length(P, T, N, t, key, True)
         order = np.argsort(key)
@@ -543,8 +515,13 @@ def boundary_split_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshol
             e = order[h]
             if key[e] == np.inf:
                 break
-            r = try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, T[t, _EDGE_I[e]], T[t, _EDGE_J[e]], t, qm,
-                                   Bd, I, limit, max_iter, ring_v, ring_t, star, qbuf, qsave, fan, old, frame, slots)
+            a, b = T[t, _EDGE_I[e]], T[t, _EDGE_J[e]]
+            if split:
+                r = try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t, qm, Bd, I, limit, max_iter, ring_v,
+                                       ring_t, star, qbuf, qsave, fan, old, frame, slots)
+            else:
+                r = try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t, qm, Bd, I, limit, max_ring, ring_v,
+                                      ring_t, B, K, tris, newq, slots, star)
             if r < 0:
                 return done, True
             if r > 0:

@@ -35,8 +35,7 @@ import numpy as np
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.smoothing.framework import resolve_max_distance
 from meshlab_smooth.tet.improve._core import B_CURVE, B_SURFACE, C_NPTS, V_FIXED, WorkMesh
-from meshlab_smooth.tet.improve.boundary_surface import (boundary_collapse_sweep, boundary_flip_sweep, boundary_split_sweep,
-                                                         surface_smooth_sweep)
+from meshlab_smooth.tet.improve.boundary_surface import boundary_collapse_sweep, boundary_edge_sweep, surface_smooth_sweep
 from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
 from meshlab_smooth.tet.improve.budget import default_time_limit
 from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
@@ -177,16 +176,16 @@ def _move_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, s
 
     # the sweeps read the arrays afresh at every chunk: _run may grow them between chunks
     def flips(*arrays_and_tets):
-        return boundary_flip_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
-                                   max_ring)
+        return boundary_edge_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
+                                   max_ring, smooth_iter, False)
 
     def collapses(*arrays_and_tets):
         return boundary_collapse_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays,
                                        limit)
 
     def splits(*arrays_and_tets):
-        return boundary_split_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays,
-                                    limit, smooth_iter)
+        return boundary_edge_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
+                                   max_ring, smooth_iter, True)
 
     stats["boundary_flips"] += _run(wm, flips, _bad(wm, threshold), deadline=deadline)
     if split:
