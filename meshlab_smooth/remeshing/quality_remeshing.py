@@ -58,7 +58,7 @@ from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.orientation import against_orientation, folded_faces, local_orientation
 from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows, more_rows
 from meshlab_smooth.surface.projection import InputSurface
-from meshlab_smooth.surface.topology import Topology
+from meshlab_smooth.surface.topology import Topology, curve_neighbors
 
 #: defaults as fractions of the bounding-box diagonal
 APPROX_ERROR = 3e-4
@@ -104,21 +104,12 @@ def _reference_normals(V: np.ndarray, F: np.ndarray, N: np.ndarray) -> np.ndarra
 def _curve_neighbors(F: np.ndarray, N: np.ndarray, locked: np.ndarray, kind: np.ndarray):
     """(prev, next) curve neighbours of every sliding vertex (-1 elsewhere; a sliding vertex
     without exactly two becomes FIXED, in ``kind``)."""
-    n = kind.shape[0]
     f, i = np.nonzero((N < 0) | (locked & (N > np.arange(F.shape[0])[:, None])))
-    a, b = F[f, i], F[f, (i + 1) % 3]
-    ends = np.r_[a, b]
-    other = np.r_[b, a]
-    order = np.argsort(ends, kind="stable")
-    ends, other = ends[order], other[order]
-    deg = np.bincount(ends, minlength=n)
-    first = np.searchsorted(ends, np.arange(n))
-    prev = np.full(n, -1, np.int64)
-    nxt = np.full(n, -1, np.int64)
-    slide = np.flatnonzero((kind == SLIDE) & (deg == 2))
-    prev[slide] = other[first[slide]]
-    nxt[slide] = other[first[slide] + 1]
-    kind[(kind == SLIDE) & (deg != 2)] = FIXED
+    prev, nxt, deg = curve_neighbors(F[f, i], F[f, (i + 1) % 3], kind.shape[0])
+    slide = kind == SLIDE
+    prev[~slide] = -1
+    nxt[~slide] = -1
+    kind[slide & (deg != 2)] = FIXED
     return prev, nxt
 
 

@@ -272,6 +272,24 @@ def has_edge_nb(a, b, F, N, vf, buf):  # pragma: no cover - compiled
     return f != -1
 
 
+def curve_neighbors(a: np.ndarray, b: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(first, second, degree)``: for every vertex on exactly two of the curve edges ``a[k]-b[k]``,
+    its two neighbours along the curve (in the order of the edges that reach it), -1 elsewhere;
+    and the number of curve edges at every vertex (``n`` vertices)."""
+    ends = np.r_[a, b]
+    other = np.r_[b, a]
+    order = np.argsort(ends, kind="stable")
+    ends, other = ends[order], other[order]
+    degree = np.bincount(ends, minlength=n)
+    start = np.searchsorted(ends, np.arange(n))
+    first = np.full(n, -1, np.int64)
+    second = np.full(n, -1, np.int64)
+    two = np.flatnonzero(degree == 2)
+    first[two] = other[start[two]]
+    second[two] = other[start[two] + 1]
+    return first, second, degree
+
+
 def vertex_stars_csr(F: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """CSR ``(indptr, faces)`` of the (unordered, ascending) faces around every vertex.
 

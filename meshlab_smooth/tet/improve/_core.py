@@ -26,6 +26,7 @@ import numpy as np
 from meshlab_smooth.errors import MeshInputError, first_ids
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.projection import InputSurface
+from meshlab_smooth.surface.topology import curve_neighbors
 from meshlab_smooth.tet.improve._kernels import F1, I1, I2, QUALITY_CODES, signature, tet_quality
 from meshlab_smooth.tet.mesh import TetMesh
 
@@ -42,6 +43,17 @@ B_INTERIOR = 0
 B_SURFACE = 1  # moves on the input boundary surface
 B_CURVE = 2    # on a feature curve: moves along it
 B_CORNER = 3   # fixed
+
+
+def check_boundary_mode(boundary: str, who: str | None = None) -> None:
+    """Refuse a ``boundary`` that is not one of :data:`BOUNDARY_MODES`, or, for ``who`` (a
+    function whose boundary is frozen or slides), the surface mode, which only the combined
+    pipeline runs."""
+    if boundary not in BOUNDARY_MODES:
+        raise MeshInputError(f"boundary must be one of {BOUNDARY_MODES}, got {boundary!r}")
+    if who is not None and boundary == "surface":
+        raise MeshInputError(f"{who}: boundary='surface' (boundary vertices on the input surface within a distance "
+                             "bound) is a mode of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
 
 
 class BoundaryArrays(NamedTuple):
@@ -407,8 +419,7 @@ class WorkMesh:
             raise MeshInputError(f"expected a TetMesh, got {type(tet).__name__}")
         if quality not in QUALITY_CODES:
             raise MeshInputError(f"quality must be one of {sorted(QUALITY_CODES)}, got {quality!r}")
-        if boundary not in BOUNDARY_MODES:
-            raise MeshInputError(f"boundary must be one of {BOUNDARY_MODES}, got {boundary!r}")
+        check_boundary_mode(boundary)
         inverted = tet.orientation() < 0
         if inverted.any():
             raise MeshInputError(
@@ -460,13 +471,10 @@ class WorkMesh:
         if self.surface is not None:
             self.feet[:n] = self.surface.initial_feet()
             self.segs[:n] = self.surface.initial_segments()
-            if len(fe):
-                ends = np.concatenate([fe, fe[:, ::-1]])
-                ends = ends[np.argsort(ends[:, 0], kind="stable")]
-                curve = np.flatnonzero(self.BK[:n] == B_CURVE)
-                first = np.searchsorted(ends[:, 0], curve)
-                self.CV[curve, 0] = ends[first, 1]
-                self.CV[curve, 1] = ends[first + 1, 1]
+            curve = self.BK[:n] == B_CURVE
+            ends = np.asarray(fe, np.int64).reshape(-1, 2)
+            first, second, _ = curve_neighbors(ends[:, 0], ends[:, 1], n)
+            self.CV[:n][curve] = np.c_[first, second][curve]
         self.Q = np.full(tcap, np.inf)
         self.FREE = np.zeros(tcap, dtype=np.int64)
         self.MARK = np.zeros(tcap, dtype=np.int64)

@@ -40,7 +40,8 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.surface.projection import face_distance_nb, walk_to_curve_nb, walk_to_surface_nb
+from meshlab_smooth.surface.projection import (closest_point_segment, face_distance_nb, walk_to_curve_nb,
+                                               walk_to_surface_nb)
 from meshlab_smooth.tet.improve._core import (B_CORNER, B_CURVE, B_INTERIOR, B_SURFACE, C_NPTS, MAX_CAVITY,
                                               MAX_STAR, V_FIXED, edge_ring, find_edge_tet, free_capacity,
                                               gather_star, outward_face, replace_cavity)
@@ -127,16 +128,6 @@ MAX_CHORD_STEPS = 256
 
 
 @kernel
-def _point_segment_d2(px, py, pz, P, a, b):
-    ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
-    wx, wy, wz = px - P[a, 0], py - P[a, 1], pz - P[a, 2]
-    uu = ux * ux + uy * uy + uz * uz
-    t = 0.0 if uu == 0.0 else min(1.0, max(0.0, (wx * ux + wy * uy + wz * uz) / uu))
-    dx, dy, dz = wx - t * ux, wy - t * uy, wz - t * uz
-    return dx * dx + dy * dy + dz * dz
-
-
-@kernel
 def curve_edge_within(P, u, v, Bd, I, limit):
     """Curve edge (u, v) (v a curve vertex, u a curve vertex or a corner) within ``limit`` of the
     input curve between them, both ways: the input curve vertices passed walking from v's segment to
@@ -167,7 +158,7 @@ def curve_edge_within(P, u, v, Bd, I, limit):
                 if step < best_steps:
                     best_steps, best_ok = step, worst <= lim2
                 break
-            worst = max(worst, _point_segment_d2(I.V0[w, 0], I.V0[w, 1], I.V0[w, 2], P, u, v))
+            worst = max(worst, closest_point_segment(I.V0[w, 0], I.V0[w, 1], I.V0[w, 2], P, u, v)[3])
             if not I.through[w]:
                 break
             ns = -1

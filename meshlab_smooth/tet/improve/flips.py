@@ -31,7 +31,8 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._core import WorkMesh, edge_ring, even_pair, neighbor_index, replace_cavity
+from meshlab_smooth.tet.improve._core import (WorkMesh, check_boundary_mode, edge_ring, even_pair, neighbor_index,
+                                              replace_cavity)
 from meshlab_smooth.tet.improve._kernels import (
     B1,
     F1,
@@ -389,9 +390,7 @@ def flip_tet_mesh(tet, criterion: str = "delaunay", *, mode: str = "guarded", bo
         raise MeshInputError(f"criterion must be 'delaunay' or 'quality', got {criterion!r}")
     if mode not in ("guarded", "naive"):
         raise MeshInputError(f"mode must be 'guarded' or 'naive', got {mode!r}")
-    if boundary == "surface":
-        raise MeshInputError(f"flip_tet_mesh: boundary='surface' (boundary vertices on the input surface within a distance "
-                             "bound) is a mode of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
+    check_boundary_mode(boundary, "flip_tet_mesh")
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle, spare=0.3)
     stats = flip_work_mesh(wm, criterion, mode, max_passes, threshold)
     return wm.to_tetmesh(), stats

@@ -34,7 +34,7 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.smoothing.framework import resolve_max_distance
-from meshlab_smooth.tet.improve._core import B_CURVE, B_SURFACE, C_NPTS, V_FIXED, WorkMesh
+from meshlab_smooth.tet.improve._core import B_CURVE, B_SURFACE, C_NPTS, V_FIXED, WorkMesh, check_boundary_mode
 from meshlab_smooth.tet.improve.boundary_surface import boundary_collapse_sweep, boundary_edge_sweep, surface_smooth_sweep
 from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
 from meshlab_smooth.tet.improve.budget import default_time_limit
@@ -292,9 +292,8 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
     t0 = time.perf_counter()
-    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "boundary_flips": 0, "boundary_splits": 0, "boundary_collapses": 0, "boundary_moved": 0,
-             "boundary_seconds": 0.0,
-             "insertions": 0,
+    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "boundary_flips": 0, "boundary_splits": 0,
+             "boundary_collapses": 0, "boundary_moved": 0, "boundary_seconds": 0.0, "insertions": 0,
              "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
              "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
     deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
@@ -429,10 +428,11 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
             return tet, {"untangle": untangled, "rounds": 0, "inverted_tets": untangled["inverted_after"]}
     if time_limit is not None and not time_limit > 0:
         raise MeshInputError(f"time_limit must be positive, None (the default budget) or inf, got {time_limit}")
-    compile_seconds = _load_kernels()
-    t_start = time.perf_counter()
+    check_boundary_mode(boundary)
     if max_distance is not None and not max_distance > 0:
         raise MeshInputError(f"max_distance must be positive, None (the default) or inf, got {max_distance}")
+    compile_seconds = _load_kernels()
+    t_start = time.perf_counter()
     limit = None
     if boundary == "surface":
         limit = resolve_max_distance(max_distance, float(np.linalg.norm(np.ptp(tet.points, axis=0))))

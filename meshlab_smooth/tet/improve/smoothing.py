@@ -50,7 +50,8 @@ import numpy as np
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.topology import append_unique_nb
-from meshlab_smooth.tet.improve._core import MAX_STAR, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh, gather_star
+from meshlab_smooth.tet.improve._core import (MAX_STAR, V_FIXED, V_INTERIOR, V_SURFACE, WorkMesh,
+                                              check_boundary_mode, gather_star)
 from meshlab_smooth.tet.improve.methods import (CODES, M_ASPECT, M_CVT, M_LAPLACIAN, M_ODT, M_OPTIMIZE, M_SMART,
                                                  METHODS)
 from meshlab_smooth.tet.improve._kernels import (
@@ -526,9 +527,7 @@ def smooth_tet_mesh(tet: TetMesh, method: str = "cvt", iterations: int = 5, *, f
         raise MeshInputError(f"flip_mode must be 'guarded' or 'naive', got {flip_mode!r}")
     if iterations < 0:
         raise MeshInputError(f"iterations must be >= 0, got {iterations}")
-    if boundary == "surface":
-        raise MeshInputError(f"smooth_tet_mesh: boundary='surface' (boundary vertices on the input surface within a distance "
-                             "bound) is a mode of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
+    check_boundary_mode(boundary, "smooth_tet_mesh")
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle, spare=0.5)
     stats = smooth_work_mesh(wm, method, iterations, flip=flip, flip_mode=flip_mode,
                              max_iter=max_iter, time_limit=time_limit)
