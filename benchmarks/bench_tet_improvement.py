@@ -483,10 +483,11 @@ def _large_worker(src: str, dst: str) -> None:
     t0 = time.perf_counter()
     wm = WorkMesh(tet, spare=0.5)
     st = improve_work_mesh(wm, insert_nodes=True, max_rounds=1)
-    out = wm.to_tetmesh()
+    work_mb = sum(a.nbytes for a in wm.arrays) / 2**20
+    out = wm.to_tetmesh(release=True)
     sec = time.perf_counter() - t0
     np.savez(dst, points=out.points, tets=out.tets)
-    print(json.dumps({"seconds": sec, "work_arrays_mb": sum(a.nbytes for a in wm.arrays) / 2**20, "stats": st},
+    print(json.dumps({"seconds": sec, "work_arrays_mb": work_mb, "stats": st},
                      default=float))
 
 

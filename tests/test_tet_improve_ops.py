@@ -30,6 +30,15 @@ def ball():
     return small_ball()
 
 
+def test_to_tetmesh_release_empties_the_work_mesh(ball):
+    """release=True hands the arrays back before the new mesh is validated: the same mesh out."""
+    wm, kept = WorkMesh(ball), WorkMesh(ball)
+    out = wm.to_tetmesh(release=True)
+    assert wm.n_tets == 0 and wm.T.size == 0 and wm.P.size == 0
+    ref = kept.to_tetmesh()
+    assert np.array_equal(out.tets, ref.tets) and np.array_equal(out.points, ref.points)
+
+
 @pytest.mark.parametrize("n", [4, 5, 6, 8, 12, 16, 20])
 def test_edge_swap_table1(n):
     """Seed 0's Table 1: ES on n >= 4 tets gives 2n - 4 tets, n - 2 solid angles at

@@ -9,7 +9,7 @@ import trimesh
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.tet.generate import generate_tet_mesh
-from meshlab_smooth.tet.mesh import LOCAL_EDGES, LOCAL_FACES, TetMesh, orient3d, signed_volumes
+from meshlab_smooth.tet.mesh import LOCAL_EDGES, LOCAL_FACES, TetMesh, face_groups, orient3d, signed_volumes
 
 # unit cube split into 6 tets around the diagonal 0-7 (Kuhn triangulation)
 CUBE_P = np.array(list(itertools.product([0.0, 1.0], repeat=3)))  # id = 4x + 2y + z
@@ -188,6 +188,17 @@ def test_faces_and_neighbours_match_brute_force(ball):
     opp = m.points[m.tets[bt, bl]]
     normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     assert np.all(np.einsum("ij,ij->i", normal, opp - p[:, 0]) < 0)
+
+
+def test_face_groups_same_with_ids_too_large_to_pack(ball):
+    """Point ids past 2**20.6 cannot be packed in one int64 key: the row sort gives the same groups."""
+    m, _ = ball
+    small = face_groups(m.tets, with_faces=True)
+    big = face_groups(m.tets + 3_000_000, with_faces=True)
+    assert np.array_equal(small.order, big.order) and np.array_equal(small.ptr, big.ptr)
+    assert np.array_equal(small.parity, big.parity)
+    assert np.array_equal(small.faces + 3_000_000, big.faces)
+    assert set(np.unique(small.counts)) == {1, 2}
 
 
 def test_edges_rings_and_stars_match_brute_force(ball):

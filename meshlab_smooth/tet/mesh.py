@@ -25,6 +25,7 @@ from __future__ import annotations
 import warnings
 from functools import cached_property
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -36,9 +37,10 @@ from meshlab_smooth.predicates import orient3d as _exact_orient3d
 LOCAL_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]], dtype=np.int64)
 LOCAL_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
 
-# How many ids an error message lists before "...".
 #: how many element ids an error message names
 SHOW_IDS = 10
+#: tets per call of the exact orientation test (about 100 bytes of corner copies each)
+ORIENT_CHUNK = 1 << 16
 
 
 def orient3d(a, b, c, d) -> np.ndarray:
@@ -52,10 +54,11 @@ def orient3d(a, b, c, d) -> np.ndarray:
 
 def tet_orientation(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
     """Exact orientation sign (m,) int8 of each tet of ``tets`` over ``points``."""
-    if len(tets) == 0:
-        return np.zeros(0, dtype=np.int8)
-    p = points[tets]
-    return orient3d(p[:, 0], p[:, 1], p[:, 2], p[:, 3])
+    out = np.empty(len(tets), dtype=np.int8)
+    for s in range(0, len(tets), ORIENT_CHUNK):  # chunks: the corner copies of a large mesh add up
+        p = points[tets[s:s + ORIENT_CHUNK]]
+        out[s:s + ORIENT_CHUNK] = orient3d(p[:, 0], p[:, 1], p[:, 2], p[:, 3])
+    return out
 
 
 def signed_volumes(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
@@ -113,16 +116,61 @@ def _parity3(f: np.ndarray) -> np.ndarray:
     return ((f[:, 0] > f[:, 1]).astype(np.int8) + (f[:, 0] > f[:, 2]) + (f[:, 1] > f[:, 2])) % 2
 
 
-def _face_incidence(tets: np.ndarray):
-    """The faces of ``tets`` (m, 4): ``oriented`` (4m, 3) outward tet faces, the unique ``faces``,
-    ``inv`` (4m,) the unique face of each, ``counts``, and ``order`` / ``ptr``: the tet faces
-    grouped by unique face (CSR)."""
-    oriented = tets[:, LOCAL_FACES].reshape(-1, 3)
-    faces, inv, counts = unique_rows(np.sort(oriented, axis=1))
-    order = np.argsort(inv, kind="stable")
-    ptr = np.zeros(len(faces) + 1, dtype=np.int64)
-    np.cumsum(counts, out=ptr[1:])
-    return oriented, faces, inv, counts, order, ptr
+class FaceGroups(NamedTuple):
+    """The 4m half-faces of a tet mesh (half-face ``4 t + i``: the face of tet ``t`` opposite its
+    local vertex ``i``) grouped by the face they lie on, faces in lexicographic order of their
+    ascending vertex ids (:func:`face_groups`)."""
+
+    order: np.ndarray   #: (4m,) half-face ids, face by face (stable within a face)
+    ptr: np.ndarray     #: (F + 1,) face f's half-faces are ``order[ptr[f]:ptr[f + 1]]``
+    parity: np.ndarray  #: (4m,) int8 parity of the permutation sorting each outward half-face
+    faces: np.ndarray | None  #: (F, 3) the faces' ascending ids, or None when not asked for
+
+    @property
+    def counts(self) -> np.ndarray:
+        return np.diff(self.ptr)
+
+
+def face_groups(tets: np.ndarray, with_faces: bool = False) -> FaceGroups:
+    """Group the half-faces of ``tets`` (m, 4) by face (sorting only).
+
+    The faces' sorted vertex triples are packed into one int64 key where the point ids allow it,
+    built one local face at a time: about 9 bytes per half-face beside the result, where building
+    the (4m, 3) face arrays took six times that (a million-tet mesh is validated in ~150 MB).
+    """
+    m = len(tets)
+    n = int(tets.max()) + 1 if m else 0
+    parity = np.empty(4 * m, dtype=np.int8)
+    if n ** 3 < 2**62:
+        key = np.empty(4 * m, dtype=np.int64)
+        for i in range(4):
+            f = tets[:, LOCAL_FACES[i]]
+            parity[i::4] = _parity3(f)
+            f = np.sort(f, axis=1)
+            key[i::4] = (f[:, 0] * n + f[:, 1]) * n + f[:, 2]
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+        starts = np.empty(len(key), dtype=bool)
+        starts[:1] = True
+        np.not_equal(key[1:], key[:-1], out=starts[1:])
+        first = np.flatnonzero(starts)
+        faces = None
+        if with_faces:
+            k = key[first]
+            faces = np.stack([k // (n * n), (k // n) % n, k % n], axis=1)
+    else:  # ids too large to pack: sort the rows
+        oriented = tets[:, LOCAL_FACES].reshape(-1, 3)
+        parity[:] = _parity3(oriented)
+        s = np.sort(oriented, axis=1)
+        order = np.lexsort(s.T[::-1])
+        s = s[order]
+        starts = np.empty(len(s), dtype=bool)
+        starts[:1] = True
+        np.any(s[1:] != s[:-1], axis=1, out=starts[1:])
+        first = np.flatnonzero(starts)
+        faces = s[first] if with_faces else None
+    ptr = np.append(first, 4 * m).astype(np.int64)
+    return FaceGroups(order, ptr, parity, faces)
 
 
 def listed_reversed(points: np.ndarray, tets: np.ndarray, sign: np.ndarray) -> np.ndarray:
@@ -139,11 +187,13 @@ def listed_reversed(points: np.ndarray, tets: np.ndarray, sign: np.ndarray) -> n
     from scipy.sparse.csgraph import connected_components
 
     m = len(tets)
-    oriented, _, _, counts, order, ptr = _face_incidence(tets)
-    pair = np.flatnonzero(counts == 2)
+    groups = face_groups(tets)
+    order, ptr = groups.order, groups.ptr
+    pair = np.flatnonzero(groups.counts == 2)
     h0, h1 = order[ptr[pair]], order[ptr[pair] + 1]
     a, b = h0 // 4, h1 // 4
-    disagree = _parity3(oriented[h0]) == _parity3(oriented[h1])
+    disagree = groups.parity[h0] == groups.parity[h1]
+    del groups
     # nodes t (as listed) and m + t (reversed): agreeing tets join t-t, disagreeing ones t-(m+t')
     src = np.r_[a, a + m]
     dst = np.r_[np.where(disagree, b + m, b), np.where(disagree, b, b + m)]
@@ -384,30 +434,22 @@ class TetMesh:
     # ------------------------------------------------------------------- faces
     @cached_property
     def _face_data(self):
+        # faces as entities, built on first use only: validation keeps just the neighbours and
+        # the boundary half-faces (:attr:`_adjacency`), a sixth of this for a large mesh
         m = len(self.tets)
-        oriented, faces, inv, counts, order, ptr = _face_incidence(self.tets)
-        face_tets = np.full((len(faces), 2), -1, dtype=np.int64)
-        face_local = np.full((len(faces), 2), -1, dtype=np.int64)
-        first = order[ptr[:-1]]
+        g = face_groups(self.tets, with_faces=True)
+        counts = g.counts
+        face_of = np.empty(4 * m, dtype=np.int64)
+        face_of[g.order] = np.repeat(np.arange(len(counts)), counts)
+        face_tets = np.full((len(counts), 2), -1, dtype=np.int64)
+        face_local = np.full((len(counts), 2), -1, dtype=np.int64)
+        first = g.order[g.ptr[:-1]]
         face_tets[:, 0], face_local[:, 0] = first // 4, first % 4
         two = np.flatnonzero(counts >= 2)
-        second = order[ptr[two] + 1]
+        second = g.order[g.ptr[two] + 1]
         face_tets[two, 1], face_local[two, 1] = second // 4, second % 4
-        nb = np.full(4 * m, -1, dtype=np.int64)
-        pair = np.flatnonzero(counts == 2)
-        f0, f1 = order[ptr[pair]], order[ptr[pair] + 1]
-        nb[f0], nb[f1] = f1 // 4, f0 // 4
-        return {
-            "faces": faces,
-            "tet_faces": inv.reshape(m, 4),
-            "face_counts": counts,
-            "face_tets": face_tets,
-            "face_local": face_local,
-            "tet_neighbors": nb.reshape(m, 4),
-            "oriented": oriented,
-            "ptr": ptr,
-            "order": order,
-        }
+        return {"faces": g.faces, "tet_faces": face_of.reshape(m, 4), "face_counts": counts,
+                "face_tets": face_tets}
 
     @property
     def faces(self) -> np.ndarray:
@@ -427,7 +469,7 @@ class TetMesh:
     @property
     def tet_neighbors(self) -> np.ndarray:
         """Neighbour tet (m, 4) across the face opposite local vertex i; -1 on boundary."""
-        return self._face_data["tet_neighbors"]
+        return self._adjacency["tet_neighbors"]
 
     @cached_property
     def boundary_face_ids(self) -> np.ndarray:
@@ -437,12 +479,12 @@ class TetMesh:
     @cached_property
     def boundary_face_tets(self) -> np.ndarray:
         """Tet owning each boundary face (B,)."""
-        return self.face_tets[self.boundary_face_ids, 0]
+        return self._adjacency["boundary_half"] // 4
 
     @cached_property
     def boundary_face_local(self) -> np.ndarray:
         """Local index (opposite vertex) of each boundary face in its tet (B,)."""
-        return self._face_data["face_local"][self.boundary_face_ids, 0]
+        return self._adjacency["boundary_half"] % 4
 
     @cached_property
     def boundary_faces(self) -> np.ndarray:
@@ -658,45 +700,49 @@ class TetMesh:
 
     # -------------------------------------------------------------- validation
     def _validate_topology(self, manifold_boundary: str) -> None:
-        d = self._face_data
-        counts = d["face_counts"]
+        g = face_groups(self.tets)
+        order, ptr, counts = g.order, g.ptr, g.counts
         over = np.flatnonzero(counts > 2)
         if over.size:
-            ptr, order = d["ptr"], d["order"]
-            tets_of = [order[ptr[f] : ptr[f + 1]] // 4 for f in over[:3]]
-            detail = "; ".join(
-                f"face {tuple(int(x) for x in d['faces'][f])} in tets {first_ids(t)}"
-                for f, t in zip(over[:3], tets_of)
-            )
+            def face(f):
+                h = order[ptr[f]]
+                return tuple(sorted(int(x) for x in self.tets[h // 4, LOCAL_FACES[h % 4]]))
+
+            detail = "; ".join(f"face {face(f)} in tets {first_ids(order[ptr[f]:ptr[f + 1]] // 4)}"
+                               for f in over[:3])
             raise MeshInputError(
                 f"{self.name}: {over.size} non-conforming faces are shared by more than two "
                 f"tets ({detail}{'; ...' if over.size > 3 else ''})"
             )
-        # Two tets sharing a face and the vertex opposite it are the same tet twice.
         pair = np.flatnonzero(counts == 2)
-        ft, fl = d["face_tets"][pair], d["face_local"][pair]
-        same_apex = self.tets[ft[:, 0], fl[:, 0]] == self.tets[ft[:, 1], fl[:, 1]]
+        h0, h1 = order[ptr[pair]], order[ptr[pair] + 1]
+        del pair
+        # Two tets sharing a face and the vertex opposite it are the same tet twice.
+        same_apex = self.tets[h0 // 4, h0 % 4] == self.tets[h1 // 4, h1 % 4]
         if same_apex.any():
-            dup = np.unique(ft[same_apex])
+            dup = np.unique(np.r_[h0[same_apex], h1[same_apex]] // 4)
             raise MeshInputError(f"{self.name}: {dup.size} tets are duplicates (tet ids {first_ids(dup)})")
         # Two positive tets sharing a face must see it with opposite orientations;
         # the same orientation means they lie on the same side (overlap).
-        if pair.size and self.degenerate_tets.size:  # a flat tet has no side
+        same = g.parity[h0] == g.parity[h1]
+        if self.degenerate_tets.size:  # a flat tet has no side
             flat = np.zeros(len(self.tets), dtype=bool)
             flat[self.degenerate_tets] = True
-            pair = pair[~flat[d["face_tets"][pair]].any(axis=1)]
-        if pair.size:
-            ft, fl = d["face_tets"][pair], d["face_local"][pair]
-            par0 = _parity3(d["oriented"][ft[:, 0] * 4 + fl[:, 0]])
-            par1 = _parity3(d["oriented"][ft[:, 1] * 4 + fl[:, 1]])
-            same = np.flatnonzero(par0 == par1)
-            if same.size:
-                raise MeshInputError(
-                    f"{self.name}: {same.size} faces have both their tets on the same side "
-                    f"(overlapping tets; tet pairs "
-                    + ", ".join(f"({a}, {b})" for a, b in ft[same[:SHOW_IDS]])
-                    + (", ...)" if same.size > SHOW_IDS else ")")
-                )
+            same &= ~(flat[h0 // 4] | flat[h1 // 4])
+        same = np.flatnonzero(same)
+        if same.size:
+            raise MeshInputError(
+                f"{self.name}: {same.size} faces have both their tets on the same side "
+                f"(overlapping tets; tet pairs "
+                + ", ".join(f"({a}, {b})" for a, b in zip(h0[same[:SHOW_IDS]] // 4, h1[same[:SHOW_IDS]] // 4))
+                + (", ...)" if same.size > SHOW_IDS else ")")
+            )
+        nb = np.full(4 * len(self.tets), -1, dtype=np.int64)
+        nb[h0], nb[h1] = h1 // 4, h0 // 4
+        #: what validation found and every later user needs: face neighbours, and the
+        #: boundary half-faces in face order (the order of :attr:`boundary_faces`)
+        self._adjacency = {"tet_neighbors": nb.reshape(-1, 4),
+                           "boundary_half": order[ptr[np.flatnonzero(counts == 1)]]}
         if manifold_boundary == "error":
             nme = self.nonmanifold_boundary_edges
             if len(nme):

@@ -529,16 +529,35 @@ class WorkMesh:
         q = self.Q[: self.high]
         return float(q[self.T[: self.high, 0] >= 0].min())
 
-    def to_tetmesh(self, name: str | None = None) -> TetMesh:
-        """Compact into a new, validated :class:`TetMesh` (unused points dropped)."""
+    def to_tetmesh(self, name: str | None = None, release: bool = False) -> TetMesh:
+        """Compact into a new, validated :class:`TetMesh` (unused points dropped).
+
+        ``release`` (default False): the work arrays are given up before the new mesh is
+        validated (the work mesh is then empty), so that the two do not coexist: a caller
+        that is done with the work mesh halves its peak memory at the end.
+        """
         alive = self.alive()
         tets = self.T[alive]
+        del alive
         npts = int(self.cnt[C_NPTS])
         used = np.zeros(npts, dtype=bool)
         used[tets.ravel()] = True
         # the input's points keep their ids (dropped ones leave no gap only at the end)
         pmap = np.full(npts, -1, dtype=np.int64)
         pmap[used] = np.arange(int(used.sum()))
-        out = TetMesh(self.P[:npts][used], pmap[tets], orient="reject",
-                      name=name or self.name, source=None)
-        return out
+        points, tets = self.P[:npts][used], pmap[tets]
+        del used, pmap
+        if release:
+            self.release()
+        return TetMesh(points, tets, orient="reject", name=name or self.name, source=None)
+
+    def release(self) -> None:
+        """Drop the work arrays (the work mesh is empty afterwards)."""
+        empty = np.zeros(0, np.int64)
+        self.P, self.T, self.N = np.zeros((0, 3)), np.zeros((0, 4), np.int64), np.zeros((0, 4), np.int64)
+        self.VT = self.FREE = self.MARK = self.feet = self.segs = empty
+        self.Q = np.zeros(0)
+        self.VF, self.BK = np.zeros(0, np.int8), np.zeros(0, np.int8)
+        self.CV = np.zeros((0, 2), np.int64)
+        self.surface = None
+        self.cnt[:] = 0

@@ -290,4 +290,4 @@ def remove_edges(tet, *, quality: str = "combined", max_ring: int = 20, threshol
             wm.ensure(len(wm.T) // 2)
         if n == 0:
             break
-    return wm.to_tetmesh(), {"removals": total, "passes": passes}
+    return wm.to_tetmesh(release=True), {"removals": total, "passes": passes}

@@ -393,4 +393,4 @@ def flip_tet_mesh(tet, criterion: str = "delaunay", *, mode: str = "guarded", bo
     check_boundary_mode(boundary, "flip_tet_mesh")
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle, spare=0.3)
     stats = flip_work_mesh(wm, criterion, mode, max_passes, threshold)
-    return wm.to_tetmesh(), stats
+    return wm.to_tetmesh(release=True), stats

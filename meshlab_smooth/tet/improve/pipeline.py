@@ -456,4 +456,4 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     if untangled is not None:
         stats["untangle"] = untangled
     stats["inverted_tets"] = 0
-    return wm.to_tetmesh(), stats
+    return wm.to_tetmesh(release=True), stats

@@ -531,7 +531,7 @@ def smooth_tet_mesh(tet: TetMesh, method: str = "cvt", iterations: int = 5, *, f
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle, spare=0.5)
     stats = smooth_work_mesh(wm, method, iterations, flip=flip, flip_mode=flip_mode,
                              max_iter=max_iter, time_limit=time_limit)
-    return wm.to_tetmesh(), stats
+    return wm.to_tetmesh(release=True), stats
 
 
 def smooth_work_mesh(wm: WorkMesh, method: str, iterations: int, *, flip: bool = False,
