@@ -123,3 +123,41 @@ def test_bad_surface_mode_arguments_are_named(sphere):
         improve_tet_mesh(sphere, boundary="moving")
     with pytest.raises(MeshInputError, match="surface"):
         smooth_tet_mesh(sphere, boundary="surface")
+
+
+def test_long_thin_boundary_triangles_are_reshaped_first():
+    """A capsule whose cylinder is one ring of 2-unit-long triangles (aspect ~15): no single change
+    that must lift the worst tet can shorten them, so the shape pass splits and flips them first."""
+    import trimesh
+
+    from meshlab_smooth.tet.generate import generate_tet_mesh
+
+    s = trimesh.creation.capsule(height=2.0, radius=0.5, count=[24, 24])
+    tet = generate_tet_mesh(s.vertices, s.faces)
+    h = 1e-3 * float(np.linalg.norm(np.ptp(tet.points, axis=0)))
+    _, fs = improve_tet_mesh(tet, time_limit=20)
+    out, st = improve_tet_mesh(tet, boundary="surface", max_distance=h, time_limit=20)
+    assert st["refine_splits"] > 0 and st["refine_flips"] > 0 and not st["refine_undone"]
+    assert st["final_min_quality"] > 1.5 * fs["final_min_quality"]
+    assert _hausdorff(tet, out) <= h * (1 + 1e-9)
+    rebuilt = TetMesh(out.points, out.tets, orient="reject")
+    assert (rebuilt.orientation() == 1).all()
+    _boundary_is_closed_manifold(out)
+    assert _euler(out) == _euler(tet) == 2
+    v0, v1 = tet.signed_volumes().sum(), out.signed_volumes().sum()
+    assert abs(v1 - v0) <= 5e-3 * v0
+
+
+def test_a_shape_pass_that_does_not_pay_is_undone():
+    """A thin cylinder whose 120 tets all span it (no interior vertex): the reshaped boundary leaves
+    tets that the vertex-fixed rounds cannot lift above the input's worst, so the pass is undone
+    and the run goes on from the input (never worse than it)."""
+    import trimesh
+
+    tet = _tets(trimesh.creation.cylinder(radius=0.25, height=3.0, sections=40))
+    out, st = improve_tet_mesh(tet, boundary="surface", time_limit=5)
+    assert st["refine_splits"] > 0 and st["refine_undone"]
+    assert st["final_min_quality"] >= st["initial_min_quality"]
+    rebuilt = TetMesh(out.points, out.tets, orient="reject")
+    assert (rebuilt.orientation() == 1).all()
+    assert _hausdorff(tet, out) <= st["max_distance"] * (1 + 1e-9)

@@ -63,6 +63,7 @@ class BoundaryArrays(NamedTuple):
     CV: np.ndarray    #: (pcap, 2) a curve vertex's two neighbours along its curve (-1: none)
     feet: np.ndarray  #: (pcap,) the input boundary face under every boundary vertex
     segs: np.ndarray  #: (pcap,) the input curve segment under every curve vertex
+    size: np.ndarray  #: (pcap,) local boundary edge length (the median of the input's at a vertex)
 
 # counters (cnt)
 C_NPTS = 0    # points in use
@@ -385,6 +386,21 @@ def all_qualities(P, T, Q, high, qm):
             Q[t] = np.inf
 
 
+def median_edge_length(points: np.ndarray, edges: np.ndarray, n: int) -> np.ndarray:
+    """(n,) the median length of the ``edges`` (k, 2) at every point (inf at a point on none): a
+    local size that one long edge at a vertex does not move."""
+    length = np.linalg.norm(points[edges[:, 0]] - points[edges[:, 1]], axis=1)
+    v, L = np.r_[edges[:, 0], edges[:, 1]], np.r_[length, length]
+    order = np.lexsort((L, v))
+    v, L = v[order], L[order]
+    counts = np.bincount(v, minlength=n)
+    start = np.cumsum(counts) - counts
+    out = np.full(n, np.inf)
+    has = counts > 0
+    out[has] = L[start[has] + (counts[has] - 1) // 2]
+    return out
+
+
 class WorkMesh:
     """A :class:`TetMesh` unpacked into growable flat arrays.
 
@@ -468,7 +484,9 @@ class WorkMesh:
         self.feet = np.full(pcap, -1, dtype=np.int64)
         self.segs = np.full(pcap, -1, dtype=np.int64)
         self.CV = np.full((pcap, 2), -1, dtype=np.int64)
+        self.size = np.full(pcap, np.inf)
         if self.surface is not None:
+            self.size[:n] = median_edge_length(tet.points, tet.boundary_edges, n)
             self.feet[:n] = self.surface.initial_feet()
             self.segs[:n] = self.surface.initial_segments()
             curve = self.BK[:n] == B_CURVE
@@ -501,6 +519,7 @@ class WorkMesh:
             self.feet = np.concatenate([self.feet, np.full(extra, -1, np.int64)])
             self.segs = np.concatenate([self.segs, np.full(extra, -1, np.int64)])
             self.CV = np.concatenate([self.CV, np.full((extra, 2), -1, np.int64)])
+            self.size = np.concatenate([self.size, np.full(extra, np.inf)])
 
     @property
     def arrays(self):
@@ -510,7 +529,7 @@ class WorkMesh:
     @property
     def boundary_arrays(self) -> BoundaryArrays:
         """The surface mode's boundary state (:class:`BoundaryArrays`) of the current arrays."""
-        return BoundaryArrays(self.BK, self.CV, self.feet, self.segs)
+        return BoundaryArrays(self.BK, self.CV, self.feet, self.segs, self.size)
 
     # --------------------------------------------------------------- queries
     @property
@@ -551,6 +570,18 @@ class WorkMesh:
             self.release()
         return TetMesh(points, tets, orient="reject", name=name or self.name, source=None)
 
+    #: the arrays :meth:`state` copies (every one that a change writes)
+    STATE = ("P", "T", "N", "VT", "VF", "Q", "FREE", "MARK", "cnt", "BK", "CV", "feet", "segs", "size")
+
+    def state(self) -> dict:
+        """A copy of the mesh as it is now, for :meth:`restore`."""
+        return {k: getattr(self, k).copy() for k in self.STATE}
+
+    def restore(self, state: dict) -> None:
+        """Go back to a :meth:`state` (the arrays are the copies: do not restore one twice)."""
+        for k in self.STATE:
+            setattr(self, k, state[k])
+
     def release(self) -> None:
         """Drop the work arrays (the work mesh is empty afterwards)."""
         empty = np.zeros(0, np.int64)
@@ -559,5 +590,6 @@ class WorkMesh:
         self.Q = np.zeros(0)
         self.VF, self.BK = np.zeros(0, np.int8), np.zeros(0, np.int8)
         self.CV = np.zeros((0, 2), np.int64)
+        self.size = np.zeros(0)
         self.surface = None
         self.cnt[:] = 0

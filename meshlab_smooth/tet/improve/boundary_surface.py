@@ -23,7 +23,16 @@ a triangle mesh:
   neighbour under the link condition (:func:`collapse_is_manifold`), so the boundary stays a closed
   manifold of the same genus.
 
-A change is kept only if the worst tet it touches gets strictly better, every new tet is positive
+* **the shape pass** (:func:`boundary_edge_sweep` with ``refine``, run first by the pipeline):
+  a band of long thin boundary triangles (a capsule's cylinder in one ring of triangles) pins
+  the worst tets, and shortening them takes a chain of splits none of which lifts the worst tet
+  alone; so the boundary edges of the slivers longer than :data:`REFINE_RATIO` times the local
+  size (the median input boundary edge at their ends, inherited by the new vertices) are split
+  at their projected midpoints, and boundary edges flipped where the triangles' smallest angle
+  grows, with every check below but the quality one (the pipeline undoes the pass if it does not
+  pay).
+
+Otherwise a change is kept only if the worst tet it touches gets strictly better, every new tet is positive
 by the exact ``orient3d``, no boundary triangle turns over (its normal against those of the
 triangles it replaces) and every changed boundary triangle stays within ``limit`` of the input
 surface both ways (:func:`~meshlab_smooth.surface.projection.face_distance_nb`, two-sided samples).
@@ -53,6 +62,11 @@ from meshlab_smooth.tet.improve.smoothing import optimize_vertex, star_quality_m
 MAX_FAN = 128
 #: halvings of a step the projection onto the input spoiled
 STEP_HALVINGS = 4
+#: the shape pass splits a boundary edge of a bad tet longer than this times the size at its ends
+#: (the median input boundary edge there: a long thin triangle's short edges set it)
+REFINE_RATIO = 2.0
+#: the shape pass flips a boundary edge when the smallest angle of its two triangles grows by this
+REFINE_MIN_GAIN = math.radians(1.0)
 # the six edges of a tet as local index pairs
 _EDGE_I = (0, 0, 0, 1, 1, 2)
 _EDGE_J = (1, 2, 3, 2, 3, 3)
@@ -292,9 +306,11 @@ def _relink(Bd, v, old, new):
 
 @kernel
 def try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I, limit, max_ring, ring_v, ring_t, B, K,
-                      tris, newq, slots, buf):
+                      tris, newq, slots, buf, refine):
     """Flip boundary edge (a, b) (tet t0 holds it) if the best triangulation of its open ring raises
-    the worst quality; returns the number of new tets, 0 if refused, -1 if the arrays are full."""
+    the worst quality (``refine``: if it raises the smallest angle of the two boundary triangles by
+    :data:`REFINE_MIN_GAIN`, the new tets valid); returns the number of new tets, 0 if refused, -1 if
+    the arrays are full."""
     if Bd.BK[a] == B_INTERIOR or Bd.BK[b] == B_INTERIOR or is_curve_edge(Bd, a, b):
         return 0
     n = edge_ring(a, b, t0, T, N, ring_v, ring_t)
@@ -318,6 +334,11 @@ def try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I, limi
     oldmin = np.inf
     for i in range(k):
         oldmin = min(oldmin, Q[ring_t[i]])
+    if refine:
+        if not (min(_min_angle(P, r0, b, rk), _min_angle(P, r0, rk, a))
+                > min(_min_angle(P, a, r0, b), _min_angle(P, a, b, rk)) + REFINE_MIN_GAIN):
+            return 0
+        oldmin = 0.0  # valid is enough: the pass is undone if the rounds after it do not pay
     if not ring_triangulation(P, a, b, ring_v, k + 1, qm, B, K) > oldmin:
         return 0
     if not (_within(P, r0, b, rk, I, Bd.feet, limit) and _within(P, r0, rk, a, I, Bd.feet, limit)):
@@ -325,6 +346,19 @@ def try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I, limi
     nt = triangles_from_table(K, k + 1, tris)
     return apply_ring_triangles(P, T, N, VT, Q, FREE, MARK, cnt, a, b, ring_t, ring_v, k, tris, nt, qm, newq,
                                 slots, 0, oldmin, True)
+
+
+@kernel(inline="always")
+def _min_angle(P, a, b, c):
+    """Smallest angle (radians) of triangle (a, b, c)."""
+    worst = np.pi
+    for h in range(3):
+        o, u, w = (a, b, c) if h == 0 else ((b, c, a) if h == 1 else (c, a, b))
+        ux, uy, uz = P[u, 0] - P[o, 0], P[u, 1] - P[o, 1], P[u, 2] - P[o, 2]
+        wx, wy, wz = P[w, 0] - P[o, 0], P[w, 1] - P[o, 1], P[w, 2] - P[o, 2]
+        cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        worst = min(worst, math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz))
+    return worst
 
 
 @kernel
@@ -374,10 +408,11 @@ def _drop_point(VT, cnt, Bd, m):
 
 @kernel
 def try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I, limit, max_iter, ring_v, ring_t,
-                       star, qbuf, qsave, fan, old, frame, slots):
+                       star, qbuf, qsave, fan, old, frame, slots, refine):
     """Split boundary edge (a, b) (tet t0 holds it) at its midpoint projected onto the input
     surface (onto the input curve for a curve edge), then move the new vertex there
-    (:func:`move_on_surface`); kept if the worst tet of the ring got better, else undone.
+    (:func:`move_on_surface`); kept if the worst tet of the ring got better, else undone
+    (``refine``: kept where it is if the new tets are valid; its size the smaller of its ends').
     Returns the number of new tets, 0, or -1 (full)."""
     BK, feet = Bd.BK, Bd.feet
     if BK[a] == B_INTERIOR or BK[b] == B_INTERIOR:
@@ -452,6 +487,9 @@ def try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I,
         Bd.CV[m, 0], Bd.CV[m, 1] = a, b
         _relink(Bd, a, b, m)
         _relink(Bd, b, a, m)
+    Bd.size[m] = min(Bd.size[a], Bd.size[b])
+    if refine and (not curve or _curve_edges_within(P, m, Bd, I, limit)):
+        return 2 * k
     if not curve or _curve_edges_within(P, m, Bd, I, limit):
         move_on_surface(P, T, N, VT, Q, MARK, cnt, m, qm, Bd, I, limit, max_iter, star, qbuf, qsave, fan, old,
                         frame)
@@ -473,11 +511,13 @@ def try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I,
 
 @kernel
 def boundary_edge_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold, Bd, I, limit, max_ring, max_iter,
-                        split):
+                        split, refine):
     """For each tet of ``tets`` below ``threshold`` with a boundary triangle, flip
     (:func:`try_boundary_flip`) or, with ``split``, split (:func:`try_boundary_split`) the edges of
     its boundary triangles, longest first, keeping the first change that helps (``VF`` is not read:
-    the arguments start as every sweep's do). Returns (changes, full)."""
+    the arguments start as every sweep's do). ``refine``: the shape pass (:func:`refine_boundary`):
+    splits of the edges longer than :data:`REFINE_RATIO` times the size at their ends, and flips that
+    open the boundary triangles' angles, whatever the tets' quality. Returns (changes, full)."""
     ring_v = np.empty(MAX_CAVITY + 2, np.int64)
     ring_t = np.empty(MAX_CAVITY + 2, np.int64)
     B = np.empty((max_ring + 2, max_ring + 2))
@@ -507,12 +547,14 @@ def boundary_edge_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold
             if key[e] == np.inf:
                 break
             a, b = T[t, _EDGE_I[e]], T[t, _EDGE_J[e]]
+            if refine and split and not -key[e] > (REFINE_RATIO * min(Bd.size[a], Bd.size[b])) ** 2:
+                break  # the edges come longest first
             if split:
                 r = try_boundary_split(P, T, N, VT, VF, Q, FREE, MARK, cnt, a, b, t, qm, Bd, I, limit, max_iter, ring_v,
-                                       ring_t, star, qbuf, qsave, fan, old, frame, slots)
+                                       ring_t, star, qbuf, qsave, fan, old, frame, slots, refine)
             else:
                 r = try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t, qm, Bd, I, limit, max_ring, ring_v,
-                                      ring_t, B, K, tris, newq, slots, star)
+                                      ring_t, B, K, tris, newq, slots, star, refine)
             if r < 0:
                 return done, True
             if r > 0:

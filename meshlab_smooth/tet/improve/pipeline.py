@@ -20,7 +20,8 @@ lift most of the mesh), then the node operators join. The run has a time budget 
 (:func:`default_time_limit`, growing with the tets and the slivers of the input), and node
 insertion stops at ``max_growth`` times the input's tets (checked between small chunks of the
 insertion sweeps, so that it holds). Every accepted change
-strictly raises the local minimum, so the worst quality of the mesh never drops,
+strictly raises the local minimum (but the surface mode's shape pass, undone where it does not
+pay), so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
 the boundary triangles and the volume are exactly those of the input.
 """
@@ -177,7 +178,7 @@ def _move_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, s
     # the sweeps read the arrays afresh at every chunk: _run may grow them between chunks
     def flips(*arrays_and_tets):
         return boundary_edge_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
-                                   max_ring, smooth_iter, False)
+                                   max_ring, smooth_iter, False, False)
 
     def collapses(*arrays_and_tets):
         return boundary_collapse_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays,
@@ -185,7 +186,7 @@ def _move_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, s
 
     def splits(*arrays_and_tets):
         return boundary_edge_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
-                                   max_ring, smooth_iter, True)
+                                   max_ring, smooth_iter, True, False)
 
     stats["boundary_flips"] += _run(wm, flips, _bad(wm, threshold), deadline=deadline)
     if split:
@@ -197,6 +198,40 @@ def _move_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, s
     if len(verts) and (deadline is None or time.perf_counter() < deadline):
         stats["boundary_moved"] += surface_smooth_sweep(wm.P, wm.T, wm.N, wm.VT, wm.Q, wm.MARK, wm.cnt, verts, wm.qm,
                                                         wm.boundary_arrays, wm.surface.arrays, limit, smooth_iter)
+    stats["boundary_seconds"] += time.perf_counter() - t0
+
+
+#: Most passes of the boundary's shape pass (:func:`_refine_boundary`)
+REFINE_PASSES = 8
+
+
+def _refine_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, smooth_iter: int,
+                     deadline: float | None, tet_cap: float) -> None:
+    """Surface mode, before the quality rounds: the boundary triangles of the tets below
+    ``threshold`` are reshaped whatever the tets' quality, which no single quality-driven change
+    can do for a band of long thin triangles (each split there leaves the worst tet as bad):
+    their edges longer than twice the local size are split, their edges flipped where the
+    triangles' smallest angle grows, pass after pass (``refine`` of
+    :func:`~meshlab_smooth.tet.improve.boundary_surface.boundary_edge_sweep`), within the distance
+    budget, the time limit and the growth cap; the rounds then lift the tets."""
+    t0 = time.perf_counter()
+    limit = -1.0 if wm.max_distance is None else wm.max_distance
+
+    def sweep(split):
+        def run(*arrays_and_tets):
+            return boundary_edge_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays,
+                                       limit, max_ring, smooth_iter, split, True)
+        return run
+
+    for _ in range(REFINE_PASSES):
+        if wm.n_tets >= tet_cap or (deadline is not None and time.perf_counter() > deadline):
+            break
+        n = _run(wm, sweep(True), _bad(wm, threshold), deadline=deadline, tet_cap=tet_cap)
+        f = _run(wm, sweep(False), _bad(wm, threshold), deadline=deadline)
+        stats["refine_splits"] += n
+        stats["refine_flips"] += f
+        if n == 0 and f == 0:
+            break
     stats["boundary_seconds"] += time.perf_counter() - t0
 
 
@@ -283,23 +318,42 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                       time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
                       max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
                       contract: bool = True, patience: int = 3, band: float = np.inf,
-                      cavity: bool = True, max_growth: float = MAX_GROWTH, progress=None) -> dict:
+                      cavity: bool = True, max_growth: float = MAX_GROWTH, progress=None,
+                      default_budget: bool = False) -> dict:
     """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics.
 
     ``time_limit`` None or inf: no limit. ``progress(round, stage, worst, bad, tets, seconds)`` is
-    called after every round."""
+    called after every round. ``default_budget``: ``time_limit`` is the default budget of the
+    input (:func:`default_time_limit`), and where the boundary's shape pass (surface mode) refines
+    the mesh the budget of the refined mesh applies from there on (``stats["time_limit"]``: the
+    seconds allowed in all)."""
     if edge_choice not in ("LE", "LT"):
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
     t0 = time.perf_counter()
     stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "boundary_flips": 0, "boundary_splits": 0,
-             "boundary_collapses": 0, "boundary_moved": 0, "boundary_seconds": 0.0, "insertions": 0,
+             "boundary_collapses": 0, "boundary_moved": 0, "boundary_seconds": 0.0, "refine_splits": 0,
+             "refine_flips": 0, "refine_undone": False, "insertions": 0,
              "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
              "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
     deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
     common = dict(cavity=cavity, max_rounds=max_rounds, threshold=threshold, max_ring=max_ring, ec=ec,
                   smooth_iter=smooth_iter, patience=patience, band=band, tet_cap=max_growth * wm.n_tets,
                   deadline=deadline, t0=t0, progress=progress)
+    before_refine = None
+    if wm.boundary == "surface" and insert_nodes:
+        before_refine = (wm.state(), wm.min_quality(), dict(common))
+        # bounded by its size field and passes, not by the growth cap, which then counts from the
+        # refined mesh (a 120-tet cylinder of 3-unit-long boundary triangles needs 20x)
+        _refine_boundary(wm, stats, min(SURFACE_STAGES[0], threshold), max_ring, smooth_iter, deadline, np.inf)
+        common["tet_cap"] = max_growth * wm.n_tets
+        if default_budget and stats["refine_splits"]:
+            # the shape pass made the work the budget is for: the refined mesh's budget starts now
+            again = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
+            deadline = max(deadline, time.perf_counter() + again)
+            common["deadline"] = deadline
+        if not (stats["refine_splits"] or stats["refine_flips"]):
+            before_refine = None
     if insert_nodes:
         # flips, edge removal and smoothing first, to their stall: they are cheap and lift most
         # of the mesh, so a run stopped by its time limit has spent it where it pays (on a capsule
@@ -311,12 +365,23 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             # the slivers only
             fixed["threshold"] = min(SURFACE_STAGES[0], threshold)
         _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed", **fixed)
+        if before_refine is not None and wm.min_quality() < before_refine[1]:
+            # the shape pass left tets worse than the input's worst that the vertex-fixed rounds could
+            # not lift (a cylinder with no interior vertex): undone, the run goes on without it
+            wm.restore(before_refine[0])
+            common = before_refine[2]
+            deadline = common["deadline"]
+            stats["refine_undone"] = True
+            _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed",
+                    **dict(fixed, deadline=common["deadline"], tet_cap=common["tet_cap"]))
+        before_refine = None  # its copy of the arrays goes
         stats["fixed_phase_min_quality"] = wm.min_quality()
         stats["fixed_phase_seconds"] = time.perf_counter() - t0
     _rounds(wm, stats, insert_nodes=insert_nodes, contract=contract and insert_nodes,
             phase="node operators" if insert_nodes else "vertices fixed", **common)
     stats["final_min_quality"] = wm.min_quality()
     stats["seconds"] = time.perf_counter() - t0
+    stats["time_limit"] = np.inf if deadline is None else deadline - t0
     stats["timed_out"] = deadline is not None and time.perf_counter() > deadline
     stats["n_points"] = int(wm.cnt[C_NPTS])
     stats["n_tets"] = wm.n_tets
@@ -369,8 +434,15 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Boundary triangles unchanged; boundary vertices sliding on planar fans
         and straight feature curves (2-2 flips on coplanar boundary faces); or boundary
         vertices moving on the input boundary surface and along its feature curves, and
-        boundary edges flipping, within ``max_distance`` of the input boundary
-        (:mod:`~meshlab_smooth.tet.improve.boundary_surface`; corners fixed).
+        boundary edges flipping, splitting and merging, within ``max_distance`` of the input
+        boundary (:mod:`~meshlab_smooth.tet.improve.boundary_surface`; corners fixed). In this
+        mode a shape pass first splits the long boundary edges of the slivers (longer than
+        twice the median input edge at their ends) and flips their boundary edges where the
+        triangles' smallest angle grows, whatever the tets' quality (long thin boundary
+        triangles: no single quality-driven change shortens them); the default budget is then
+        that of the refined mesh, ``max_growth`` counts from it, and the pass is undone when the
+        vertex-fixed rounds after it leave a tet worse than the input's worst
+        (``stats["refine_splits"]``, ``["refine_flips"]``, ``["refine_undone"]``).
     max_rounds : int, default 30
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
@@ -438,7 +510,8 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         limit = resolve_max_distance(max_distance, float(np.linalg.norm(np.ptp(tet.points, axis=0))))
     wm = WorkMesh(tet, quality=quality, boundary=boundary, feature_angle=feature_angle,
                   spare=0.5 if insert_nodes else 0.2, max_distance=limit)
-    if time_limit is None:
+    default_budget = time_limit is None
+    if default_budget:
         time_limit = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
     progress = None
     if verbose:
@@ -449,8 +522,12 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
     remaining = max(time_limit - (time.perf_counter() - t_start), 1e-9)
     stats = improve_work_mesh(wm, insert_nodes=insert_nodes, max_rounds=max_rounds, time_limit=remaining,
                               threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
-                              contract=contract and insert_nodes, cavity=cavity, progress=progress)
-    stats["time_limit"] = float(time_limit)
+                              contract=contract and insert_nodes, cavity=cavity, progress=progress,
+                              default_budget=default_budget)
+    if np.isfinite(time_limit):  # the seconds allowed in all (the refined mesh's budget added)
+        stats["time_limit"] = float(time_limit - remaining + stats["time_limit"])
+    else:
+        stats["time_limit"] = float(time_limit)
     stats["max_distance"] = limit
     stats["compile_seconds"] = compile_seconds  # outside the budget
     if untangled is not None:
