@@ -340,20 +340,23 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
     common = dict(cavity=cavity, max_rounds=max_rounds, threshold=threshold, max_ring=max_ring, ec=ec,
                   smooth_iter=smooth_iter, patience=patience, band=band, tet_cap=max_growth * wm.n_tets,
                   deadline=deadline, t0=t0, progress=progress)
-    before_refine = None
+    trial = None  # surface mode: the mesh before the shape pass, until the pass has paid
     if wm.boundary == "surface" and insert_nodes:
-        before_refine = (wm.state(), wm.min_quality(), dict(common))
+        state, worst_before = wm.state(), wm.min_quality()
+        left = None if deadline is None else deadline - time.perf_counter()
         # bounded by its size field and passes, not by the growth cap, which then counts from the
         # refined mesh (a 120-tet cylinder of 3-unit-long boundary triangles needs 20x)
         _refine_boundary(wm, stats, min(SURFACE_STAGES[0], threshold), max_ring, smooth_iter, deadline, np.inf)
-        common["tet_cap"] = max_growth * wm.n_tets
-        if default_budget and stats["refine_splits"]:
-            # the shape pass made the work the budget is for: the refined mesh's budget starts now
-            again = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
-            deadline = max(deadline, time.perf_counter() + again)
-            common["deadline"] = deadline
-        if not (stats["refine_splits"] or stats["refine_flips"]):
-            before_refine = None
+        if stats["refine_splits"] or stats["refine_flips"]:
+            before, again = dict(common), None
+            if default_budget and stats["refine_splits"]:
+                # the shape pass made the work the budget is for: the refined mesh's budget, once the
+                # pass has paid; until then the input's (what was left of it)
+                again = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
+                common["deadline"] = time.perf_counter() + left
+            trial = (state, worst_before, before, left, again)
+            common["tet_cap"] = max_growth * wm.n_tets
+        del state
     if insert_nodes:
         # flips, edge removal and smoothing first, to their stall: they are cheap and lift most
         # of the mesh, so a run stopped by its time limit has spent it where it pays (on a capsule
@@ -365,16 +368,25 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             # the slivers only
             fixed["threshold"] = min(SURFACE_STAGES[0], threshold)
         _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed", **fixed)
-        if before_refine is not None and wm.min_quality() < before_refine[1]:
-            # the shape pass left tets worse than the input's worst that the vertex-fixed rounds could
-            # not lift (a cylinder with no interior vertex): undone, the run goes on without it
-            wm.restore(before_refine[0])
-            common = before_refine[2]
-            deadline = common["deadline"]
-            stats["refine_undone"] = True
-            _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed",
-                    **dict(fixed, deadline=common["deadline"], tet_cap=common["tet_cap"]))
-        before_refine = None  # its copy of the arrays goes
+        if trial is not None:
+            state, worst_before, before, left, again = trial
+            trial = None  # the copy of the arrays goes with it
+            if wm.min_quality() < worst_before:
+                # the shape pass left tets worse than the input's worst that the vertex-fixed rounds
+                # could not lift (a cylinder with no interior vertex): undone, and the run goes on
+                # from the input with what it had left of its default budget (a given time limit
+                # holds as it is)
+                wm.restore(state)
+                common = before
+                if default_budget:
+                    common["deadline"] = time.perf_counter() + left
+                stats["refine_undone"] = True
+                _rounds(wm, stats, insert_nodes=False, contract=False, phase="vertices fixed",
+                        **dict(fixed, deadline=common["deadline"], tet_cap=common["tet_cap"]))
+            elif again is not None:
+                common["deadline"] = max(common["deadline"], time.perf_counter() + again)
+            del state
+        deadline = common["deadline"]
         stats["fixed_phase_min_quality"] = wm.min_quality()
         stats["fixed_phase_seconds"] = time.perf_counter() - t0
     _rounds(wm, stats, insert_nodes=insert_nodes, contract=contract and insert_nodes,
@@ -439,10 +451,12 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         mode a shape pass first splits the long boundary edges of the slivers (longer than
         twice the median input edge at their ends) and flips their boundary edges where the
         triangles' smallest angle grows, whatever the tets' quality (long thin boundary
-        triangles: no single quality-driven change shortens them); the default budget is then
-        that of the refined mesh, ``max_growth`` counts from it, and the pass is undone when the
-        vertex-fixed rounds after it leave a tet worse than the input's worst
-        (``stats["refine_splits"]``, ``["refine_flips"]``, ``["refine_undone"]``).
+        triangles: no single quality-driven change shortens them); ``max_growth`` counts from
+        the refined mesh, and the pass is undone when the vertex-fixed rounds after it (within
+        what is left of the input's default budget) leave a tet worse than the input's worst:
+        the run then goes on from the input with that budget afresh; kept, the rest of the run
+        has the refined mesh's default budget (``stats["refine_splits"]``, ``["refine_flips"]``,
+        ``["refine_undone"]``).
     max_rounds : int, default 30
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
