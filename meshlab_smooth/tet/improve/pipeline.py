@@ -212,8 +212,9 @@ def _refine_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int,
     can do for a band of long thin triangles (each split there leaves the worst tet as bad):
     their edges longer than twice the local size are split, their edges flipped where the
     triangles' smallest angle grows, pass after pass (``refine`` of
-    :func:`~meshlab_smooth.tet.improve.boundary_surface.boundary_edge_sweep`), within the distance
-    budget, the time limit and the growth cap; the rounds then lift the tets."""
+    :func:`~meshlab_smooth.tet.improve.boundary_surface.boundary_edge_sweep`, at most
+    :data:`REFINE_PASSES`), within the distance budget, the time limit and ``tet_cap`` tets; the
+    rounds then lift the tets (:func:`improve_work_mesh` undoes the pass if they cannot)."""
     t0 = time.perf_counter()
     limit = -1.0 if wm.max_distance is None else wm.max_distance
 
@@ -324,9 +325,9 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
 
     ``time_limit`` None or inf: no limit. ``progress(round, stage, worst, bad, tets, seconds)`` is
     called after every round. ``default_budget``: ``time_limit`` is the default budget of the
-    input (:func:`default_time_limit`), and where the boundary's shape pass (surface mode) refines
-    the mesh the budget of the refined mesh applies from there on (``stats["time_limit"]``: the
-    seconds allowed in all)."""
+    input (:func:`default_time_limit`): where the boundary's shape pass (surface mode) is kept, the
+    refined mesh's budget applies after its trial, and where it is undone the input's budget
+    starts afresh (``stats["time_limit"]``: the seconds allowed in all)."""
     if edge_choice not in ("LE", "LT"):
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
@@ -448,7 +449,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         vertices moving on the input boundary surface and along its feature curves, and
         boundary edges flipping, splitting and merging, within ``max_distance`` of the input
         boundary (:mod:`~meshlab_smooth.tet.improve.boundary_surface`; corners fixed). In this
-        mode a shape pass first splits the long boundary edges of the slivers (longer than
+        mode (with ``insert_nodes``) a shape pass first splits the long boundary edges of the slivers (longer than
         twice the median input edge at their ends) and flips their boundary edges where the
         triangles' smallest angle grows, whatever the tets' quality (long thin boundary
         triangles: no single quality-driven change shortens them); ``max_growth`` counts from
