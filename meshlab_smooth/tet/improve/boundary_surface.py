@@ -49,6 +49,7 @@ import math
 import numpy as np
 
 from meshlab_smooth.jit import kernel
+from meshlab_smooth.surface.geometry import sin_min_angle_nb
 from meshlab_smooth.surface.projection import (closest_point_segment, face_distance_nb, walk_to_curve_nb,
                                                walk_to_surface_nb)
 from meshlab_smooth.tet.improve._core import (B_CORNER, B_CURVE, B_INTERIOR, B_SURFACE, C_NPTS, MAX_CAVITY,
@@ -350,15 +351,14 @@ def try_boundary_flip(P, T, N, VT, Q, FREE, MARK, cnt, a, b, t0, qm, Bd, I, limi
 
 @kernel(inline="always")
 def _min_angle(P, a, b, c):
-    """Smallest angle (radians) of triangle (a, b, c)."""
-    worst = np.pi
-    for h in range(3):
-        o, u, w = (a, b, c) if h == 0 else ((b, c, a) if h == 1 else (c, a, b))
-        ux, uy, uz = P[u, 0] - P[o, 0], P[u, 1] - P[o, 1], P[u, 2] - P[o, 2]
-        wx, wy, wz = P[w, 0] - P[o, 0], P[w, 1] - P[o, 1], P[w, 2] - P[o, 2]
-        cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-        worst = min(worst, math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz))
-    return worst
+    """Smallest angle (radians) of triangle (a, b, c), from the surfaces' measure of it
+    (:func:`~meshlab_smooth.surface.geometry.sin_min_angle_nb`; the angle is at most 60 deg)."""
+    ux, uy, uz = P[b, 0] - P[a, 0], P[b, 1] - P[a, 1], P[b, 2] - P[a, 2]
+    wx, wy, wz = P[c, 0] - P[a, 0], P[c, 1] - P[a, 1], P[c, 2] - P[a, 2]
+    cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+    vx, vy, vz = P[c, 0] - P[b, 0], P[c, 1] - P[b, 1], P[c, 2] - P[b, 2]
+    return math.asin(sin_min_angle_nb(math.sqrt(cx * cx + cy * cy + cz * cz), math.sqrt(ux * ux + uy * uy + uz * uz),
+                                      math.sqrt(wx * wx + wy * wy + wz * wz), math.sqrt(vx * vx + vy * vy + vz * vz)))
 
 
 @kernel
@@ -515,7 +515,7 @@ def boundary_edge_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold
     """For each tet of ``tets`` below ``threshold`` with a boundary triangle, flip
     (:func:`try_boundary_flip`) or, with ``split``, split (:func:`try_boundary_split`) the edges of
     its boundary triangles, longest first, keeping the first change that helps (``VF`` is not read:
-    the arguments start as every sweep's do). ``refine``: the shape pass (:func:`refine_boundary`):
+    the arguments start as every sweep's do). ``refine``: the pipeline's shape pass:
     splits of the edges longer than :data:`REFINE_RATIO` times the size at their ends, and flips that
     open the boundary triangles' angles, whatever the tets' quality. Returns (changes, full)."""
     ring_v = np.empty(MAX_CAVITY + 2, np.int64)
