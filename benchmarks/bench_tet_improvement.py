@@ -41,7 +41,8 @@ Usage::
 ``--quick``: icosphere, torus, capsule and annulus only, no thesis rows. ``--extra``: also the
 inputs of :func:`extra`. ``--large``: also a >= 1M-tet
 icosphere: one improvement round of ours against MMG's run, each in its own process
-with its peak memory. Not a timed test: results go to stdout (a table) and
+with its peak memory, both timed around the in-memory call (MMG through mmgpy; the binary
+with file I/O only without it). Not a timed test: results go to stdout (a table) and
 benchmarks/results/tet_improvement.json, rewritten after every row.
 """
 
@@ -491,6 +492,22 @@ def _large_worker(src: str, dst: str) -> None:
                      default=float))
 
 
+def _large_mmg_worker(src: str, dst: str) -> None:
+    """Child process of :func:`bench_large`: MMG's ``-optim -nosurf`` in memory through mmgpy on the
+    arrays of the .npz ``src`` (timed around the call, as ours is); writes the output to ``dst``."""
+    import mmgpy
+
+    with np.load(src) as z:
+        points, tets = np.ascontiguousarray(z["points"], dtype=np.float64), z["tets"].astype(np.int32)
+    t0 = time.perf_counter()
+    m = mmgpy.MmgMesh3D(points, tets)
+    m.remesh(optim=1, nosurf=1, verbose=-1)
+    P, T = m.get_vertices(), m.get_elements()
+    sec = time.perf_counter() - t0
+    np.savez(dst, points=P, tets=T)
+    print(json.dumps({"seconds": sec}))
+
+
 def bench_large(results, save):
     """One improvement round of ours on a >= 1M-tet icosphere vs MMG's run on it;
     each tool runs in its own process so that its peak memory is its own."""
@@ -518,7 +535,22 @@ def bench_large(results, save):
             row["ours_one_round"] = {"error": r["stderr"]}
         save()
         exe = mmg_binary()
-        if exe is None:
+        try:
+            import mmgpy  # noqa: F401
+        except ImportError:
+            mmgpy = None
+        if mmgpy is not None:  # in memory, in its own process: timed and measured as ours is
+            mdst = Path(tmp) / "mmg_out.npz"
+            r = _measured([sys.executable, __file__, "--large-mmg-worker", str(src), str(mdst)])
+            if r["returncode"] == 0 and mdst.exists():
+                with np.load(mdst) as z:
+                    out = TetMesh(z["points"], z["tets"], orient="fix")
+                row["mmg"] = measure(out, json.loads(r["stdout"].strip().splitlines()[-1])["seconds"], None)
+                row["mmg"].update({"process_peak_rss_mb": r["maxrss_mb"], "how": "mmgpy in memory",
+                                   "process_seconds_incl_startup": r["seconds"]})
+            else:
+                row["mmg"] = {"error": r["stderr"]}
+        elif exe is None:
             row["mmg"] = {"error": "mmg3d_O3 not found"}
         else:
             msrc, mdst = Path(tmp) / "in.mesh", Path(tmp) / "out.mesh"
@@ -528,7 +560,7 @@ def bench_large(results, save):
                 m = meshio.read(mdst)
                 tets = np.vstack([c.data for c in m.cells if c.type == "tetra"])
                 row["mmg"] = measure(TetMesh(m.points, tets, orient="fix"), r["seconds"], None)
-                row["mmg"]["process_peak_rss_mb"] = r["maxrss_mb"]
+                row["mmg"].update({"process_peak_rss_mb": r["maxrss_mb"], "how": "binary, file I/O"})
             else:
                 row["mmg"] = {"error": r["stderr"]}
         save()
@@ -547,6 +579,8 @@ def main(argv=None):
         return _gmsh_worker(argv[1], argv[2])
     if argv[:1] == ["--large-worker"]:
         return _large_worker(argv[1], argv[2])
+    if argv[:1] == ["--large-mmg-worker"]:
+        return _large_mmg_worker(argv[1], argv[2])
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="the generated inputs only, no thesis rows")
     ap.add_argument("--large", action="store_true", help="also the >= 1M-tet icosphere sweep vs MMG")
