@@ -219,22 +219,28 @@ def run_mmg(tet: TetMesh, noinsert: bool):
     ``MmgMesh3D.remesh``: arrays in, arrays out, no files); the ``mmg3d_O3`` binary with file I/O
     only when mmgpy is not installed. Returns ((mesh, seconds), None) or (None, why)."""
     try:
-        import mmgpy
+        import mmgpy  # noqa: F401
     except ImportError:
         return _run_mmg_binary(tet, noinsert)
-    t0 = time.perf_counter()
-    m = mmgpy.MmgMesh3D(np.ascontiguousarray(tet.points, dtype=np.float64),
-                        np.ascontiguousarray(tet.tets, dtype=np.int32))
-    opts = {"optim": 1, "nosurf": 1, "verbose": -1}
-    if noinsert:
-        opts["noinsert"] = 1
     try:
-        m.remesh(**opts)
+        P, T, sec = _mmg_in_memory(tet.points, tet.tets, noinsert)
     except Exception as exc:  # noqa: BLE001 - a peer's failure is reported, not raised
         return None, f"mmg failed: {exc}"
-    P, T = m.get_vertices(), m.get_elements()
-    sec = time.perf_counter() - t0
     return (TetMesh(P, T, orient="fix", name="mmg"), sec), None
+
+
+def _mmg_in_memory(points, tets, noinsert: bool):
+    """MMG's ``-optim -nosurf [-noinsert]`` through mmgpy on arrays: (points, tets, seconds), timed
+    around the call (arrays in, arrays out)."""
+    import mmgpy
+
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    tets = np.ascontiguousarray(tets, dtype=np.int32)
+    t0 = time.perf_counter()
+    m = mmgpy.MmgMesh3D(points, tets)
+    m.remesh(optim=1, nosurf=1, verbose=-1, **({"noinsert": 1} if noinsert else {}))
+    P, T = m.get_vertices(), m.get_elements()
+    return P, T, time.perf_counter() - t0
 
 
 def _run_mmg_binary(tet: TetMesh, noinsert: bool):
@@ -495,15 +501,8 @@ def _large_worker(src: str, dst: str) -> None:
 def _large_mmg_worker(src: str, dst: str) -> None:
     """Child process of :func:`bench_large`: MMG's ``-optim -nosurf`` in memory through mmgpy on the
     arrays of the .npz ``src`` (timed around the call, as ours is); writes the output to ``dst``."""
-    import mmgpy
-
     with np.load(src) as z:
-        points, tets = np.ascontiguousarray(z["points"], dtype=np.float64), z["tets"].astype(np.int32)
-    t0 = time.perf_counter()
-    m = mmgpy.MmgMesh3D(points, tets)
-    m.remesh(optim=1, nosurf=1, verbose=-1)
-    P, T = m.get_vertices(), m.get_elements()
-    sec = time.perf_counter() - t0
+        P, T, sec = _mmg_in_memory(z["points"], z["tets"], noinsert=False)
     np.savez(dst, points=P, tets=T)
     print(json.dumps({"seconds": sec}))
 

@@ -158,17 +158,13 @@ def face_groups(tets: np.ndarray, with_faces: bool = False) -> FaceGroups:
         if with_faces:
             k = key[first]
             faces = np.stack([k // (n * n), (k // n) % n, k % n], axis=1)
-    else:  # ids too large to pack: sort the rows
+    else:  # ids too large to pack: the rows sorted by unique_rows
         oriented = tets[:, LOCAL_FACES].reshape(-1, 3)
         parity[:] = _parity3(oriented)
-        s = np.sort(oriented, axis=1)
-        order = np.lexsort(s.T[::-1])
-        s = s[order]
-        starts = np.empty(len(s), dtype=bool)
-        starts[:1] = True
-        np.any(s[1:] != s[:-1], axis=1, out=starts[1:])
-        first = np.flatnonzero(starts)
-        faces = s[first] if with_faces else None
+        uniq, inverse, counts = unique_rows(np.sort(oriented, axis=1))
+        order = np.argsort(inverse, kind="stable")
+        first = np.cumsum(counts) - counts
+        faces = uniq if with_faces else None
     ptr = np.append(first, 4 * m).astype(np.int64)
     return FaceGroups(order, ptr, parity, faces)
 
@@ -442,12 +438,9 @@ class TetMesh:
         face_of = np.empty(4 * m, dtype=np.int64)
         face_of[g.order] = np.repeat(np.arange(len(counts)), counts)
         face_tets = np.full((len(counts), 2), -1, dtype=np.int64)
-        face_local = np.full((len(counts), 2), -1, dtype=np.int64)
-        first = g.order[g.ptr[:-1]]
-        face_tets[:, 0], face_local[:, 0] = first // 4, first % 4
+        face_tets[:, 0] = g.order[g.ptr[:-1]] // 4
         two = np.flatnonzero(counts >= 2)
-        second = g.order[g.ptr[two] + 1]
-        face_tets[two, 1], face_local[two, 1] = second // 4, second % 4
+        face_tets[two, 1] = g.order[g.ptr[two] + 1] // 4
         return {"faces": g.faces, "tet_faces": face_of.reshape(m, 4), "face_counts": counts,
                 "face_tets": face_tets}
 

@@ -584,12 +584,9 @@ class WorkMesh:
 
     def release(self) -> None:
         """Drop the work arrays (the work mesh is empty afterwards)."""
-        empty = np.zeros(0, np.int64)
-        self.P, self.T, self.N = np.zeros((0, 3)), np.zeros((0, 4), np.int64), np.zeros((0, 4), np.int64)
-        self.VT = self.FREE = self.MARK = self.feet = self.segs = empty
-        self.Q = np.zeros(0)
-        self.VF, self.BK = np.zeros(0, np.int8), np.zeros(0, np.int8)
-        self.CV = np.zeros((0, 2), np.int64)
-        self.size = np.zeros(0)
+        for k in self.STATE:
+            if k != "cnt":
+                a = getattr(self, k)
+                setattr(self, k, np.zeros((0,) + a.shape[1:], a.dtype))
         self.surface = None
         self.cnt[:] = 0

@@ -206,15 +206,16 @@ REFINE_PASSES = 8
 
 
 def _refine_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, smooth_iter: int,
-                     deadline: float | None, tet_cap: float) -> None:
+                     deadline: float | None) -> None:
     """Surface mode, before the quality rounds: the boundary triangles of the tets below
     ``threshold`` are reshaped whatever the tets' quality, which no single quality-driven change
     can do for a band of long thin triangles (each split there leaves the worst tet as bad):
     their edges longer than twice the local size are split, their edges flipped where the
     triangles' smallest angle grows, pass after pass (``refine`` of
     :func:`~meshlab_smooth.tet.improve.boundary_surface.boundary_edge_sweep`, at most
-    :data:`REFINE_PASSES`), within the distance budget, the time limit and ``tet_cap`` tets; the
-    rounds then lift the tets (:func:`improve_work_mesh` undoes the pass if they cannot)."""
+    :data:`REFINE_PASSES`), within the distance budget and the time limit (not the growth cap:
+    the size field bounds it); the rounds then lift the tets (:func:`improve_work_mesh` undoes
+    the pass if they cannot)."""
     t0 = time.perf_counter()
     limit = -1.0 if wm.max_distance is None else wm.max_distance
 
@@ -225,9 +226,9 @@ def _refine_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int,
         return run
 
     for _ in range(REFINE_PASSES):
-        if wm.n_tets >= tet_cap or (deadline is not None and time.perf_counter() > deadline):
+        if deadline is not None and time.perf_counter() > deadline:
             break
-        n = _run(wm, sweep(True), _bad(wm, threshold), deadline=deadline, tet_cap=tet_cap)
+        n = _run(wm, sweep(True), _bad(wm, threshold), deadline=deadline)
         f = _run(wm, sweep(False), _bad(wm, threshold), deadline=deadline)
         stats["refine_splits"] += n
         stats["refine_flips"] += f
@@ -347,7 +348,7 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         left = None if deadline is None else deadline - time.perf_counter()
         # bounded by its size field and passes, not by the growth cap, which then counts from the
         # refined mesh (a 120-tet cylinder of 3-unit-long boundary triangles needs 20x)
-        _refine_boundary(wm, stats, min(SURFACE_STAGES[0], threshold), max_ring, smooth_iter, deadline, np.inf)
+        _refine_boundary(wm, stats, min(SURFACE_STAGES[0], threshold), max_ring, smooth_iter, deadline)
         if stats["refine_splits"] or stats["refine_flips"]:
             before, again = dict(common), None
             if default_budget and stats["refine_splits"]:
