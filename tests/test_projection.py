@@ -38,3 +38,70 @@ def test_distances_on_a_thin_plate_match_brute_force():
     np.testing.assert_allclose(d, ref, rtol=1e-12, atol=1e-12)
     above = (P[:, 2] > 0.1) & (np.abs(P[:, :2]) < 4.0).all(axis=1)
     assert above.sum() > 20 and np.allclose(d[above], P[above, 2] - 0.1)  # the top, not the bottom
+
+
+def _bumpy_patch(seed, n=13):
+    """A height field over [-1, 1]^2 with random bumps and a sharp ridge (x = 0.1 |y|), as a mesh."""
+    rng = np.random.default_rng(seed)
+    g = np.linspace(-1.0, 1.0, n)
+    X, Y = np.meshgrid(g, g)
+    X = X + rng.uniform(-0.3, 0.3, X.shape) * (g[1] - g[0]) * (np.abs(X) < 1) * (np.abs(Y) < 1)
+    Z = 0.15 * np.maximum(0.0, 1.0 - np.abs(X - 0.1 * np.abs(Y)) / 0.3) + 0.02 * rng.standard_normal(X.shape)
+    V = np.c_[X.ravel(), Y.ravel(), Z.ravel()]
+    F = []
+    for i in range(n - 1):
+        for j in range(n - 1):
+            a = n * i + j
+            F += [[a, a + 1, a + n], [a + 1, a + n + 1, a + n]]
+    return V, np.array(F, np.int64)
+
+
+def test_face_check_bounds_both_ways_over_creases():
+    """face_distance_nb of a large triangle with its corners on a bumpy, creased input bounds the
+    distance to the input of its fixed sample points and that of every input point over it, measured
+    densely (where the input under its edges turns, the crossing points come from barycentric
+    coordinates; every input vertex is sampled once from each side); its bounded check passes only
+    what is within the limit."""
+    from meshlab_smooth.surface.distance import barycentric_grid
+    from meshlab_smooth.surface.projection import SAMPLE_WEIGHTS, UNDER_ANGLE, face_distance_nb
+
+    checked = passed = 0
+    for seed in range(6):
+        V, F = _bumpy_patch(seed)
+        I = InputSurface(V, F)
+        rng = np.random.default_rng(100 + seed)
+        grid = barycentric_grid(8)
+        normals = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        for _ in range(15):
+            X = np.c_[rng.uniform(-0.7, 0.7, (3, 2)), np.zeros(3)]
+            X[:, 2] = 1.0
+            P, feet, _ = I.project(X, np.full(3, I.initial_feet()[0]))
+            P = I.project(P, feet)[0]
+            feet = I.project(P, feet)[1]
+            if np.cross(P[1] - P[0], P[2] - P[0])[2] < 0:  # oriented as the input, as results are
+                P, feet = P[[0, 2, 1]], feet[[0, 2, 1]]
+            u, w = P[1] - P[0], P[2] - P[0]
+            n = np.cross(u, w)
+            if np.linalg.norm(n) < 1e-3:
+                continue
+            n /= np.linalg.norm(n)
+            forward = I.distances(SAMPLE_WEIGHTS @ P).max()
+            # input points over the triangle (their foot along its normal inside it) on input faces
+            # facing its way (not the far side of a thin part, nor a wall): |height|
+            under = normals @ n > np.cos(np.radians(UNDER_ANGLE))
+            dense = np.einsum("sw,fwc->fsc", grid, V[F[under]]).reshape(-1, 3)
+            M = np.linalg.inv(np.c_[u, w, n])
+            c = (dense - P[0]) @ M.T
+            over = (c[:, 0] > 0) & (c[:, 1] > 0) & (c[:, 0] + c[:, 1] < 1) & (np.abs(c[:, 2]) < 0.5)
+            backward = np.abs(c[over, 2]).max() if over.any() else 0.0
+            args = (P, np.int64(0), np.int64(1), np.int64(2), feet[0], feet[1], feet[2], I.V0, I.F0, I.vptr,
+                    I.vidx)
+            d = face_distance_nb(*args, -1.0, I.max_steps, True)
+            assert d >= max(forward, backward) - 1e-9
+            limit = 0.5 * (forward + d) if d > forward else 1.01 * d
+            if face_distance_nb(*args, limit, I.max_steps, True) <= limit:
+                passed += 1
+                assert max(forward, backward) <= limit
+            checked += 1
+    assert checked > 60 and passed > 0

@@ -58,34 +58,24 @@ def movable_star_nb(v, V, M, kind, star):  # pragma: no cover - compiled
 
 
 @kernel
-def _face_points(P, V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
-    """Fill the (3, 3) ``P`` with the corners of face ``f``, vertex ``v`` placed at ``x``."""
-    for k in range(3):
-        u = F[f, k]
-        if u == v:
-            P[k, 0] = x0
-            P[k, 1] = x1
-            P[k, 2] = x2
-        else:
-            P[k, 0] = V[u, 0]
-            P[k, 1] = V[u, 1]
-            P[k, 2] = V[u, 2]
+def _corner(V, F, f, k, v, x0, x1, x2):  # pragma: no cover - compiled
+    """Corner ``k`` of face ``f``, vertex ``v`` placed at ``x``."""
+    u = F[f, k]
+    if u == v:
+        return x0, x1, x2
+    return V[u, 0], V[u, 1], V[u, 2]
 
 
 @kernel
 def _face_with(V, F, f, v, x0, x1, x2):  # pragma: no cover - compiled
-    """Cross product, longest edge squared and sin(min angle) of face ``f`` with vertex ``v`` at ``x``."""
-    pts = np.empty((3, 3))
-    _face_points(pts, V, F, f, v, x0, x1, x2)
-    ux = pts[1, 0] - pts[0, 0]
-    uy = pts[1, 1] - pts[0, 1]
-    uz = pts[1, 2] - pts[0, 2]
-    wx = pts[2, 0] - pts[0, 0]
-    wy = pts[2, 1] - pts[0, 1]
-    wz = pts[2, 2] - pts[0, 2]
-    ex = pts[2, 0] - pts[1, 0]
-    ey = pts[2, 1] - pts[1, 1]
-    ez = pts[2, 2] - pts[1, 2]
+    """Cross product, longest edge squared and sin(min angle) of face ``f`` with vertex ``v`` at ``x``
+    (no array: this runs for every face of every trial position)."""
+    p0, p1, p2 = _corner(V, F, f, 0, v, x0, x1, x2)
+    q0, q1, q2 = _corner(V, F, f, 1, v, x0, x1, x2)
+    r0, r1, r2 = _corner(V, F, f, 2, v, x0, x1, x2)
+    ux, uy, uz = q0 - p0, q1 - p1, q2 - p2
+    wx, wy, wz = r0 - p0, r1 - p1, r2 - p2
+    ex, ey, ez = r0 - q0, r1 - q1, r2 - q2
     cx, cy, cz = cross_nb(ux, uy, uz, wx, wy, wz)
     l0 = math.sqrt(ux * ux + uy * uy + uz * uz)
     l1 = math.sqrt(ex * ex + ey * ey + ez * ez)
@@ -161,8 +151,8 @@ def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distan
         if t >= count:
             t = j
         f = star[t]
-        _face_points(P, V, F, f, v, x0, x1, x2)
         for k in range(3):
+            P[k, 0], P[k, 1], P[k, 2] = _corner(V, F, f, k, v, x0, x1, x2)
             ff[k] = foot if F[f, k] == v else feet[F[f, k]]
         # np.int64 corners: literal 0, 1, 2 would make numba compile another specialization
         if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], I.V0, I.F0, I.vptr, I.vidx,

@@ -188,12 +188,19 @@ SAMPLE_WEIGHTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.5, 0.5, 0.0], [0.0, 0.5, 0.
 
 
 #: most input faces one triangle's distance check visits (the faces around the corners of the input
-#: faces under its corners, grown over the input vertices under it)
+#: faces under its corners, grown over the input vertices and edges under it)
 RING_CAPACITY = 512
 
 #: input vertices whose projection is outside a triangle by less than this (in barycentric
 #: coordinates) are sampled at the nearest point of the triangle's edge
 EDGE_BAND = 0.25
+
+#: degrees; an input face turned further than this from a triangle is not under it in the two-sided
+#: check (:func:`face_distance_nb`): its points are nearer the result's faces along it (a wall under
+#: the edge of a floor triangle lay 16 bounds below it on a CAD tray, true distance 0), and its edges
+#: with the faces within the angle are still crease points of those
+UNDER_ANGLE = 60.0
+_UNDER_COS = math.cos(math.radians(UNDER_ANGLE))
 
 
 @kernel
@@ -214,8 +221,11 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     outside it over a ridge, :data:`RIDGE_OFFSET_ANGLE`) and an input crease point
     over an edge count their offset from the triangle, which bounds both their
     distance to the result and that of the triangle's point to the input (input
-    faces facing away, the far side of a thin part, are sampled from the triangle's
-    side). Without it only the distance of the triangle's points to the input is
+    faces facing away or turned by more than :data:`UNDER_ANGLE`, the far side of a
+    thin part or a wall below the triangle's edge, are sampled from the triangle's
+    side only). The input faces visited start around the corners of the input faces
+    under the triangle's corners and grow over the input vertices under it and the
+    input edges that pass under its edges. Without it only the distance of the triangle's points to the input is
     sampled, and the input's bumps under a triangle may be farther from the result
     (by up to ~1.6x on coarse inputs). Walks start at input face ``foot`` (0 is
     returned if ``foot`` < 0).
@@ -268,6 +278,13 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     # the input faces around the corners of the input faces under the triangle's corners
     rings = np.empty(RING_CAPACITY, np.int64)
     seen = np.full(_SEEN_SIZE, -1, np.int64)
+    # the input vertices (key 2 q + same_side) and edges (2 n + 2 (lo n + hi) + same_side) sampled
+    # already: each once from each side
+    sampled = np.full(2 * _SEEN_SIZE, -1, np.int64)
+    nv0 = V0.shape[0]
+    ns = 0
+    # barycentric coordinates (alpha, beta, gamma) of the corners of one input face seen along the normal
+    bary = np.empty((3, 3))
     nr = 0
     for k in range(3):
         g0 = foot if k == 0 else (feet_b if k == 1 else feet_c)
@@ -280,26 +297,33 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     while r < nr:
         g = rings[r]
         r += 1
-        # two-sided: does input face g face the way the triangle does (not the far side of a thin part)?
+        # two-sided: does input face g face the way the triangle does (within UNDER_ANGLE: not the far
+        # side of a thin part, nor a wall below a floor's edge)?
         g0, g1, g2 = F0[g, 0], F0[g, 1], F0[g, 2]
         gux, guy, guz = V0[g1, 0] - V0[g0, 0], V0[g1, 1] - V0[g0, 1], V0[g1, 2] - V0[g0, 2]
         gwx, gwy, gwz = V0[g2, 0] - V0[g0, 0], V0[g2, 1] - V0[g0, 1], V0[g2, 2] - V0[g0, 2]
-        same_side = two_sided and ((guy * gwz - guz * gwy) * tnx + (guz * gwx - gux * gwz) * tny
-                                   + (gux * gwy - guy * gwx) * tnz) > 0.0
+        gnx, gny, gnz = guy * gwz - guz * gwy, guz * gwx - gux * gwz, gux * gwy - guy * gwx
+        same_side = two_sided and (gnx * tnx + gny * tny + gnz * tnz) > _UNDER_COS * math.sqrt(
+            gnx * gnx + gny * gny + gnz * gnz)
         for i in range(3):
             q = F0[g, i]
-            q2 = F0[g, (i + 1) % 3]
-            # 1. the input vertex q: its foot on the triangle, or the nearest point of
-            #    the nearest edge if it lies just outside (creases and corners of the input)
             qx, qy, qz = V0[q, 0] - P[a, 0], V0[q, 1] - P[a, 1], V0[q, 2] - P[a, 2]
             du = qx * ux + qy * uy + qz * uz
             dw = qx * wx + qy * wy + qz * wz
-            beta = (ww * du - uw * dw) / den
-            gamma = (uu * dw - uw * du) / den
-            alpha = 1.0 - beta - gamma
+            bary[i, 1] = (ww * du - uw * dw) / den
+            bary[i, 2] = (uu * dw - uw * du) / den
+            bary[i, 0] = 1.0 - bary[i, 1] - bary[i, 2]
+        for i in range(3):
+            q = F0[g, i]
+            alpha, beta, gamma = bary[i, 0], bary[i, 1], bary[i, 2]
+            # 1. the input vertex q: its foot on the triangle, or the nearest point of
+            #    the nearest edge if it lies just outside (creases and corners of the input)
             near = min(alpha, beta, gamma) > -EDGE_BAND
-            if near and two_sided:
+            if near:
+                near, ns = first_time(2 * q + (1 if same_side else 0), sampled, ns)
+            if near and two_sided and alpha > 0.0 and beta > 0.0 and gamma > 0.0:
                 # the input under a large triangle reaches past the rings of its corners: grow them
+                # over it (through the vertices under it here, the edges passing under its edges below)
                 nr = _add_faces_around(q, vptr, vidx, rings, nr, seen)
             if near:
                 inside = True
@@ -337,17 +361,38 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                     if bounded and d2 > lim2:
                         return math.sqrt(worst)
             # 2. where an edge of the triangle passes under or over the input edge q-q2 (an
-            #    input crease), seen along the triangle's normal; each input edge once (q < q2)
-            if q > q2:
+            #    input crease), seen along the triangle's normal: where the barycentric coordinate
+            #    that is zero on that edge changes sign along q-q2; each input edge once from each side
+            i2 = (i + 1) % 3
+            q2 = F0[g, i2]
+            edge_key = 2 * nv0 + 2 * (min(q, q2) * nv0 + max(q, q2)) + (1 if same_side else 0)
+            fresh, ns = first_time(edge_key, sampled, ns)
+            if not fresh:
                 continue
             for e in range(3):
+                # triangle edge e runs from corner e to corner e + 1; coordinate e + 2 is zero on it
+                j1 = (e + 1) % 3
+                z = (e + 2) % 3
+                z1, z2 = bary[i, z], bary[i2, z]
+                if not ((z1 > 0.0 and z2 < 0.0) or (z1 < 0.0 and z2 > 0.0)):
+                    continue
+                t = z1 / (z1 - z2)
+                s = bary[i, j1] + t * (bary[i2, j1] - bary[i, j1])  # along the triangle's edge
+                if s <= 0.0 or s >= 1.0:
+                    continue
+                if two_sided:
+                    # the input passes under the triangle's edge here: what lies under the triangle
+                    # beyond it is reached through this edge even where no input vertex is near
+                    nr = _add_faces_around(q, vptr, vidx, rings, nr, seen)
+                    nr = _add_faces_around(q2, vptr, vidx, rings, nr, seen)
                 e0 = a if e == 0 else (b if e == 1 else c)
                 e1 = b if e == 0 else (c if e == 1 else a)
-                ok, px, py, pz, sx, sy, sz = _crossing_in_plane(
-                    tnx, tny, tnz, P[e0, 0], P[e0, 1], P[e0, 2], P[e1, 0], P[e1, 1], P[e1, 2],
-                    V0[q, 0], V0[q, 1], V0[q, 2], V0[q2, 0], V0[q2, 1], V0[q2, 2])
-                if not ok:
-                    continue
+                px = P[e0, 0] + s * (P[e1, 0] - P[e0, 0])
+                py = P[e0, 1] + s * (P[e1, 1] - P[e0, 1])
+                pz = P[e0, 2] + s * (P[e1, 2] - P[e0, 2])
+                sx = V0[q, 0] + t * (V0[q2, 0] - V0[q, 0])
+                sy = V0[q, 1] + t * (V0[q2, 1] - V0[q, 1])
+                sz = V0[q, 2] + t * (V0[q2, 2] - V0[q, 2])
                 if same_side:
                     # the input's crease point over the edge: |s - p| bounds both ways
                     d2 = (sx - px) ** 2 + (sy - py) ** 2 + (sz - pz) ** 2
@@ -362,26 +407,38 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
 
 #: slots of the hash set of the input faces in a ring (a power of two, twice the capacity: short probes)
 _SEEN_SIZE = 2 * RING_CAPACITY
-_SEEN_MASK = _SEEN_SIZE - 1
+
+
+@kernel
+def first_time(key, table, count):  # pragma: no cover - compiled
+    """``(new, count)``: True if ``key`` (>= 0) was not in the open-addressing hash set ``table`` (a power
+    of two of slots, -1: empty) holding ``count`` keys, and is now. Once the table is half full
+    nothing more is added and every key is new: a caller then repeats work, never skips it."""
+    if 2 * count >= table.shape[0]:
+        return True, count
+    mask = table.shape[0] - 1
+    h = (key * 2654435761) & mask
+    while table[h] >= 0:
+        if table[h] == key:
+            return False, count
+        h = (h + 1) & mask
+    table[h] = key
+    return True, count + 1
 
 
 @kernel
 def _add_faces_around(u, vptr, vidx, rings, nr, seen):  # pragma: no cover - compiled
     """Append the input faces around vertex ``u`` not yet in ``rings[:nr]`` (up to its capacity);
-    returns the new count. ``seen`` is the open-addressing hash set of ``rings[:nr]`` (-1: empty
-    slot): a large triangle over a fine input meets a thousand input vertices, and a linear scan of
-    the ring for each of their faces made the check quadratic."""
+    returns the new count. ``seen`` is the hash set of ``rings[:nr]`` (:func:`first_time`): a large
+    triangle over a fine input meets a thousand input vertices, and a linear scan of the ring for
+    each of their faces made the check quadratic."""
     for t in range(vptr[u], vptr[u + 1]):
         if nr >= rings.shape[0]:
             break
-        g = vidx[t]
-        h = (g * 2654435761) & _SEEN_MASK
-        while seen[h] >= 0 and seen[h] != g:
-            h = (h + 1) & _SEEN_MASK
-        if seen[h] < 0:
-            seen[h] = g
-            rings[nr] = g
-            nr += 1
+        new, count = first_time(vidx[t], seen, nr)
+        if new and count > nr:
+            rings[nr] = vidx[t]
+            nr = count
     return nr
 
 
@@ -423,34 +480,6 @@ def _offset_along_normal(dx, dy, dz, nx, ny, nz):  # pragma: no cover - compiled
     """True if offset ``d`` is within :data:`RIDGE_OFFSET_ANGLE` of the unit normal ``n`` (either way)."""
     h = dx * nx + dy * ny + dz * nz
     return h * h >= _RIDGE_COS2 * (dx * dx + dy * dy + dz * dz)
-
-
-@kernel
-def _crossing_in_plane(nx, ny, nz, ax, ay, az, bx, by, bz, cx, cy, cz, dx, dy, dz):  # pragma: no cover
-    """Where segment ``ab`` crosses segment ``cd`` seen along the unit normal ``n`` (``cd``
-    projected onto the plane through ``a`` normal to ``n``).
-
-    Returns ``(ok, p on ab, s on cd)`` with ``s`` the point of the *unprojected* ``cd`` over
-    ``p``; ``ok`` is False when they do not cross strictly inside both, or are parallel.
-    """
-    hc = (cx - ax) * nx + (cy - ay) * ny + (cz - az) * nz
-    hd = (dx - ax) * nx + (dy - ay) * ny + (dz - az) * nz
-    pcx, pcy, pcz = cx - hc * nx, cy - hc * ny, cz - hc * nz
-    pdx, pdy, pdz = dx - hd * nx, dy - hd * ny, dz - hd * nz
-    ux, uy, uz = bx - ax, by - ay, bz - az
-    vx, vy, vz = pdx - pcx, pdy - pcy, pdz - pcz
-    wx, wy, wz = pcx - ax, pcy - ay, pcz - az
-    den = (uy * vz - uz * vy) * nx + (uz * vx - ux * vz) * ny + (ux * vy - uy * vx) * nz
-    lu = ux * ux + uy * uy + uz * uz
-    lv = vx * vx + vy * vy + vz * vz
-    if lu == 0.0 or lv == 0.0 or den * den <= 1e-18 * lu * lv:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    s = ((wy * vz - wz * vy) * nx + (wz * vx - wx * vz) * ny + (wx * vy - wy * vx) * nz) / den
-    t = ((wy * uz - wz * uy) * nx + (wz * ux - wx * uz) * ny + (wx * uy - wy * ux) * nz) / den
-    if s <= 0.0 or s >= 1.0 or t <= 0.0 or t >= 1.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    return (True, ax + s * ux, ay + s * uy, az + s * uz,
-            cx + t * (dx - cx), cy + t * (dy - cy), cz + t * (dz - cz))
 
 
 @kernel
