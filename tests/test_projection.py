@@ -63,7 +63,7 @@ def test_face_check_bounds_both_ways_over_creases():
     coordinates; every input vertex is sampled once from each side); its bounded check passes only
     what is within the limit."""
     from meshlab_smooth.surface.distance import barycentric_grid
-    from meshlab_smooth.surface.projection import SAMPLE_WEIGHTS, UNDER_ANGLE, face_distance_nb
+    from meshlab_smooth.surface.projection import SAMPLE_WEIGHTS, face_distance_nb
 
     checked = passed = 0
     for seed in range(6):
@@ -72,7 +72,6 @@ def test_face_check_bounds_both_ways_over_creases():
         rng = np.random.default_rng(100 + seed)
         grid = barycentric_grid(8)
         normals = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-        normals /= np.linalg.norm(normals, axis=1)[:, None]
         for _ in range(15):
             X = np.c_[rng.uniform(-0.7, 0.7, (3, 2)), np.zeros(3)]
             X[:, 2] = 1.0
@@ -88,9 +87,8 @@ def test_face_check_bounds_both_ways_over_creases():
             n /= np.linalg.norm(n)
             forward = I.distances(SAMPLE_WEIGHTS @ P).max()
             # input points over the triangle (their foot along its normal inside it) on input faces
-            # facing its way (not the far side of a thin part, nor a wall): |height|
-            under = normals @ n > np.cos(np.radians(UNDER_ANGLE))
-            dense = np.einsum("sw,fwc->fsc", grid, V[F[under]]).reshape(-1, 3)
+            # facing its way (the far side of a thin part is not under it): |height|
+            dense = np.einsum("sw,fwc->fsc", grid, V[F[normals @ n > 0]]).reshape(-1, 3)
             M = np.linalg.inv(np.c_[u, w, n])
             c = (dense - P[0]) @ M.T
             over = (c[:, 0] > 0) & (c[:, 1] > 0) & (c[:, 0] + c[:, 1] < 1) & (np.abs(c[:, 2]) < 0.5)

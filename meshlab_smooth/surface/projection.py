@@ -195,13 +195,6 @@ RING_CAPACITY = 512
 #: coordinates) are sampled at the nearest point of the triangle's edge
 EDGE_BAND = 0.25
 
-#: degrees; an input face turned further than this from a triangle is not under it in the two-sided
-#: check (:func:`face_distance_nb`): its points are nearer the result's faces along it (a wall under
-#: the edge of a floor triangle lay 16 bounds below it on a CAD tray, true distance 0), and its edges
-#: with the faces within the angle are still crease points of those
-UNDER_ANGLE = 60.0
-_UNDER_COS = math.cos(math.radians(UNDER_ANGLE))
-
 
 @kernel
 def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps,
@@ -221,11 +214,10 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     outside it over a ridge, :data:`RIDGE_OFFSET_ANGLE`) and an input crease point
     over an edge count their offset from the triangle, which bounds both their
     distance to the result and that of the triangle's point to the input (input
-    faces facing away or turned by more than :data:`UNDER_ANGLE`, the far side of a
-    thin part or a wall below the triangle's edge, are sampled from the triangle's
+    faces facing away, the far side of a thin part, are sampled from the triangle's
     side only). The input faces visited start around the corners of the input faces
-    under the triangle's corners and grow over the input vertices under it and the
-    input edges that pass under its edges. Without it only the distance of the triangle's points to the input is
+    under the triangle's corners and grow over the input vertices under it or near it
+    (within :data:`EDGE_BAND`) and over the input edges that pass under its edges. Without it only the distance of the triangle's points to the input is
     sampled, and the input's bumps under a triangle may be farther from the result
     (by up to ~1.6x on coarse inputs). Walks start at input face ``foot`` (0 is
     returned if ``foot`` < 0).
@@ -297,14 +289,12 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     while r < nr:
         g = rings[r]
         r += 1
-        # two-sided: does input face g face the way the triangle does (within UNDER_ANGLE: not the far
-        # side of a thin part, nor a wall below a floor's edge)?
+        # two-sided: does input face g face the way the triangle does (not the far side of a thin part)?
         g0, g1, g2 = F0[g, 0], F0[g, 1], F0[g, 2]
         gux, guy, guz = V0[g1, 0] - V0[g0, 0], V0[g1, 1] - V0[g0, 1], V0[g1, 2] - V0[g0, 2]
         gwx, gwy, gwz = V0[g2, 0] - V0[g0, 0], V0[g2, 1] - V0[g0, 1], V0[g2, 2] - V0[g0, 2]
-        gnx, gny, gnz = guy * gwz - guz * gwy, guz * gwx - gux * gwz, gux * gwy - guy * gwx
-        same_side = two_sided and (gnx * tnx + gny * tny + gnz * tnz) > _UNDER_COS * math.sqrt(
-            gnx * gnx + gny * gny + gnz * gnz)
+        same_side = two_sided and ((guy * gwz - guz * gwy) * tnx + (guz * gwx - gux * gwz) * tny
+                                   + (gux * gwy - guy * gwx) * tnz) > 0.0
         for i in range(3):
             q = F0[g, i]
             qx, qy, qz = V0[q, 0] - P[a, 0], V0[q, 1] - P[a, 1], V0[q, 2] - P[a, 2]
@@ -321,9 +311,9 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
             near = min(alpha, beta, gamma) > -EDGE_BAND
             if near:
                 near, ns = first_time(2 * q + (1 if same_side else 0), sampled, ns)
-            if near and two_sided and alpha > 0.0 and beta > 0.0 and gamma > 0.0:
+            if near and two_sided:
                 # the input under a large triangle reaches past the rings of its corners: grow them
-                # over it (through the vertices under it here, the edges passing under its edges below)
+                # (through the vertices under it or near it here, the edges passing under its edges below)
                 nr = _add_faces_around(q, vptr, vidx, rings, nr, seen)
             if near:
                 inside = True
