@@ -87,3 +87,16 @@ def test_the_filter_default_is_the_same_bound():
     out = ms.current_surface()
     assert max(two_sided_distance(out, surface)) <= DEFAULT_MAX_DISTANCE * surface.bounding_box_diagonal * (1 + 1e-9)
     assert np.abs(out.vertices - surface.vertices).max() > 0.0
+
+
+@pytest.mark.parametrize("name", ["hand_lowres.obj", "wingnut.obj"])
+def test_max_distance_holds_both_ways_on_real_meshes(shared_meshes, name):
+    """A coarse scan and a CAD part at 1e-3 of the diagonal: where input faces steep to a result
+    triangle lie under it, dropping them from its check let the result pass the bound by 1.3x."""
+    from meshlab_smooth.io.surface import load_surface
+
+    surface = load_surface(shared_meshes / "surface" / name)
+    limit = 1e-3 * surface.bounding_box_diagonal
+    out, _ = smooth_surface(surface, max_distance=limit)
+    to_input, to_result = two_sided_distance(out, surface)
+    assert max(to_input, to_result) <= limit * (1 + 1e-9), (name, to_input / limit, to_result / limit)
