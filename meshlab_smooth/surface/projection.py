@@ -217,8 +217,9 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     faces facing away, the far side of a thin part, are sampled from the triangle's
     side only). The input faces visited start around the corners of the input faces
     under the triangle's corners and grow over the input vertices under it or near it
-    (within :data:`EDGE_BAND`) and over the input edges that pass under its edges. Without it only the distance of the triangle's points to the input is
-    sampled, and the input's bumps under a triangle may be farther from the result
+    (within :data:`EDGE_BAND`) and over the input edges that pass under its edges.
+    Without it only the distance of the triangle's points to the input is sampled, and
+    the input's bumps under a triangle may be farther from the result
     (by up to ~1.6x on coarse inputs). Walks start at input face ``foot`` (0 is
     returned if ``foot`` < 0).
 
