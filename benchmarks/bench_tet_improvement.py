@@ -49,6 +49,7 @@ benchmarks/results/tet_improvement.json, rewritten after every row.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import platform
@@ -218,15 +219,18 @@ def run_mmg(tet: TetMesh, noinsert: bool):
     """MMG's ``-optim -nosurf [-noinsert]``, timed the way ours is: in memory (mmgpy's
     ``MmgMesh3D.remesh``: arrays in, arrays out, no files); the ``mmg3d_O3`` binary with file I/O
     only when mmgpy is not installed. Returns ((mesh, seconds), None) or (None, why)."""
-    try:
-        import mmgpy  # noqa: F401
-    except ImportError:
+    if not _has_mmgpy():
         return _run_mmg_binary(tet, noinsert)
     try:
         P, T, sec = _mmg_in_memory(tet.points, tet.tets, noinsert)
     except Exception as exc:  # noqa: BLE001 - a peer's failure is reported, not raised
         return None, f"mmg failed: {exc}"
     return (TetMesh(P, T, orient="fix", name="mmg"), sec), None
+
+
+def _has_mmgpy() -> bool:
+    """mmgpy (MMG's in-memory API) is installed."""
+    return importlib.util.find_spec("mmgpy") is not None
 
 
 def _mmg_in_memory(points, tets, noinsert: bool):
@@ -534,11 +538,7 @@ def bench_large(results, save):
             row["ours_one_round"] = {"error": r["stderr"]}
         save()
         exe = mmg_binary()
-        try:
-            import mmgpy  # noqa: F401
-        except ImportError:
-            mmgpy = None
-        if mmgpy is not None:  # in memory, in its own process: timed and measured as ours is
+        if _has_mmgpy():  # in memory, in its own process: timed and measured as ours is
             mdst = Path(tmp) / "mmg_out.npz"
             r = _measured([sys.executable, __file__, "--large-mmg-worker", str(src), str(mdst)])
             if r["returncode"] == 0 and mdst.exists():

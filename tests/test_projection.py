@@ -59,25 +59,22 @@ def _bumpy_patch(seed, n=13):
 def test_face_check_bounds_both_ways_over_creases():
     """face_distance_nb of a large triangle with its corners on a bumpy, creased input bounds the
     distance to the input of its fixed sample points and that of every input point over it, measured
-    densely (where the input under its edges turns, the crossing points come from barycentric
-    coordinates; every input vertex is sampled once from each side); its bounded check passes only
-    what is within the limit."""
+    densely (under a steep triangle the input under it need not have a vertex near it: it is reached
+    through the input edges passing under the triangle's edges); its bounded check passes only what
+    is within the limit."""
     from meshlab_smooth.surface.distance import barycentric_grid
     from meshlab_smooth.surface.projection import SAMPLE_WEIGHTS, face_distance_nb
 
+    grid = barycentric_grid(8)
     checked = passed = 0
     for seed in range(6):
         V, F = _bumpy_patch(seed)
         I = InputSurface(V, F)
         rng = np.random.default_rng(100 + seed)
-        grid = barycentric_grid(8)
         normals = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
         for _ in range(15):
-            X = np.c_[rng.uniform(-0.7, 0.7, (3, 2)), np.zeros(3)]
-            X[:, 2] = 1.0
+            X = np.c_[rng.uniform(-0.7, 0.7, (3, 2)), np.ones(3)]
             P, feet, _ = I.project(X, np.full(3, I.initial_feet()[0]))
-            P = I.project(P, feet)[0]
-            feet = I.project(P, feet)[1]
             if np.cross(P[1] - P[0], P[2] - P[0])[2] < 0:  # oriented as the input, as results are
                 P, feet = P[[0, 2, 1]], feet[[0, 2, 1]]
             u, w = P[1] - P[0], P[2] - P[0]
