@@ -100,3 +100,33 @@ def test_max_distance_holds_both_ways_on_real_meshes(shared_meshes, name):
     out, _ = smooth_surface(surface, max_distance=limit)
     to_input, to_result = two_sided_distance(out, surface)
     assert max(to_input, to_result) <= limit * (1 + 1e-9), (name, to_input / limit, to_result / limit)
+
+
+@pytest.mark.parametrize("shape", ["torus", "coarse_sphere", "capsule", "patch"])
+def test_polish_certificates_bound_every_face(shape):
+    # the polish skips the distance check of a face whose last bound plus its corners' move stays under
+    # the limit: the bounds it leaves must still bound every face's distance, and the result the limit
+    from meshlab_smooth.flips.surface_flip import FlipState, robust_face_normals
+    from meshlab_smooth.smoothing.polish import polish_worst
+    from meshlab_smooth.surface.features import SLIDE, vertex_constraints
+    from meshlab_smooth.surface.projection import InputSurface
+
+    surface = SHAPES[shape]()
+    limit = 2e-3 * surface.bounding_box_diagonal
+    cons = vertex_constraints(surface, boundary="slide", feature_angle=30.0)
+    inp = InputSurface(surface.vertices, surface.faces, cons.curve_edges, curve_through=cons.kind == SLIDE)
+    feet, segs = inp.initial_feet(), inp.initial_segments()
+    V = surface.vertices.copy()
+    state = FlipState(surface, reference_normals=robust_face_normals(V, surface.faces),
+                      guard=inp.guard(feet, limit))
+    bounds = np.zeros(surface.n_faces)  # the input's faces lie on the input
+    stats = polish_worst(V, state, inp, cons.moves, feet, segs, project=True, max_distance=limit,
+                         distance_bounds=bounds)
+    assert stats["moved"] > 0
+    # each face's own points are within its bound of the input (what the bound promises the next move)
+    W = barycentric_grid()
+    P = np.einsum("sw,fwc->fsc", W, V[state.F])
+    d = inp.distances(P.reshape(-1, 3)).reshape(P.shape[:2]).max(axis=1)
+    assert np.all(d <= bounds + 1e-4 * limit), np.max(d - bounds)  # the checks sample 7 points and the input
+    assert bounds.max() <= limit * (1 + 1e-12)
+    assert max(two_sided_distance(SurfaceMesh(V, state.F), surface)) <= limit * (1 + 1e-9)

@@ -543,7 +543,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     if polish:
         stats["polish"] = polish_worst(run.V, run.state, run.input, run.cons.moves, run.feet, run.segs,
                                        project=run.project, max_distance=run.max_distance, allowed=run.allowed,
-                                       delaunay_flips=delaunay_flips)
+                                       delaunay_flips=delaunay_flips, distance_bounds=run.dev_ub)
     out = work.copy()
     out.vertices = run.output_vertices(work)
     if not np.array_equal(run.state.F, work.faces):

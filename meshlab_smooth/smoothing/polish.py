@@ -30,6 +30,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.vertex_ops import (
+    certify_star_nb,
     chord_nb,
     flip_around_nb,
     movable_star_nb,
@@ -47,12 +48,16 @@ DEFAULT_POLISH_ANGLE = 40.0
 
 @kernel
 def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, directions, max_iter,
-              max_flips):  # pragma: no cover - compiled
+              max_flips, cert_d, cert_F, cert_X):  # pragma: no cover - compiled
     """Compass-search every vertex of ``cands`` in order (arguments as in
-    :func:`meshlab_smooth.smoothing.sequential.sweep_nb`). Returns (moved, flips)."""
+    :func:`meshlab_smooth.smoothing.sequential.sweep_nb`; the faces' distance certificates ``cert_*`` as
+    in :func:`meshlab_smooth.smoothing.vertex_ops.star_far_slot_nb`, updated). Returns (moved, flips)."""
     F = M.F
     kind = K.kind
     star = np.empty(512, np.int64)
+    # distance bounds of the star faces at a trial position, and at the last one kept
+    bounds = np.empty(512)
+    kept = np.empty(512)
     P2 = V[:, :2]
     # the trial points of one compass step: smallest angle, position, input face, curve segment
     most = max(directions, 2)
@@ -148,10 +153,11 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
                     continue
                 if max_distance > 0.0:
                     slot = star_far_slot_nb(v, y0, y1, y2, trial_f[j], V, F, star, count, I, feet, max_distance,
-                                            far)
+                                            far, cert_d, cert_F, cert_X, bounds)
                     if slot >= 0:
                         far = slot
                         continue
+                    kept[:count] = bounds[:count]
                 x0, x1, x2 = y0, y1, y2
                 foot = trial_f[j]
                 seg = trial_s[j]
@@ -169,6 +175,8 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
             feet[v] = foot
             segs[v] = seg
             moved += 1
+            if max_distance > 0.0:
+                certify_star_nb(v, V, F, star, count, kept, cert_d, cert_F, cert_X)
             if flips:
                 nflips += flip_around_nb(star, count, V, P2, M, R, max_flips)
     return moved, nflips
@@ -176,7 +184,7 @@ def polish_nb(cands, V, M, R, K, project, I, feet, segs, max_distance, flips, di
 
 def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, max_distance: float | None,
                  allowed=None, angle: float = DEFAULT_POLISH_ANGLE, sweeps: int = 4, delaunay_flips: bool = True,
-                 directions: int = 12, max_iter: int = 15) -> dict:
+                 directions: int = 12, max_iter: int = 15, distance_bounds=None) -> dict:
     """Polish the vertices of every face whose smallest angle is under ``angle`` degrees.
 
     Parameters
@@ -208,6 +216,11 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
     max_iter : int, default 15
         Largest number of compass steps per vertex (40 polished no better on the shared organic
         meshes, in p1 or min angle, and took 10-25% longer).
+    distance_bounds : (m,) array or None, default None
+        Upper bounds of the faces' distances to the input at the current positions (the vectorized
+        schedule keeps them): a trial that moves a face's corners by less than its slack needs no distance
+        check. Updated in place to the bounds after the polish (flipped faces: ``max_distance``).
+        None: every trial is checked.
 
     Returns ``{"sweeps", "moved", "flips"}``.
     """
@@ -221,6 +234,12 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
     # vertices tried in an earlier sweep that did not move, and whose star has not changed since: the
     # search is deterministic in the star, so trying them again would find the same nothing
     settled = np.zeros(n, dtype=bool)
+    if max_distance is not None and distance_bounds is not None:
+        cert_d = np.array(distance_bounds, dtype=np.float64)
+        cert_F = st.F.copy()
+        cert_X = V[st.F]
+    else:
+        cert_d, cert_F, cert_X = np.empty(0), np.empty((0, 3), np.int64), np.empty((0, 3, 3))
     for _ in range(sweeps):
         q = sin_min_angle(V, st.F)
         bad = np.flatnonzero(q < limit)
@@ -237,7 +256,7 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         moved, nflips = polish_nb(
             np.ascontiguousarray(cands, dtype=np.int64), V, st.mesh, st.rules(allowed), moves,
             project, surface_input.arrays, feet, segs, -1.0 if max_distance is None else max_distance,
-            bool(delaunay_flips), int(directions), int(max_iter), 50 * max(n, 1))
+            bool(delaunay_flips), int(directions), int(max_iter), 50 * max(n, 1), cert_d, cert_F, cert_X)
         done += 1
         total_moved += int(moved)
         total_flips += int(nflips)
@@ -251,4 +270,9 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         changed[F_before[flipped].reshape(-1)] = True
         settled[cands] = True
         settled &= ~changed
+    if cert_d.size:
+        # the bounds at the final positions; a flipped face passed the flips' check at max_distance
+        move = np.max(np.linalg.norm(V[st.F] - cert_X, axis=2), axis=1)
+        same = np.all(st.F == cert_F, axis=1)
+        distance_bounds[:] = np.where(same, cert_d + move, max_distance)
     return {"sweeps": done, "moved": total_moved, "flips": total_flips}

@@ -23,7 +23,7 @@ from meshlab_smooth.flips.surface_flip import lawson_nb
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.features import FIXED, SLIDE
 from meshlab_smooth.surface.geometry import move_breaks_face, sin_min_angle_nb
-from meshlab_smooth.surface.projection import face_far_nb, walk_to_curve_nb, walk_to_surface_nb
+from meshlab_smooth.surface.projection import face_distance_nb, walk_to_curve_nb, walk_to_surface_nb
 from meshlab_smooth.surface.stars import cross_nb, edge_vectors_nb
 from meshlab_smooth.surface.topology import star_nb
 
@@ -136,12 +136,50 @@ def place_nb(v, x0, x1, x2, kind, project, I, feet, segs):  # pragma: no cover -
 
 
 @kernel
-def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance,
-                     first):  # pragma: no cover - compiled
+def _certified_bound(f, F, v, x0, x1, x2, V, cert_d, cert_F, cert_X):  # pragma: no cover - compiled
+    """Upper bound of face ``f``'s distance to the input with ``v`` at ``x``, from its certificate, or inf.
+
+    ``cert_d[f]`` bounds the distance of the triangle with corners ``cert_X[f]`` (rows in the order of
+    ``cert_F[f]``); the distance is 1-Lipschitz in the corners, so the face's bound now is that plus its
+    corners' largest displacement since. A face whose vertices changed (a flip) has no certificate.
+    """
+    if cert_d.shape[0] == 0:
+        return np.inf
+    if F[f, 0] != cert_F[f, 0] or F[f, 1] != cert_F[f, 1] or F[f, 2] != cert_F[f, 2]:
+        return np.inf
+    move = 0.0
+    for k in range(3):
+        y0, y1, y2 = _corner(V, F, f, k, v, x0, x1, x2)
+        d0, d1, d2 = y0 - cert_X[f, k, 0], y1 - cert_X[f, k, 1], y2 - cert_X[f, k, 2]
+        move = max(move, d0 * d0 + d1 * d1 + d2 * d2)
+    return cert_d[f] + math.sqrt(move)
+
+
+@kernel
+def certify_star_nb(v, V, F, star, count, bounds, cert_d, cert_F, cert_X):  # pragma: no cover - compiled
+    """After ``v`` moved: the star faces' certificates become ``bounds[:count]`` at the current corners."""
+    if cert_d.shape[0] == 0:
+        return
+    for t in range(count):
+        f = star[t]
+        cert_d[f] = bounds[t]
+        for k in range(3):
+            u = F[f, k]
+            cert_F[f, k] = u
+            cert_X[f, k, 0], cert_X[f, k, 1], cert_X[f, k, 2] = V[u, 0], V[u, 1], V[u, 2]
+
+
+@kernel
+def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, first, cert_d, cert_F,
+                     cert_X, bounds):  # pragma: no cover - compiled
     """The slot in ``star`` of a face farther than ``max_distance`` from the input with ``v`` at ``x``
-    over input face ``foot`` (:func:`meshlab_smooth.surface.projection.face_far_nb`), or -1 if every face
-    is within it (always -1 if ``max_distance`` <= 0). Slot ``first`` is checked first: the face that
-    failed the last trial of a vertex usually fails the next one, and one check then decides."""
+    over input face ``foot`` (:func:`meshlab_smooth.surface.projection.face_distance_nb`), or -1 if every
+    face is within it (always -1 if ``max_distance`` <= 0). Slot ``first`` is checked first: the face that
+    failed the last trial of a vertex usually fails the next one, and one check then decides.
+
+    A face whose certificate (:func:`_certified_bound`; ``cert_d`` of size 0: none) is within the limit
+    needs no check. When every face passes, ``bounds[t]`` is an upper bound of slot ``t``'s distance
+    (what :func:`certify_star_nb` records once the move is made)."""
     if max_distance <= 0.0:
         return -1
     P = np.empty((3, 3))
@@ -151,21 +189,29 @@ def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distan
         if t >= count:
             t = j
         f = star[t]
+        b = _certified_bound(f, F, v, x0, x1, x2, V, cert_d, cert_F, cert_X)
+        if b <= max_distance:
+            bounds[t] = b
+            continue
         for k in range(3):
             P[k, 0], P[k, 1], P[k, 2] = _corner(V, F, f, k, v, x0, x1, x2)
             ff[k] = foot if F[f, k] == v else feet[F[f, k]]
         # np.int64 corners: literal 0, 1, 2 would make numba compile another specialization
-        if face_far_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], I.V0, I.F0, I.vptr, I.vidx,
-                       max_distance, I.max_steps, I.two_sided):
+        d = face_distance_nb(P, np.int64(0), np.int64(1), np.int64(2), ff[0], ff[1], ff[2], I.V0, I.F0, I.vptr,
+                             I.vidx, max_distance, I.max_steps, I.two_sided)
+        if d > max_distance:
             return t
+        bounds[t] = d
     return -1
 
 
 @kernel
 def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance):  # pragma: no cover - compiled
     """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
-    of the input (:func:`star_far_slot_nb`); always True if ``max_distance`` <= 0."""
-    return star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, np.int64(0)) < 0
+    of the input (:func:`star_far_slot_nb`, no certificates); always True if ``max_distance`` <= 0."""
+    bounds = np.empty(count)
+    return star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, np.int64(0),
+                            np.empty(0), np.empty((0, 3), np.int64), np.empty((0, 3, 3)), bounds) < 0
 
 
 @kernel

@@ -195,6 +195,13 @@ RING_CAPACITY = 512
 #: coordinates) are sampled at the nearest point of the triangle's edge
 EDGE_BAND = 0.25
 
+#: a bounded check counts a sample's upper bound (its distance to a nearby input face) without walking
+#: to the input only when the bound is within this share of the limit; above it the sample walks for
+#: its distance. The value a check returns is what later moves are measured against (a face within
+#: ``limit - (its largest corner move)`` needs no check, :mod:`meshlab_smooth.smoothing.framework`):
+#: bounds just under the limit left no slack, and nearly every moved face was checked again each sweep
+CERTIFY_SHARE = 0.25
+
 
 @kernel
 def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit, max_steps,
@@ -225,13 +232,16 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
 
     With ``limit`` > 0 this is a check, made cheap by upper bounds: a sample
     whose distance to the input faces under the corners (or, for an input
-    vertex's foot, to that vertex) is within the limit needs no walk, and that
-    bound is what is counted; it stops at, and returns, the first value over
-    ``limit``. The result is then an upper bound of the sampled distance.
+    vertex's foot, to that vertex) is within :data:`CERTIFY_SHARE` of the limit
+    needs no walk, and that bound is what is counted; it stops at, and returns,
+    the first value over ``limit``. The result is then an upper bound of the
+    sampled distance.
     """
     if foot < 0:
         return 0.0
     lim2 = limit * limit
+    # upper bounds within acc2 are counted as they are (:data:`CERTIFY_SHARE`)
+    acc2 = lim2 * CERTIFY_SHARE * CERTIFY_SHARE
     worst = 0.0
     f = foot
     for s in range(7):
@@ -248,10 +258,12 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                     if d2 < ub:
                         ub = d2
                         f = g
-            if ub <= lim2:
+            if ub <= acc2:
                 worst = max(worst, ub)
                 continue
         _, _, _, d2, f, _ = walk_to_surface_nb(px, py, pz, f, V0, F0, vptr, vidx, max_steps)
+        if limit > 0.0:
+            d2 = min(d2, ub)  # the walk ends in a local minimum: never count more than the bound
         worst = max(worst, d2)
         if limit > 0.0 and d2 > lim2:
             return math.sqrt(worst)
@@ -347,7 +359,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                         return math.sqrt(worst)
                 elif inside:
                     d2, f = _sample_distance(px, py, pz, V0[q, 0], V0[q, 1], V0[q, 2], f, g, foot, feet_b,
-                                             feet_c, V0, F0, vptr, vidx, lim2, bounded, max_steps)
+                                             feet_c, V0, F0, vptr, vidx, acc2, bounded, max_steps)
                     worst = max(worst, d2)
                     if bounded and d2 > lim2:
                         return math.sqrt(worst)
@@ -389,7 +401,7 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                     d2 = (sx - px) ** 2 + (sy - py) ** 2 + (sz - pz) ** 2
                 else:
                     d2, f = _sample_distance(px, py, pz, sx, sy, sz, f, g, foot, feet_b, feet_c, V0, F0, vptr,
-                                             vidx, lim2, bounded, max_steps)
+                                             vidx, acc2, bounded, max_steps)
                 worst = max(worst, d2)
                 if bounded and d2 > lim2:
                     return math.sqrt(worst)
@@ -434,17 +446,19 @@ def _add_faces_around(u, vptr, vidx, rings, nr, seen):  # pragma: no cover - com
 
 
 @kernel
-def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vidx, lim2, bounded,
+def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vidx, acc2, bounded,
                      max_steps):  # pragma: no cover - compiled
     """Squared distance of ``p`` to the input; returns it and the last foot.
 
     ``bounded``: if an upper bound (``|p - s|^2`` for a point ``s`` of the input,
     or the distance to input face ``g`` or to the faces ``fa, fb, fc`` under the
-    triangle's corners) is within ``lim2``, that bound is returned instead.
+    triangle's corners) is within ``acc2``, that bound is returned instead; the walk's
+    result is never counted above it.
     """
+    ub = np.inf
     if bounded:
         ub = (sx - px) ** 2 + (sy - py) ** 2 + (sz - pz) ** 2
-        if ub <= lim2:
+        if ub <= acc2:
             return ub, f
         for h in (g, fa, fb, fc):
             if h >= 0:
@@ -452,10 +466,10 @@ def _sample_distance(px, py, pz, sx, sy, sz, f, g, fa, fb, fc, V0, F0, vptr, vid
                 if d2 < ub:
                     ub = d2
                     f = h
-        if ub <= lim2:
+        if ub <= acc2:
             return ub, f
     _, _, _, d2, f, _ = walk_to_surface_nb(px, py, pz, f, V0, F0, vptr, vidx, max_steps)
-    return d2, f
+    return min(d2, ub), f
 
 
 #: an input vertex just outside a triangle (within :data:`EDGE_BAND`) counts its distance to the
