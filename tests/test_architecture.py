@@ -14,7 +14,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "meshlab_smooth"
 
 #: top-level module or subpackage -> layer (README's table)
 LAYERS = {
-    "jit": 1, "errors": 1, "predicates": 1,
+    "jit": 1, "hashset": 1, "errors": 1, "predicates": 1,
     "surface": 2,
     "flips": 3, "delaunay": 3,
     "smoothing": 4, "remeshing": 4, "tet": 4,

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.hashset import hash_add, hash_has
 from meshlab_smooth.jit import kernel
 
 from ..errors import GeometryError
@@ -34,27 +35,6 @@ def _hkey(u, v, n):
     if u > v:
         u, v = v, u
     return np.int64(u) * (n + 1) + v
-
-
-@kernel
-def _hset_slot(keys, key):
-    """Slot of ``key`` in the open-addressing set ``keys`` (-1 = empty), or the empty slot it
-    would take."""
-    mask = keys.shape[0] - 1
-    h = (key * np.int64(-7046029254386353131)) >> 20 & mask
-    while keys[h] != -1 and keys[h] != key:
-        h = (h + 1) & mask
-    return h
-
-
-@kernel
-def _hset_add(keys, key):
-    keys[_hset_slot(keys, key)] = key
-
-
-@kernel
-def _hset_has(keys, key):
-    return keys[_hset_slot(keys, key)] == key
 
 
 @kernel
@@ -131,7 +111,7 @@ def _crossings(pts, tri, nbr, vt, cons, a, b, cu, cv):
     x = tri[t, (k + 1) % 3]
     y = tri[t, (k + 2) % 3]
     while True:
-        if _hset_has(cons, _hkey(x, y, n)):
+        if hash_has(cons, _hkey(x, y, n)):
             return _CROSS, nc, b
         cu[nc] = x
         cv[nc] = y
@@ -212,7 +192,7 @@ def _insert_segment(pts, tri, nbr, vt, cons, a, b, cu, cv, queue, newedges, coun
                 newedges[m, 0] = p
                 newedges[m, 1] = q
                 counters[1] = m + 1
-    _hset_add(cons, _hkey(a, b, n))
+    hash_add(cons, _hkey(a, b, n))
     return _OK
 
 
@@ -236,7 +216,7 @@ def _restore_delaunay(pts, rank, tri, nbr, vt, cons, nrows, counters):
         ns -= 1
         u = stack[ns, 0]
         v = stack[ns, 1]
-        if _hset_has(cons, _hkey(u, v, n)):
+        if hash_has(cons, _hkey(u, v, n)):
             continue
         t, i = _find_edge(tri, nbr, vt, u, v)
         if t < 0 or ghost_slot(tri, t) >= 0:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.hashset import hash_slot
 from meshlab_smooth.jit import kernel
 
 from ..predicates.kernels import insphere_sos_xyz, orient3d_xyz
@@ -240,7 +241,6 @@ def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, huse
     """
     for k in range(ncav):
         kill_row(tets, free, cnt, cav[k])
-    mask = hkey.shape[0] - 1
     nused = 0
     last = -1
     for k in range(nb):
@@ -269,24 +269,19 @@ def fill_cavity(tets, nbr, free, cnt, p, cav, ncav, bf, bo, nb, hkey, hval, huse
                 u = f0
                 v = f1
             key = _edge_key(u, v, n)
-            h = (key * np.int64(-7046029254386353131)) >> 17 & mask
-            while True:
-                kk = hkey[h]
-                if kk == -1:
-                    hkey[h] = key
-                    hval[h] = r * 4 + s
-                    hused[nused] = h
-                    nused += 1
-                    break
-                if kk == key:
-                    other = hval[h]
-                    r2 = other >> 2
-                    s2 = other & 3
-                    nbr[r, s] = r2
-                    nbr[r2, s2] = r
-                    hkey[h] = -3  # matched (cleared below)
-                    break
-                h = (h + 1) & mask
+            h = hash_slot(hkey, key)
+            if hkey[h] == -1:
+                hkey[h] = key
+                hval[h] = r * 4 + s
+                hused[nused] = h
+                nused += 1
+            else:
+                other = hval[h]
+                r2 = other >> 2
+                s2 = other & 3
+                nbr[r, s] = r2
+                nbr[r2, s2] = r
+                hkey[h] = -3  # matched: occupied, matches no key (cleared below)
         last = r
     for k in range(nused):
         hkey[hused[k]] = -1

@@ -23,6 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from meshlab_smooth.hashset import first_time
 from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.surface.geometry import face_normals
 from meshlab_smooth.surface.topology import vertex_stars_csr
@@ -410,23 +411,6 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
 
 #: slots of the hash set of the input faces in a ring (a power of two, twice the capacity: short probes)
 _SEEN_SIZE = 2 * RING_CAPACITY
-
-
-@kernel
-def first_time(key, table, count):  # pragma: no cover - compiled
-    """``(new, count)``: True if ``key`` (>= 0) was not in the open-addressing hash set ``table`` (a power
-    of two of slots, -1: empty) holding ``count`` keys, and is now. Once the table is half full
-    nothing more is added and every key is new: a caller then repeats work, never skips it."""
-    if 2 * count >= table.shape[0]:
-        return True, count
-    mask = table.shape[0] - 1
-    h = (key * 2654435761) & mask
-    while table[h] >= 0:
-        if table[h] == key:
-            return False, count
-        h = (h + 1) & mask
-    table[h] = key
-    return True, count + 1
 
 
 @kernel
