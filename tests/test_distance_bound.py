@@ -89,15 +89,28 @@ def test_the_filter_default_is_the_same_bound():
     assert np.abs(out.vertices - surface.vertices).max() > 0.0
 
 
+@pytest.mark.parametrize("shape", ["coarse_sphere", "patch", "torus"])
+def test_max_distance_holds_with_the_sequential_schedule(shape):
+    # the polish after it starts from per-face bounds that the sequential sweeps do not keep: with the
+    # bounds of the input's faces left as they were, it passed the limit by 1.3-1.55x (hand_lowres,
+    # plane_holes in the benchmark)
+    surface = SHAPES[shape]()
+    limit = 1e-3 * surface.bounding_box_diagonal
+    out, _ = smooth_surface(surface, "odt", max_distance=limit, schedule="sequential")
+    assert max(two_sided_distance(out, surface)) <= limit * (1 + 1e-9)
+    assert np.abs(out.vertices - surface.vertices).max() > 0.0
+
+
+@pytest.mark.parametrize("schedule", ["vectorized", "sequential"])
 @pytest.mark.parametrize("name", ["hand_lowres.obj", "wingnut.obj"])
-def test_max_distance_holds_both_ways_on_real_meshes(shared_meshes, name):
+def test_max_distance_holds_both_ways_on_real_meshes(shared_meshes, name, schedule):
     """A coarse scan and a CAD part at 1e-3 of the diagonal: where input faces steep to a result
     triangle lie under it, dropping them from its check let the result pass the bound by 1.3x."""
     from meshlab_smooth.io.surface import load_surface
 
     surface = load_surface(shared_meshes / "surface" / name)
     limit = 1e-3 * surface.bounding_box_diagonal
-    out, _ = smooth_surface(surface, max_distance=limit)
+    out, _ = smooth_surface(surface, max_distance=limit, schedule=schedule)
     to_input, to_result = two_sided_distance(out, surface)
     assert max(to_input, to_result) <= limit * (1 + 1e-9), (name, to_input / limit, to_result / limit)
 
