@@ -73,6 +73,7 @@ def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_
     F = M.F
     kind = K.kind
     star = np.empty(512, np.int64)
+    bounds = np.empty(512)  # the distance check's scratch
     P2 = V[:, :2]
     moved = 0
     rejected = 0
@@ -111,7 +112,7 @@ def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_
             q_new = star_quality_nb(v, x0, x1, x2, V, F, star, count)
             ok = q_new >= q_old
         if ok and max_distance > 0.0:
-            ok = star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance)
+            ok = star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, bounds)
         if not ok:
             rejected += 1
             continue

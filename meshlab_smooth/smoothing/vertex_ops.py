@@ -135,6 +135,12 @@ def place_nb(v, x0, x1, x2, kind, project, I, feet, segs):  # pragma: no cover -
     return x0, x1, x2, foot, seg
 
 
+#: no certificates (:func:`star_close_nb`): empty arrays, built once (numba freezes them as constants)
+_NO_BOUNDS = np.empty(0)
+_NO_FACES = np.empty((0, 3), np.int64)
+_NO_CORNERS = np.empty((0, 3, 3))
+
+
 @kernel
 def _certified_bound(f, F, v, x0, x1, x2, V, cert_d, cert_F, cert_X):  # pragma: no cover - compiled
     """Upper bound of face ``f``'s distance to the input with ``v`` at ``x``, from its certificate, or inf.
@@ -206,12 +212,12 @@ def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distan
 
 
 @kernel
-def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance):  # pragma: no cover - compiled
+def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, bounds):  # pragma: no cover
     """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
-    of the input (:func:`star_far_slot_nb`, no certificates); always True if ``max_distance`` <= 0."""
-    bounds = np.empty(count)
+    of the input (:func:`star_far_slot_nb` with no certificates; ``bounds``: scratch of ``count`` or more);
+    always True if ``max_distance`` <= 0."""
     return star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, np.int64(0),
-                            np.empty(0), np.empty((0, 3), np.int64), np.empty((0, 3, 3)), bounds) < 0
+                            _NO_BOUNDS, _NO_FACES, _NO_CORNERS, bounds) < 0
 
 
 @kernel
