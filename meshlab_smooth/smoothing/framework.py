@@ -537,14 +537,7 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     }
     rule = StallRule(run.allowed) if stall else None
     if schedule == "sequential":
-        V_before, F_before = run.V.copy(), run.state.F.copy()
         run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, rule)
-        if run.max_distance is not None:
-            # the sequential sweeps check every move but keep no per-face bounds: a face they changed
-            # is known only to be within the limit (the polish measures its moves from these bounds)
-            F = run.state.F
-            touched = np.any(F != F_before, axis=1) | np.any(run.V[F] != V_before[F], axis=(1, 2))
-            run.dev_ub[touched] = run.max_distance
     else:
         _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, rule)
     if polish:

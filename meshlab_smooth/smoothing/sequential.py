@@ -146,6 +146,8 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
 
         it = tqdm(it, desc=f"{run.method} smoothing (sequential)", unit="sweep")
     smart = run.method in SMART
+    if run.max_distance is not None:
+        V_before, F_before = run.V.copy(), st.F.copy()
     for _ in it:
         order = movable if rng is None else rng.permutation(movable)
         moved, rejected, nflips, big = sweep_nb(
@@ -164,6 +166,11 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
         if stall is not None and stall.stalled(run.V, st.F):
             stats["converged"] = stats["stalled"] = True
             break
+    if run.max_distance is not None:
+        # the sweeps check every move but keep no per-face bounds (run.dev_ub, which the polish measures
+        # its moves from): a face they changed is known only to be within the limit
+        touched = np.any(st.F != F_before, axis=1) | np.any(run.V[st.F] != V_before[st.F], axis=(1, 2))
+        run.dev_ub[touched] = run.max_distance
 
 
 __all__ = ["run_sequential", "sweep_nb", "target_nb", "FREE"]
