@@ -19,7 +19,8 @@ through mmgpy's ``MmgMesh3D.remesh`` and timed as ours is (arrays in, arrays out
 (smoothing + flips + edge removal, ``insert_nodes=False``); ours with node insertion
 (the solid-angle paper's operators and Stellar-style cavity insertion) at its defaults, that is
 within its own default time budget (``default_time_limit``: nothing taken from MMG's run), and
-with ``--unlimited`` also without a time limit; per input the targets: the default run within
+with ``--unlimited`` also without a time limit, with ``--target Q`` also at quality target Q
+(``threshold``) without a time limit (Stellar's frozen-boundary figures); per input the targets: the default run within
 3x MMG's seconds (``TARGET_X_MMG``), a higher min dihedral and no more slivers; on the icosphere
 and torus also the thesis's smoothing with naive vs guarded immediate Delaunay
 flipping (its Table 4.4 effect); gmsh ``optimize('Netgen')`` on the mesh read from a
@@ -36,7 +37,8 @@ boundary triangles has a better worst tet) and our share of it.
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--unlimited] [--extra] [--only NAME ...]
+    .venv/bin/python benchmarks/bench_tet_improvement.py [--quick] [--large] [--unlimited] [--target Q] [--extra]
+        [--only NAME ...]
 
 ``--quick``: icosphere, torus, capsule and annulus only, no thesis rows. ``--extra``: also the
 inputs of :func:`extra`. ``--large``: also a >= 1M-tet
@@ -339,11 +341,13 @@ def warm_up():
     smooth_tet_mesh(small, "cvt", 1, flip=True, flip_mode="naive")
 
 
-def run_ours(tet: TetMesh, insert: bool, rounds: int = 30, time_limit: float | None = None):
+def run_ours(tet: TetMesh, insert: bool, rounds: int = 30, time_limit: float | None = None,
+             threshold: float | None = None):
     from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
 
     t0 = time.perf_counter()
-    out, stats = improve_tet_mesh(tet, insert_nodes=insert, max_rounds=rounds, time_limit=time_limit)
+    extra = {} if threshold is None else {"threshold": threshold}
+    out, stats = improve_tet_mesh(tet, insert_nodes=insert, max_rounds=rounds, time_limit=time_limit, **extra)
     return out, time.perf_counter() - t0, stats
 
 
@@ -375,7 +379,7 @@ def print_row(name, method, row):
 TARGET_X_MMG = 3.0
 
 
-def bench_input(name, tet, thesis_rows, results, save, unlimited=False):
+def bench_input(name, tet, thesis_rows, results, save, unlimited=False, target=None):
     from meshlab_smooth.tet.improve.bounds import boundary_bounds
 
     ref = boundary_key(tet)
@@ -415,6 +419,10 @@ def bench_input(name, tet, thesis_rows, results, save, unlimited=False):
     if unlimited:
         out, sec, st = run_ours(tet, insert=True, time_limit=float("inf"))
         add("ours_node_operators_unlimited", out, sec, {"stats": st})
+    if target is not None:
+        # a higher quality target and no time limit: how far the pipeline goes (Stellar's figures)
+        out, sec, st = run_ours(tet, insert=True, time_limit=float("inf"), threshold=target)
+        add(f"ours_target_{target:g}", out, sec, {"stats": st, "threshold": target})
     if thesis_rows:
         for method in ("smart_laplacian", "cvt"):
             for mode in ("naive", "guarded"):
@@ -586,6 +594,8 @@ def main(argv=None):
     ap.add_argument("--only", nargs="*", help="run only these inputs (icosphere torus capsule annulus spot bob blub "
                     "elbow)")
     ap.add_argument("--unlimited", action="store_true", help="also our node-operator run without a time limit")
+    ap.add_argument("--target", type=float, metavar="Q", help="also our node-operator run at quality target Q "
+                    "(improve_tet_mesh's threshold, default 0.5) without a time limit")
     ap.add_argument("--extra", action="store_true", help="also a cone, a box, a thin cylinder and a bumpy sphere")
     ap.add_argument("--output", default=str(RESULTS), help="JSON file (default benchmarks/results/tet_improvement.json)")
     args = ap.parse_args(argv)
@@ -619,7 +629,7 @@ def main(argv=None):
             print(f"{name:<10} skipped (absent from {SHARED} or not usable)")
             continue
         bench_input(name, tet, thesis_rows=not args.quick and name in ("icosphere", "torus"), results=results,
-                    save=save, unlimited=args.unlimited)
+                    save=save, unlimited=args.unlimited, target=args.target)
     for name, t in targets(results).items():
         print(f"{name}: " + ", ".join(f"{k}={v if not isinstance(v, float) else round(v, 3)}" for k, v in t.items()))
     for name, t in bound_shares(results).items():

@@ -89,3 +89,15 @@ def test_improve_with_a_moving_boundary(tmp_path, capsys):
     assert any('name="boundary"' in p and 'value="2"' in p for p in params)  # "surface", the third choice
     assert main(["tet", str(src), "--improve", "--boundary", "surface", "--max-distance", "-1"]) == 2  # bad argument
     assert "max-distance" in capsys.readouterr().err
+
+
+def test_improve_to_a_quality_target(sphere, tmp_path, capsys):
+    """``--target Q --max-time S`` reach the filter (and its script); a target outside (0, 1) is a one-line error."""
+    script = tmp_path / "t.mlx"
+    assert main(["tet", str(sphere), "--improve", "--target", "0.55", "--max-time", "20", "--save-script",
+                 str(script), "-q"]) == 0
+    params = re.findall(r"<Param [^>]*>", script.read_text())
+    assert any('name="quality_target"' in p and 'value="0.55"' in p for p in params)
+    assert any('name="max_time"' in p and 'value="20.0"' in p for p in params)
+    assert main(["tet", str(sphere), "--improve", "--target", "1.5"]) == 2
+    assert "--target" in capsys.readouterr().err

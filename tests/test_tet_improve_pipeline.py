@@ -191,3 +191,14 @@ def test_fixed_vertex_phase_runs_first_and_progress_names_the_stage(capsys):
     assert phases == sorted(phases, key=lambda p: p != "vertices fixed")  # one switch, never back
     assert st["fixed_phase_min_quality"] >= st["initial_min_quality"]
     assert st["final_min_quality"] >= st["fixed_phase_min_quality"]
+
+
+def test_a_higher_quality_target_goes_further(ball):
+    """``threshold`` is the quality the run works up to: 0.5 stops about there, 0.6 goes on (with no
+    time limit), multi-face removal taking part in both."""
+    out5, st5 = improve_tet_mesh(ball, time_limit=float("inf"))
+    out6, st6 = improve_tet_mesh(ball, threshold=0.6, time_limit=float("inf"))
+    check_invariants(ball, out6)
+    assert st5["final_min_quality"] >= 0.5 and not st5["timed_out"]
+    assert st6["final_min_quality"] > st5["final_min_quality"] + 0.05
+    assert st5["face_removals"] > 0 and st6["face_removals"] > 0

@@ -16,6 +16,7 @@ from ..filters.registry import get_filter
 from ..io.surface import check_writable_file
 from ..quality.summary import to_json_safe
 from ..smoothing import DEFAULT_MAX_DISTANCE
+from ..tet.improve.budget import DEFAULT_THRESHOLD
 from ..tet.plots import plot_quality_histograms
 from ..tet.quality import format_quality_summary, quality_summary
 from .main import subcommand
@@ -38,6 +39,12 @@ def _add_arguments(p) -> None:
     p.add_argument("--max-distance", type=float, default=0.0, metavar="PERCENT",
                    help="with --boundary surface: the boundary's largest distance from the input, both ways, in "
                    f"percent of the bounding-box diagonal (0: the default, {100 * DEFAULT_MAX_DISTANCE:g}%%)")
+    p.add_argument("--target", type=float, default=DEFAULT_THRESHOLD, metavar="Q",
+                   help="with --improve: work on the tets below quality Q (1: the regular tet; default "
+                   f"{DEFAULT_THRESHOLD:g}, about 35 deg of dihedral; 0.6, about 42 deg, takes longer) until none is "
+                   "left or the time limit")
+    p.add_argument("--max-time", type=float, default=0.0, metavar="S",
+                   help="with --improve: time limit in seconds (0: the default budget, which grows with the mesh)")
     p.add_argument("--ply", metavar="PREFIX",
                    help="write PREFIX_boundary.ply and PREFIX_worst.ply for MeshLab (tet quality as face quality "
                    "and face colour)")
@@ -78,8 +85,13 @@ def run_tet(args) -> int:
             raise FilterError(f"--max-distance must be a percentage >= 0, got {args.max_distance}")
         import pymeshlab
 
+        if not 0.05 <= args.target <= 0.95:
+            raise FilterError(f"--target must be a quality in [0.05, 0.95], got {args.target}")
+        if args.max_time < 0:
+            raise FilterError(f"--max-time must be >= 0 seconds, got {args.max_time}")
         ms.apply_tet_mesh_improvement(verbose=not args.quiet, boundary=args.boundary,
-                                      max_distance=pymeshlab.PercentageValue(args.max_distance))
+                                      max_distance=pymeshlab.PercentageValue(args.max_distance),
+                                      quality_target=args.target, max_time=args.max_time)
         after = quality_summary(ms.current_tet_mesh())
     if args.output:
         ms.save_tetrahedral_mesh(file_name=args.output)

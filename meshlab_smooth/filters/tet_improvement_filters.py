@@ -16,7 +16,7 @@ import pymeshlab
 from ..errors import FilterError, MeshLabSmoothError  # noqa: F401
 from ..smoothing import DEFAULT_MAX_DISTANCE
 from ..tet import improve as tet_improve  # its kernels compile on first use of a function
-from ..tet.improve.budget import BUDGET_BASE, BUDGET_PER_SLIVER, BUDGET_PER_TET
+from ..tet.improve.budget import BUDGET_BASE, BUDGET_PER_SLIVER, BUDGET_PER_TET, DEFAULT_THRESHOLD
 from ..tet.quality import quality_summary
 from .params import Param
 from .registry import register_filter
@@ -185,6 +185,10 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
                     "faces' normals differ by more than this are feature curves (their vertices stay on them).",
                     minimum=0.0, maximum=180.0),
         Param.int("max_iterations", 30, "Max rounds", "Rounds over the queue of bad tets.", minimum=1),
+        Param.float("quality_target", DEFAULT_THRESHOLD, "Quality target", "Tets below this quality (1 is the "
+                    "regular tet; 0.5 of the combined measure is about 35 deg of dihedral) are worked on, and the run "
+                    "ends when none is left. 0.6 (about 42 deg) takes longer: raise the time limit with it.",
+                    minimum=0.05, maximum=0.95),
         Param.float("max_time", 0.0, "Time limit (s)", "No new round starts after this many seconds; "
                     f"0: the default budget, which grows with the mesh ({BUDGET_BASE:g} s + {BUDGET_PER_TET * 1e3:g} ms "
                     f"per tet + {BUDGET_PER_SLIVER * 1e3:g} ms per sliver).", minimum=0.0),
@@ -192,10 +196,11 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     ],
 )
 def apply_tet_mesh_improvement(ms, *, quality, insert_nodes, boundary, max_distance, feature_angle, max_iterations,
-                               max_time, verbose):
+                               quality_target, max_time, verbose):
     show = bool(verbose and getattr(ms, "verbose", True))
     return _run(ms, "apply_tet_mesh_improvement", lambda tet: tet_improve.improve_tet_mesh(
         tet, quality=quality, insert_nodes=insert_nodes, boundary=boundary, max_rounds=max_iterations,
+        threshold=quality_target,
         time_limit=max_time if max_time > 0 else None, max_distance=max_distance if max_distance > 0 else None,
         feature_angle=feature_angle, verbose=show))
 

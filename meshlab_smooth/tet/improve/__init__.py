@@ -7,6 +7,7 @@ Public functions (each returns ``(TetMesh, stats)`` and leaves its input alone):
   optimize; with and without flipping (thesis Algorithm 1);
 * :func:`flip_tet_mesh` -- Delaunay (exact insphere; naive or guarded) or quality flips;
 * :func:`remove_edges` -- the solid-angle paper's ES as general edge removal (rings up to 32);
+* :func:`remove_faces` -- its inverse, multi-face removal with the best set of faces (Shewchuk 2002);
 * :func:`improve_tet_mesh` -- the combined pipeline (with or without node insertion:
   the solid-angle paper's NE / NF / NI and Stellar's cavity insertion,
   :mod:`~meshlab_smooth.tet.improve.cavity_insertion`).
@@ -20,10 +21,10 @@ from importlib import import_module
 
 from meshlab_smooth.tet.improve.methods import METHODS
 
-_HOMES = {"remove_edges": "edge_removal", "flip_tet_mesh": "flips", "improve_tet_mesh": "pipeline",
-          "smooth_tet_mesh": "smoothing"}
+_HOMES = {"remove_edges": "edge_removal", "remove_faces": "multiface_removal", "flip_tet_mesh": "flips",
+          "improve_tet_mesh": "pipeline", "smooth_tet_mesh": "smoothing"}
 
-__all__ = ["METHODS", "flip_tet_mesh", "improve_tet_mesh", "remove_edges", "smooth_tet_mesh"]
+__all__ = ["METHODS", "flip_tet_mesh", "improve_tet_mesh", "remove_edges", "remove_faces", "smooth_tet_mesh"]
 
 
 def __getattr__(name):

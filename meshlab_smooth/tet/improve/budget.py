@@ -1,5 +1,5 @@
-"""The default time budget of the tet improvement pipeline (no kernels: cheap to import, so the
-filters can show it in their tooltips)."""
+"""The default time budget and quality target of the tet improvement pipeline (no kernels: cheap to
+import, so the filters can show them in their tooltips)."""
 
 from __future__ import annotations
 
@@ -19,3 +19,10 @@ def default_time_limit(n_tets: int, n_slivers: int) -> float:
     :data:`BUDGET_PER_TET` per input tet plus :data:`BUDGET_PER_SLIVER` per input tet below the
     first stage's quality threshold (:data:`meshlab_smooth.tet.improve.pipeline.STAGES`)."""
     return BUDGET_BASE + BUDGET_PER_TET * n_tets + BUDGET_PER_SLIVER * n_slivers
+
+
+#: Default quality below which a tet is worked on (combined measure: about 35 deg of dihedral /
+#: 0.29 of normalized solid angle); the run ends when no tet is below it. Within the default budget
+#: a queue this narrow reaches a better worst quality than a wider one; with time, 0.6 goes on to
+#: about 41 deg on the benchmark's icosphere (README, "Beyond the default target").
+DEFAULT_THRESHOLD = 0.5

@@ -38,19 +38,16 @@ from meshlab_smooth.smoothing.framework import resolve_max_distance
 from meshlab_smooth.tet.improve._core import B_CURVE, B_SURFACE, C_NPTS, V_FIXED, WorkMesh, check_boundary_mode
 from meshlab_smooth.tet.improve.boundary_surface import boundary_collapse_sweep, boundary_edge_sweep, surface_smooth_sweep
 from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
-from meshlab_smooth.tet.improve.budget import default_time_limit
+from meshlab_smooth.tet.improve.budget import DEFAULT_THRESHOLD, default_time_limit
 from meshlab_smooth.tet.improve.cavity_insertion import cavity_insertion_sweep
 from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
+from meshlab_smooth.tet.improve.multiface_removal import MAX_FACES, multiface_removal_sweep, removal_scratch
 from meshlab_smooth.tet.improve.node_operators import EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep
 from meshlab_smooth.tet.improve.smoothing import ACCEPT_IMPROVE, M_OPTIMIZE, smooth_sweep
 from meshlab_smooth.tet.mesh import TetMesh
 from meshlab_smooth.tet.untangle import untangle_tet_mesh
 
-#: Default quality below which a tet is worked on (combined measure: about 35 deg
-#: of dihedral / 0.29 of normalized solid angle). On the benchmark inputs a queue
-#: this narrow reaches a better worst quality, sooner, than a wider one (0.6).
-DEFAULT_THRESHOLD = 0.5
 #: Thresholds of earlier stages (those below ``threshold`` are used first). A first
 #: stage on the slivers alone (0.15: about a 10 deg dihedral or a radius ratio of 8)
 #: removes them before the wide queue spends its time on fair tets: on blub it ends
@@ -242,6 +239,7 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
             tet_cap: float, deadline: float | None, t0: float, phase: str, progress) -> None:
     """Rounds over the queue of bad tets, stage after stage, until the last stage stalls."""
     bound_cache: dict = {}
+    face_scratch = removal_scratch(MAX_FACES)
     stall = 0
     best = wm.min_quality()
     # stages of rising thresholds: the worst tets first get all the effort, then a
@@ -268,6 +266,9 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
         stats["flips"] += n
         n = _run(wm, edge_removal_sweep, _bad(wm, threshold), wm.qm, max_ring, threshold, deadline=deadline)
         stats["edge_removals"] += n
+        n = _run(wm, multiface_removal_sweep, _bad(wm, threshold), wm.qm, MAX_FACES, threshold, face_scratch,
+                 deadline=deadline)
+        stats["face_removals"] += n
         bad = _bad(wm, threshold)
         verts = np.unique(wm.T[bad].ravel())
         verts = verts[wm.VF[verts] != V_FIXED]
@@ -333,9 +334,9 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
         raise MeshInputError(f"edge_choice must be 'LE' or 'LT', got {edge_choice!r}")
     ec = EDGE_LE if edge_choice == "LE" else EDGE_LE_LT
     t0 = time.perf_counter()
-    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "smoothed": 0, "boundary_flips": 0, "boundary_splits": 0,
-             "boundary_collapses": 0, "boundary_moved": 0, "boundary_seconds": 0.0, "refine_splits": 0,
-             "refine_flips": 0, "refine_undone": False, "insertions": 0,
+    stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "face_removals": 0, "smoothed": 0, "boundary_flips": 0,
+             "boundary_splits": 0, "boundary_collapses": 0, "boundary_moved": 0, "boundary_seconds": 0.0,
+             "refine_splits": 0, "refine_flips": 0, "refine_undone": False, "insertions": 0,
              "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
              "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
     deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
