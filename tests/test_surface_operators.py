@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from meshlab_smooth.samples import jittered_patch
-from meshlab_smooth.surface.geometry import face_normals
+from meshlab_smooth.surface.geometry import face_normals, largest_corner_move
 from meshlab_smooth.surface.operators import (
     REMOVED,
     collapse_edge_nb,
@@ -216,3 +216,16 @@ def test_a_collapse_that_would_invert_a_face_is_refused():
     f, i = 0, 0  # half-edge 0 -> 1: 0 goes, 1 stays
     assert collapse_ok_nb(M, f, i, *M.V[1], COS_90, *bufs)
     assert not collapse_ok_nb(M, f, i, -3.0, 0.0, 0.0, COS_90, *bufs)  # across the fan: faces flip over
+
+
+def test_largest_corner_move_bounds_a_face_distance():
+    """The largest corner displacement of every face; a face's distance to a plane grows by no more."""
+    rng = np.random.default_rng(5)
+    then = rng.normal(size=(50, 3, 3))
+    now = then + rng.normal(scale=0.1, size=(50, 3, 3))
+    move = largest_corner_move(now, then)
+    assert np.allclose(move, np.linalg.norm(now - then, axis=2).max(axis=1), rtol=0, atol=1e-15)
+    # distance to the plane z = 0 of the face's points (its corners and centroid): within the bound
+    for X0, X1, m in zip(then, now, move):
+        for w in ([1, 0, 0], [0, 1, 0], [0, 0, 1], [1 / 3, 1 / 3, 1 / 3]):
+            assert abs(np.dot(w, X1[:, 2])) <= abs(np.dot(w, X0[:, 2])) + m + 1e-12

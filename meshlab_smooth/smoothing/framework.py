@@ -71,6 +71,7 @@ from meshlab_smooth.surface.features import BOUNDARY_MODES, FIXED, FREE, SLIDE, 
 from meshlab_smooth.surface.geometry import (
     DEGENERATE_REL_TOL,
     dot3,
+    largest_corner_move,
     move_breaks_face,
     norm3,
     sin_min_angle,
@@ -270,7 +271,7 @@ class _Run:
             if self.max_distance is not None:
                 # distance is 1-Lipschitz in the vertex positions: a face within
                 # limit - (largest move of its vertices) of the input stays within the limit
-                dmove = np.max(np.stack([norm3(P[Ff[:, k]] - V[Ff[:, k]]) for k in range(3)]), axis=0)
+                dmove = largest_corner_move(P[Ff], V[Ff])
                 test = ~bad & active[Ff].any(axis=1) & (self.dev_ub[faces] + dmove > self.max_distance)
                 dcomp[faces] = np.nan
                 if test.any():
@@ -306,7 +307,7 @@ class _Run:
             if moved.size:
                 faces = _faces_of(moved, F, n)
                 Ff = F[faces]
-                dmove = np.max(np.stack([norm3(P[Ff[:, k]] - V[Ff[:, k]]) for k in range(3)]), axis=0)
+                dmove = largest_corner_move(P[Ff], V[Ff])
                 known = np.isfinite(dcomp[faces])
                 self.dev_ub[faces] = np.where(known, dcomp[faces], self.dev_ub[faces] + dmove)
         return active[idx]

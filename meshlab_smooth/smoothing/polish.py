@@ -40,7 +40,7 @@ from meshlab_smooth.smoothing.vertex_ops import (
     star_valid_nb,
 )
 from meshlab_smooth.surface.features import FIXED, SLIDE
-from meshlab_smooth.surface.geometry import sin_min_angle
+from meshlab_smooth.surface.geometry import largest_corner_move, sin_min_angle
 
 #: faces with a smallest angle under this many degrees have their vertices polished
 DEFAULT_POLISH_ANGLE = 40.0
@@ -272,7 +272,7 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         settled &= ~changed
     if cert_d.size:
         # the bounds at the final positions; a flipped face passed the flips' check at max_distance
-        move = np.max(np.linalg.norm(V[st.F] - cert_X, axis=2), axis=1)
+        move = largest_corner_move(V[st.F], cert_X)
         same = np.all(st.F == cert_F, axis=1)
         distance_bounds[:] = np.where(same, cert_d + move, max_distance)
     return {"sweeps": done, "moved": total_moved, "flips": total_flips}

@@ -147,7 +147,9 @@ def _certified_bound(f, F, v, x0, x1, x2, V, cert_d, cert_F, cert_X):  # pragma:
 
     ``cert_d[f]`` bounds the distance of the triangle with corners ``cert_X[f]`` (rows in the order of
     ``cert_F[f]``); the distance is 1-Lipschitz in the corners, so the face's bound now is that plus its
-    corners' largest displacement since. A face whose vertices changed (a flip) has no certificate.
+    corners' largest displacement since (the per-face form of
+    :func:`~meshlab_smooth.surface.geometry.largest_corner_move`). A face whose vertices changed (a
+    flip) has no certificate.
     """
     if cert_d.shape[0] == 0:
         return np.inf

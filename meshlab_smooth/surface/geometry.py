@@ -52,6 +52,16 @@ def norm3(u: np.ndarray) -> np.ndarray:
     return np.sqrt(dot3(u, u))
 
 
+def largest_corner_move(now: np.ndarray, then: np.ndarray) -> np.ndarray:
+    """(k,) largest displacement of each face's corners between two (k, 3, 3) corner arrays.
+
+    A face's distance to a fixed surface is 1-Lipschitz in its corners: a face whose distance was
+    at most ``d`` is now within ``d`` plus this (the distance bounds of the smoothers).
+    """
+    d = np.asarray(now, dtype=np.float64) - then
+    return np.sqrt(np.max(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2], axis=1))
+
+
 @kernel
 def sin_min_angle_nb(ta, l0, l1, l2):  # pragma: no cover - compiled
     """sin of the smallest angle of a triangle with twice the area ``ta`` and edges ``l0, l1, l2``:
