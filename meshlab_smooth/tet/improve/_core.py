@@ -243,6 +243,28 @@ def free_capacity(T, cnt):
     return cnt[C_NFREE] + (T.shape[0] - cnt[C_HIGH])
 
 
+@kernel
+def best_subtrees(nn, child, stop, entry, val):  # pragma: no cover - compiled
+    """The dynamic program of Shewchuk's cavity and face-removal searches, bottom up: nodes
+    ``0..nn-1`` of a tree (children after their parents), each with slots; slot ``i`` of node ``k``
+    (not ``entry[k]``, the slot its parent is across; -1 at the root) either stops there, with the
+    quality ``stop[k, i]`` of the tet that closes it, or grows into ``child[k, i]`` (-1: none),
+    whichever gives the better worst quality. ``val[k]`` receives the best worst quality of node
+    ``k``'s subtree; the caller then grows slot ``i`` exactly where ``val[child[k, i]] > stop[k, i]``."""
+    for k in range(nn - 1, -1, -1):
+        worst = np.inf
+        for i in range(child.shape[1]):
+            if i == entry[k]:
+                continue
+            f = stop[k, i]
+            c = child[k, i]
+            if c >= 0 and val[c] > f:
+                f = val[c]
+            if f < worst:
+                worst = f
+        val[k] = worst
+
+
 @kernel(signature("int64", I2, I2, I1, F1, I1, I1, I1, I1, "int64", I2, "int64", F1, I1, "boolean"))
 def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots_out, bchange):
     """Replace tets ``old[:nold]`` by the tets ``new[:nnew]`` (rows of vertex ids,
@@ -547,6 +569,31 @@ class WorkMesh:
     def min_quality(self) -> float:
         q = self.Q[: self.high]
         return float(q[self.T[: self.high, 0] >= 0].min())
+
+    def bad_sorted(self, threshold: float) -> np.ndarray:
+        """The live tets below ``threshold``, worst first."""
+        high = self.high
+        q = self.Q[:high]
+        ids = np.flatnonzero((q < threshold) & (self.T[:high, 0] >= 0))
+        return ids[np.argsort(q[ids], kind="stable")]
+
+    def sweep_passes(self, sweep, threshold: float, max_passes: int, *args) -> tuple[int, int]:
+        """Run ``sweep(*arrays, tets, *args)`` over the tets below ``threshold`` (worst first), pass after
+        pass until one changes nothing or ``max_passes``; a sweep that reports the arrays full is
+        run again on grown arrays. Returns (changes, passes)."""
+        total = passes = 0
+        for _ in range(max_passes):
+            passes += 1
+            ids = self.bad_sorted(threshold)
+            while True:
+                n, full = sweep(*self.arrays, ids, *args)
+                total += n
+                if not full:
+                    break
+                self.ensure(len(self.T) // 2)
+            if n == 0:
+                break
+        return total, passes
 
     def to_tetmesh(self, name: str | None = None, release: bool = False) -> TetMesh:
         """Compact into a new, validated :class:`TetMesh` (unused points dropped).

@@ -34,6 +34,7 @@ from meshlab_smooth.tet.improve._core import (
     MAX_CAVITY,
     MAX_STAR,
     V_INTERIOR,
+    best_subtrees,
     gather_star,
     new_stamp,
     replace_cavity,
@@ -105,18 +106,7 @@ def best_cavity(P, T, N, MARK, cnt, t, m, qm, depth, node_t, chosen, grow_below=
             child[k, i] = nn
             nn += 1
         k += 1
-    for k in range(nn - 1, -1, -1):  # bottom up
-        worst = np.inf
-        for i in range(4):
-            if i == entry[k]:
-                continue
-            f = stopq[k, i]
-            c = child[k, i]
-            if c >= 0 and val[c] > f:
-                f = val[c]
-            if f < worst:
-                worst = f
-        val[k] = worst
+    best_subtrees(nn, child, stopq, entry, val)
     if not val[0] > 0.0:
         return 0
     # top down: collect the chosen tets

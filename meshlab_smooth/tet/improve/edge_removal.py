@@ -275,19 +275,5 @@ def remove_edges(tet, *, quality: str = "combined", max_ring: int = 20, threshol
     if not 3 <= max_ring <= MAX_RING:
         raise MeshInputError(f"max_ring must be in [3, {MAX_RING}], got {max_ring}")
     wm = WorkMesh(tet, quality=quality, spare=0.5)
-    total = passes = 0
-    for _ in range(max_passes):
-        passes += 1
-        high = wm.high
-        q = wm.Q[:high]
-        ids = np.flatnonzero((q < threshold) & (wm.T[:high, 0] >= 0))
-        ids = ids[np.argsort(q[ids], kind="stable")]
-        while True:
-            n, full = edge_removal_sweep(*wm.arrays, ids, wm.qm, max_ring, threshold)
-            total += n
-            if not full:
-                break
-            wm.ensure(len(wm.T) // 2)
-        if n == 0:
-            break
+    total, passes = wm.sweep_passes(edge_removal_sweep, threshold, max_passes, wm.qm, max_ring, threshold)
     return wm.to_tetmesh(release=True), {"removals": total, "passes": passes}

@@ -323,13 +323,6 @@ def quality_flip_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, threshold,
     return done, False
 
 
-def _bad_sorted(wm, threshold):
-    high = wm.high
-    q = wm.Q[:high]
-    ids = np.flatnonzero((q < threshold) & (wm.T[:high, 0] >= 0))
-    return ids[np.argsort(q[ids], kind="stable")]
-
-
 def flip_work_mesh(wm, criterion: str = "delaunay", mode: str = "guarded", max_passes: int = 10,
                    threshold: float = np.inf) -> dict:
     """:func:`flip_tet_mesh` on a WorkMesh in place; returns ``{"flips", "passes"}``."""
@@ -345,7 +338,7 @@ def flip_work_mesh(wm, criterion: str = "delaunay", mode: str = "guarded", max_p
                 n, full = delaunay_flip_queue(*wm.arrays, start, len(start), wm.qm, crit, slide,
                                               50 * len(start) + 1000)
             else:
-                n, full = quality_flip_sweep(*wm.arrays, _bad_sorted(wm, threshold), wm.qm, threshold, slide)
+                n, full = quality_flip_sweep(*wm.arrays, wm.bad_sorted(threshold), wm.qm, threshold, slide)
             total += n
             if not full:
                 break

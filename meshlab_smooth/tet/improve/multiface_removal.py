@@ -25,24 +25,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from meshlab_smooth.delaunay.core3d import slot_not_in
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._core import (WorkMesh, even_pair, find_edge_tet, local_index, neighbor_index,
-                                              replace_cavity)
+from meshlab_smooth.tet.improve._core import (WorkMesh, best_subtrees, even_pair, find_edge_tet, local_index,
+                                              neighbor_index, replace_cavity)
 from meshlab_smooth.tet.improve._kernels import tet_quality
 
 #: Most sandwiched triangles one removal considers (2k old tets become k + 2)
 MAX_FACES = 12
-
-
-@kernel
-def _other(T, t, x, y, z):  # pragma: no cover - compiled
-    """The vertex of tet ``t`` other than ``x, y, z``."""
-    for i in range(4):
-        v = T[t, i]
-        if v != x and v != y and v != z:
-            return v
-    return -1
 
 
 @kernel
@@ -51,7 +42,7 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
     sandwiched between the two apexes around it (module docstring). ``S`` is
     :func:`removal_scratch`. Returns the number of new tets, 0 if not improved or not possible,
     -1 if the arrays are full."""
-    up, lo, pv, par, er, ec, ed, kid, stop, val, seen, buf = S
+    up, lo, pv, entry, er, ec, ed, kid, stop, val, seen, buf = S
     tn = N[t, i]
     if tn < 0:
         return 0
@@ -63,7 +54,7 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
     up[0] = t
     lo[0] = tn
     pv[0] = -1
-    par[0] = -1
+    entry[0] = -1
     nn = 1
     head = 0
     while head < nn:
@@ -81,15 +72,17 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
             ed[k, s] = d
             kid[k, s] = -1
             if r == pv[k]:
-                stop[k, s] = np.inf  # the edge to the parent: not an outline edge of this subtree
+                entry[k] = s  # the edge to the parent: not an outline edge of this subtree
                 s += 1
                 continue
             stop[k, s] = tet_quality(P, u, c, d, w, qm)
             tu = N[up[k], li]
             tw = N[lo[k], local_index(T, lo[k], r)]
             if tu >= 0 and tw >= 0 and nn < max_faces:
-                y = _other(T, tu, u, c, d)
-                if y >= 0 and y == _other(T, tw, w, c, d) and y != w:
+                su = slot_not_in(T, tu, u, c, d)
+                sw = slot_not_in(T, tw, w, c, d)
+                y = T[tu, su] if su >= 0 else -1
+                if y >= 0 and sw >= 0 and y == T[tw, sw] and y != w:
                     fresh = True
                     for m in range(nn):
                         if up[m] == tu:
@@ -98,21 +91,10 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
                         up[nn] = tu
                         lo[nn] = tw
                         pv[nn] = y
-                        par[nn] = k
                         kid[k, s] = nn
                         nn += 1
             s += 1
-    # best worst quality of each subtree, leaves first (a child comes after its parent)
-    for k in range(nn - 1, -1, -1):
-        v = np.inf
-        for s in range(3):
-            if er[k, s] == pv[k]:
-                continue
-            best = stop[k, s]
-            if kid[k, s] >= 0:
-                best = max(best, val[kid[k, s]])
-            v = min(v, best)
-        val[k] = v
+    best_subtrees(nn, kid, stop, entry, val)
     if not val[0] > 0.0:
         return 0
     # the chosen faces, their old tets and the outline's new tets
@@ -132,8 +114,7 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
         old[nold + 1] = lo[k]
         nold += 2
         for s in range(3):
-            r = er[k, s]
-            if r == pv[k]:
+            if s == entry[k]:
                 continue
             g = kid[k, s]
             if g >= 0 and val[g] > stop[k, s]:
@@ -228,20 +209,6 @@ def remove_faces(tet, *, quality: str = "combined", max_faces: int = MAX_FACES, 
     if not 1 <= max_faces <= 64:
         raise MeshInputError(f"max_faces must be in [1, 64], got {max_faces}")
     wm = WorkMesh(tet, quality=quality, spare=0.5)
-    S = removal_scratch(max_faces)
-    total = passes = 0
-    for _ in range(max_passes):
-        passes += 1
-        high = wm.high
-        q = wm.Q[:high]
-        ids = np.flatnonzero((q < threshold) & (wm.T[:high, 0] >= 0))
-        ids = ids[np.argsort(q[ids], kind="stable")]
-        while True:
-            n, full = multiface_removal_sweep(*wm.arrays, ids, wm.qm, max_faces, threshold, S)
-            total += n
-            if not full:
-                break
-            wm.ensure(len(wm.T) // 2)
-        if n == 0:
-            break
+    total, passes = wm.sweep_passes(multiface_removal_sweep, threshold, max_passes, wm.qm, max_faces, threshold,
+                                    removal_scratch(max_faces))
     return wm.to_tetmesh(release=True), {"removals": total, "passes": passes}
