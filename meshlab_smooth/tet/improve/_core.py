@@ -265,6 +265,28 @@ def best_subtrees(nn, child, stop, entry, val):  # pragma: no cover - compiled
         val[k] = worst
 
 
+@kernel
+def chosen_subtree(child, stop, entry, val, out):  # pragma: no cover - compiled
+    """After :func:`best_subtrees`: the nodes of the best subtree of node 0 (a slot grows where its
+    child's value beats its stop quality) into ``out`` (root first, each node before its children);
+    returns their count."""
+    stack = np.empty(out.shape[0], np.int64)
+    stack[0] = 0
+    ns = 1
+    nc = 0
+    while ns > 0:
+        ns -= 1
+        k = stack[ns]
+        out[nc] = k
+        nc += 1
+        for i in range(child.shape[1]):
+            c = child[k, i]
+            if i != entry[k] and c >= 0 and val[c] > stop[k, i]:
+                stack[ns] = c
+                ns += 1
+    return nc
+
+
 @kernel(signature("int64", I2, I2, I1, F1, I1, I1, I1, I1, "int64", I2, "int64", F1, I1, "boolean"))
 def replace_cavity(T, N, VT, Q, FREE, MARK, cnt, old, nold, new, nnew, newq, slots_out, bchange):
     """Replace tets ``old[:nold]`` by the tets ``new[:nnew]`` (rows of vertex ids,

@@ -35,6 +35,7 @@ from meshlab_smooth.tet.improve._core import (
     MAX_STAR,
     V_INTERIOR,
     best_subtrees,
+    chosen_subtree,
     gather_star,
     new_stamp,
     replace_cavity,
@@ -110,20 +111,10 @@ def best_cavity(P, T, N, MARK, cnt, t, m, qm, depth, node_t, chosen, grow_below=
     if not val[0] > 0.0:
         return 0
     # top down: collect the chosen tets
-    stack = np.empty(cap, dtype=np.int64)
-    ns = 1
-    stack[0] = 0
-    nc = 0
-    while ns > 0:
-        ns -= 1
-        k = stack[ns]
-        chosen[nc] = node_t[k]
-        nc += 1
-        for i in range(4):
-            c = child[k, i]
-            if i != entry[k] and c >= 0 and val[c] > stopq[k, i]:
-                stack[ns] = c
-                ns += 1
+    nodes = np.empty(cap, dtype=np.int64)
+    nc = chosen_subtree(child, stopq, entry, val, nodes)
+    for j in range(nc):
+        chosen[j] = node_t[nodes[j]]
     # repair: take in the tet behind every face m does not see
     inc = new_stamp(MARK, cnt)
     for k in range(nc):

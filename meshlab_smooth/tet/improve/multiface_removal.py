@@ -28,8 +28,8 @@ import numpy as np
 from meshlab_smooth.delaunay.core3d import slot_not_in
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
-from meshlab_smooth.tet.improve._core import (WorkMesh, best_subtrees, even_pair, find_edge_tet, local_index,
-                                              neighbor_index, replace_cavity)
+from meshlab_smooth.tet.improve._core import (WorkMesh, best_subtrees, chosen_subtree, even_pair, find_edge_tet,
+                                              local_index, neighbor_index, replace_cavity)
 from meshlab_smooth.tet.improve._kernels import tet_quality
 
 #: Most sandwiched triangles one removal considers (2k old tets become k + 2)
@@ -98,29 +98,23 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
     if not val[0] > 0.0:
         return 0
     # the chosen faces, their old tets and the outline's new tets
+    nodes = np.empty(max_faces, np.int64)
+    nchosen = chosen_subtree(kid, stop, entry, val, nodes)
     old = np.empty(2 * max_faces, np.int64)
     new = np.empty((max_faces + 2, 4), np.int64)
     newq = np.empty(max_faces + 2)
     nold = 0
     nnew = 0
     nseen = 0
-    stack = np.empty(max_faces, np.int64)
-    stack[0] = 0
-    ns = 1
-    while ns > 0:
-        ns -= 1
-        k = stack[ns]
+    for j in range(nchosen):
+        k = nodes[j]
         old[nold] = up[k]
         old[nold + 1] = lo[k]
         nold += 2
         for s in range(3):
-            if s == entry[k]:
-                continue
             g = kid[k, s]
-            if g >= 0 and val[g] > stop[k, s]:
-                stack[ns] = g
-                ns += 1
-                continue
+            if s == entry[k] or (g >= 0 and val[g] > stop[k, s]):
+                continue  # the parent's edge, or grown into the face beyond
             new[nnew, 0] = u
             new[nnew, 1] = ec[k, s]
             new[nnew, 2] = ed[k, s]
