@@ -167,7 +167,7 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     name="apply_tet_mesh_improvement",
     display_name="Tetrahedral Mesh: Improve (Smoothing, Flips, Edge Removal, Node Operators)",
     description="The combined improvement pipeline: rounds over the queue of bad tets trying quality "
-    "flips, edge removal, optimization-based smoothing and (insert_nodes) the NE/NF/NI node operators "
+    "flips, edge removal, multi-face removal, optimization-based smoothing and (insert_nodes) the NE/NF/NI node operators "
     "of 'On Measuring the Quality of 3-D Triangulation' and edge contraction, each kept only if it raises the worst quality of the tets it "
     "touches. The worst quality never drops, no tet is inverted, and with boundary=frozen the boundary "
     "triangles are unchanged; with boundary=surface they move within Max boundary distance of the input. "

@@ -5,14 +5,15 @@ The schedule follows Klingner & Shewchuk's Stellar ("Aggressive tetrahedral mesh
 improvement", IMR 2007) in spirit: every round collects the tets whose quality is
 below a threshold, worst first, and for each tries the cheapest local change that
 raises the worst quality of the tets it touches: 2-3 / 3-2 / 4-4 flips, edge
-removal with the best ring triangulation (the solid-angle paper's ES generalised), then
+removal with the best ring triangulation (the solid-angle paper's ES generalised), its inverse
+multi-face removal (:mod:`~meshlab_smooth.tet.improve.multiface_removal`), then
 optimization-based smoothing of their vertices, then (with ``insert_nodes``)
 edge contraction, the solid-angle paper's node operators NE / NF / NI, and Stellar's vertex
 insertion with a quality-maximising cavity
 (:mod:`~meshlab_smooth.tet.improve.cavity_insertion`), which frees the tets that
 hang on frozen boundary vertices. Rounds run in stages of rising threshold
-(:data:`STAGES`, then ``threshold``: the slivers first, then the wide queue); a
-stage ends after ``patience`` rounds without progress: a better worst tet or,
+(:data:`STAGES`, then ``threshold``: the slivers first, then the wide queue; the run ends
+when no tet is below ``threshold``, the quality target); a stage ends after ``patience`` rounds without progress: a better worst tet or,
 once the worst tet owns a frozen boundary triangle on which no better tet exists
 (its quality cannot rise), 1% fewer tets below the threshold. With node insertion, a first
 phase runs the stages with the vertex set fixed (flips, edge removal, smoothing: cheap, and they
