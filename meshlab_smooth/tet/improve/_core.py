@@ -592,12 +592,15 @@ class WorkMesh:
         q = self.Q[: self.high]
         return float(q[self.T[: self.high, 0] >= 0].min())
 
+    def bad_mask(self, threshold: float) -> np.ndarray:
+        """(high,) bool: the live tets below ``threshold``."""
+        high = self.high
+        return (self.Q[:high] < threshold) & (self.T[:high, 0] >= 0)
+
     def bad_sorted(self, threshold: float) -> np.ndarray:
         """The live tets below ``threshold``, worst first."""
-        high = self.high
-        q = self.Q[:high]
-        ids = np.flatnonzero((q < threshold) & (self.T[:high, 0] >= 0))
-        return ids[np.argsort(q[ids], kind="stable")]
+        ids = np.flatnonzero(self.bad_mask(threshold))
+        return ids[np.argsort(self.Q[ids], kind="stable")]
 
     def sweep_passes(self, sweep, threshold: float, max_passes: int, *args) -> tuple[int, int]:
         """Run ``sweep(*arrays, tets, *args)`` over the tets below ``threshold`` (worst first), pass after

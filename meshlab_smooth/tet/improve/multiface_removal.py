@@ -17,7 +17,7 @@ Tetrahedral Meshes" (2002), sec. 3; used with edge removal, smoothing and vertex
 by B. M. Klingner and J. R. Shewchuk, "Aggressive Tetrahedral Mesh Improvement" (Stellar,
 IMR 2007). As every change here, a removal is kept only if the worst new tet is better
 than the worst old one; every new tet is checked with the exact ``orient3d`` (through the
-quality, which is 0 for a tet that is not positive), and interior faces only are removed,
+quality, which is -1 for a tet that is not positive), and interior faces only are removed,
 so the boundary never changes.
 """
 
@@ -42,7 +42,7 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
     sandwiched between the two apexes around it (module docstring). ``S`` is
     :func:`removal_scratch`. Returns the number of new tets, 0 if not improved or not possible,
     -1 if the arrays are full."""
-    up, lo, pv, entry, er, ec, ed, kid, stop, val, seen, buf = S
+    up, lo, pv, entry, er, ec, ed, kid, stop, val, seen, buf, nodes, old, new, newq = S
     tn = N[t, i]
     if tn < 0:
         return 0
@@ -98,11 +98,7 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
     if not val[0] > 0.0:
         return 0
     # the chosen faces, their old tets and the outline's new tets
-    nodes = np.empty(max_faces, np.int64)
     nchosen = chosen_subtree(kid, stop, entry, val, nodes)
-    old = np.empty(2 * max_faces, np.int64)
-    new = np.empty((max_faces + 2, 4), np.int64)
-    newq = np.empty(max_faces + 2)
     nold = 0
     nnew = 0
     nseen = 0
@@ -148,12 +144,17 @@ def try_multiface_removal(P, T, N, VT, Q, FREE, MARK, cnt, t, i, qm, max_faces, 
 
 
 def removal_scratch(max_faces: int = MAX_FACES):
-    """Scratch arrays of :func:`try_multiface_removal` (one tuple, allocated once per sweep)."""
+    """Scratch arrays of :func:`try_multiface_removal` (one tuple, allocated once per sweep, so that a
+    removal allocates nothing): the tree (faces' upper and lower tets, the vertex opposite the parent
+    edge, the parent's slot, each slot's vertex and edge, child, stop quality), the subtree values,
+    the vertices seen, a buffer for the edge search, and the chosen nodes, old tets, new tets and
+    their qualities."""
     m = max_faces
     return (np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64), np.empty(m, np.int64),
             np.empty((m, 3), np.int64), np.empty((m, 3), np.int64), np.empty((m, 3), np.int64),
             np.empty((m, 3), np.int64), np.empty((m, 3)), np.empty(m), np.empty(m + 2, np.int64),
-            np.empty(1024, np.int64))
+            np.empty(1024, np.int64), np.empty(m, np.int64), np.empty(2 * m, np.int64),
+            np.empty((m + 2, 4), np.int64), np.empty(m + 2))
 
 
 @kernel

@@ -13,9 +13,9 @@ insertion with a quality-maximising cavity
 (:mod:`~meshlab_smooth.tet.improve.cavity_insertion`), which frees the tets that
 hang on frozen boundary vertices. Rounds run in stages of rising threshold
 (:data:`STAGES`, then ``threshold``: the slivers first, then the wide queue; the run ends
-when no tet is below ``threshold``, the quality target); a stage ends after ``patience`` rounds without progress: a better worst tet or,
-once the worst tet owns a frozen boundary triangle on which no better tet exists
-(its quality cannot rise), 1% fewer tets below the threshold. With node insertion, a first
+when no tet is below ``threshold``, the quality target); a stage ends after ``patience`` rounds
+without progress: a better worst tet or, once the worst tet owns a frozen boundary triangle on
+which no better tet exists (its quality cannot rise), 1% fewer tets below the threshold. With node insertion, a first
 phase runs the stages with the vertex set fixed (flips, edge removal, smoothing: cheap, and they
 lift most of the mesh), then the node operators join. The run has a time budget by default
 (:func:`default_time_limit`, growing with the tets and the slivers of the input), and node
@@ -79,17 +79,6 @@ MAX_GROWTH = 2.0
 #: boundary's bound, removes 1% of the bad tets): ``patience`` rounds without it end a stage. Any
 #: gain at all let the wide stage crawl on (a 756-tet annulus: 10 rounds, 7 s, for 6% of its worst).
 MIN_GAIN = 0.005
-
-
-def _bad_mask(wm: WorkMesh, threshold: float) -> np.ndarray:
-    high = wm.high
-    return (wm.Q[:high] < threshold) & (wm.T[:high, 0] >= 0)
-
-
-def _bad(wm: WorkMesh, threshold: float) -> np.ndarray:
-    """Live tets below ``threshold``, worst first."""
-    ids = np.flatnonzero(_bad_mask(wm, threshold))
-    return ids[np.argsort(wm.Q[ids], kind="stable")]
 
 
 def _at_boundary_bound(wm: WorkMesh, cache: dict) -> bool:
@@ -186,12 +175,12 @@ def _move_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int, s
         return boundary_edge_sweep(*arrays_and_tets, wm.qm, threshold, wm.boundary_arrays, wm.surface.arrays, limit,
                                    max_ring, smooth_iter, True, False)
 
-    stats["boundary_flips"] += _run(wm, flips, _bad(wm, threshold), deadline=deadline)
+    stats["boundary_flips"] += _run(wm, flips, wm.bad_sorted(threshold), deadline=deadline)
     if split:
-        stats["boundary_collapses"] += _run(wm, collapses, _bad(wm, threshold), deadline=deadline)
+        stats["boundary_collapses"] += _run(wm, collapses, wm.bad_sorted(threshold), deadline=deadline)
     if split and wm.n_tets < tet_cap:
-        stats["boundary_splits"] += _run(wm, splits, _bad(wm, threshold), deadline=deadline, tet_cap=tet_cap)
-    verts = np.unique(wm.T[_bad(wm, threshold)].ravel())
+        stats["boundary_splits"] += _run(wm, splits, wm.bad_sorted(threshold), deadline=deadline, tet_cap=tet_cap)
+    verts = np.unique(wm.T[wm.bad_sorted(threshold)].ravel())
     verts = verts[(wm.BK[verts] == B_SURFACE) | (wm.BK[verts] == B_CURVE)]
     if len(verts) and (deadline is None or time.perf_counter() < deadline):
         stats["boundary_moved"] += surface_smooth_sweep(wm.P, wm.T, wm.N, wm.VT, wm.Q, wm.MARK, wm.cnt, verts, wm.qm,
@@ -226,8 +215,8 @@ def _refine_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int,
     for _ in range(REFINE_PASSES):
         if deadline is not None and time.perf_counter() > deadline:
             break
-        n = _run(wm, sweep(True), _bad(wm, threshold), deadline=deadline)
-        f = _run(wm, sweep(False), _bad(wm, threshold), deadline=deadline)
+        n = _run(wm, sweep(True), wm.bad_sorted(threshold), deadline=deadline)
+        f = _run(wm, sweep(False), wm.bad_sorted(threshold), deadline=deadline)
         stats["refine_splits"] += n
         stats["refine_flips"] += f
         if n == 0 and f == 0:
@@ -255,7 +244,7 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
     n_bad_best = None
     while not over_time():
         threshold = min(stages[stage], wm.min_quality() + band)
-        bad = _bad(wm, threshold)
+        bad = wm.bad_sorted(threshold)
         if len(bad) == 0:
             if stage + 1 == len(stages):
                 break
@@ -265,12 +254,12 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
         # between its sweeps and between chunks of a sweep (each leaves a valid mesh)
         n = _run(wm, quality_flip_sweep, bad, wm.qm, threshold, wm.boundary == "slide", deadline=deadline)
         stats["flips"] += n
-        n = _run(wm, edge_removal_sweep, _bad(wm, threshold), wm.qm, max_ring, threshold, deadline=deadline)
+        n = _run(wm, edge_removal_sweep, wm.bad_sorted(threshold), wm.qm, max_ring, threshold, deadline=deadline)
         stats["edge_removals"] += n
-        n = _run(wm, multiface_removal_sweep, _bad(wm, threshold), wm.qm, MAX_FACES, threshold, face_scratch,
+        n = _run(wm, multiface_removal_sweep, wm.bad_sorted(threshold), wm.qm, MAX_FACES, threshold, face_scratch,
                  deadline=deadline)
         stats["face_removals"] += n
-        bad = _bad(wm, threshold)
+        bad = wm.bad_sorted(threshold)
         verts = np.unique(wm.T[bad].ravel())
         verts = verts[wm.VF[verts] != V_FIXED]
         moved = 0
@@ -281,23 +270,23 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
         if wm.boundary == "surface" and not over_time():
             _move_boundary(wm, stats, threshold, max_ring, smooth_iter, deadline, insert_nodes, tet_cap)
         if contract and not over_time():
-            n = _run(wm, contraction_sweep, _bad(wm, threshold), wm.qm, threshold, deadline=deadline)
+            n = _run(wm, contraction_sweep, wm.bad_sorted(threshold), wm.qm, threshold, deadline=deadline)
             stats["contractions"] += n
         inserting = insert_nodes and wm.n_tets < tet_cap
         if inserting and not over_time():
             wm.ensure(4096, 1024)
-            n = _run(wm, insertion_sweep, _bad(wm, threshold), wm.qm, threshold, ec, True, True, True,
+            n = _run(wm, insertion_sweep, wm.bad_sorted(threshold), wm.qm, threshold, ec, True, True, True,
                      smooth_iter, deadline=deadline, tet_cap=tet_cap)
             stats["insertions"] += n
         if inserting and cavity and not over_time() and wm.n_tets < tet_cap:
-            n = _run(wm, cavity_insertion_sweep, _bad(wm, threshold), wm.qm, threshold, CAVITY_DEPTH,
+            n = _run(wm, cavity_insertion_sweep, wm.bad_sorted(threshold), wm.qm, threshold, CAVITY_DEPTH,
                      smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM,
                      deadline=deadline, tet_cap=tet_cap)
             stats["cavity_insertions"] += n
         stage_rounds += 1
         stats["rounds"] += 1
         q = wm.min_quality()
-        n_bad = int(np.count_nonzero(_bad_mask(wm, threshold)))
+        n_bad = int(np.count_nonzero(wm.bad_mask(threshold)))
         if progress is not None:
             progress(stats["rounds"], f"{phase}, queue < {threshold:.2f}", q, n_bad, wm.n_tets,
                      time.perf_counter() - t0)
@@ -356,7 +345,7 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
             if default_budget and stats["refine_splits"]:
                 # the shape pass made the work the budget is for: the refined mesh's budget, once the
                 # pass has paid; until then the input's (what was left of it)
-                again = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
+                again = default_time_limit(wm.n_tets, int(np.count_nonzero(wm.bad_mask(STAGES[0]))))
                 common["deadline"] = time.perf_counter() + left
             trial = (state, worst_before, before, left, again)
             common["tet_cap"] = max_growth * wm.n_tets
@@ -530,7 +519,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
                   spare=0.5 if insert_nodes else 0.2, max_distance=limit)
     default_budget = time_limit is None
     if default_budget:
-        time_limit = default_time_limit(wm.n_tets, int(np.count_nonzero(_bad_mask(wm, STAGES[0]))))
+        time_limit = default_time_limit(wm.n_tets, int(np.count_nonzero(wm.bad_mask(STAGES[0]))))
     progress = None
     if verbose:
         def progress(rnd, stage, q, nbad, ntets, sec):
