@@ -20,9 +20,9 @@ through mmgpy's ``MmgMesh3D.remesh`` and timed as ours is (arrays in, arrays out
 (the solid-angle paper's operators and Stellar-style cavity insertion) at its defaults, that is
 within its own default time budget (``default_time_limit``: nothing taken from MMG's run), and
 with ``--unlimited`` also without a time limit, with ``--target Q`` also at quality target Q
-(``threshold``) without a time limit (Stellar's frozen-boundary figures); per input the targets: the default run within
-3x MMG's seconds (``TARGET_X_MMG``), a higher min dihedral and no more slivers; on the icosphere
-and torus also the thesis's smoothing with naive vs guarded immediate Delaunay
+(``threshold``) without a time limit (Stellar's frozen-boundary figures); per input the targets:
+the default run within 3x MMG's seconds (``TARGET_X_MMG``), a higher min dihedral and no more
+slivers; on the icosphere and torus also the thesis's smoothing with naive vs guarded immediate Delaunay
 flipping (its Table 4.4 effect); gmsh ``optimize('Netgen')`` on the mesh read from a
 .msh file, in a child process, its output validated (exact orientation, conforming
 faces, volume) and reported as a failure when invalid.
@@ -71,6 +71,7 @@ RESULTS = ROOT / "benchmarks" / "results" / "tet_improvement.json"
 sys.path.insert(0, str(ROOT))
 
 from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh  # noqa: E402
+from meshlab_smooth.tet.improve.budget import DEFAULT_THRESHOLD  # noqa: E402
 from meshlab_smooth.tet.mesh import TetMesh  # noqa: E402
 from meshlab_smooth.tet.quality import (  # noqa: E402
     REGULAR_SOLID_ANGLE,
@@ -342,12 +343,12 @@ def warm_up():
 
 
 def run_ours(tet: TetMesh, insert: bool, rounds: int = 30, time_limit: float | None = None,
-             threshold: float | None = None):
+             threshold: float = DEFAULT_THRESHOLD):
     from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
 
     t0 = time.perf_counter()
-    extra = {} if threshold is None else {"threshold": threshold}
-    out, stats = improve_tet_mesh(tet, insert_nodes=insert, max_rounds=rounds, time_limit=time_limit, **extra)
+    out, stats = improve_tet_mesh(tet, insert_nodes=insert, max_rounds=rounds, time_limit=time_limit,
+                                  threshold=threshold)
     return out, time.perf_counter() - t0, stats
 
 
@@ -595,7 +596,7 @@ def main(argv=None):
                     "elbow)")
     ap.add_argument("--unlimited", action="store_true", help="also our node-operator run without a time limit")
     ap.add_argument("--target", type=float, metavar="Q", help="also our node-operator run at quality target Q "
-                    "(improve_tet_mesh's threshold, default 0.5) without a time limit")
+                    f"(improve_tet_mesh's threshold, default {DEFAULT_THRESHOLD:g}) without a time limit")
     ap.add_argument("--extra", action="store_true", help="also a cone, a box, a thin cylinder and a bumpy sphere")
     ap.add_argument("--output", default=str(RESULTS), help="JSON file (default benchmarks/results/tet_improvement.json)")
     args = ap.parse_args(argv)
