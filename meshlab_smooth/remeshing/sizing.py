@@ -350,7 +350,7 @@ class SizeField:
         out = np.full(len(X), np.inf)
         for tree, sizes in self.sources:
             k = min(self.NEIGHBORS, sizes.shape[0])
-            d, i = tree.query(X, k=k)
+            d, i = tree.query(X, k=k, workers=-1)  # the same result on every core
             d, i = d.reshape(len(X), k), i.reshape(len(X), k)
             out = np.minimum(out, (sizes[i] + self.gradation * d).min(axis=1))
         return out
