@@ -174,12 +174,47 @@ def test_growth_cap_holds_within_a_round():
 
     tet = _thin_capsule()
     wm = WorkMesh(tet, spare=0.5)
-    st = improve_work_mesh(wm, max_growth=1.2, time_limit=60.0)
+    st = improve_work_mesh(wm, max_growth=1.2, growth_floor=0, time_limit=60.0)
     assert st["insertions"] + st["cavity_insertions"] > 0
     # the cap is checked before every chunk of an insertion sweep, and a chunk is small enough
     # that it cannot overshoot by more than one operation's tets
     assert wm.n_tets <= 1.2 * tet.n_tets + 2 * GROWTH_PER_OPERATION
     check_invariants(tet, wm.to_tetmesh())
+
+
+def _flat_box():
+    """A 2 x 1 x 0.3 box, faces subdivided twice, TetGen at the default volume (249 tets): its worst
+    tets have two boundary faces at an edge of the box."""
+    import trimesh
+
+    from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh
+
+    s = trimesh.creation.box([2.0, 1.0, 0.3]).subdivide().subdivide()
+    return generate_tet_mesh(s.vertices, s.faces, max_volume=default_max_volume(s.vertices, s.faces))
+
+
+def test_growth_cap_has_a_floor_for_small_meshes():
+    from meshlab_smooth.tet.improve.pipeline import GROWTH_FLOOR, growth_cap
+
+    assert growth_cap(100_000, 2.0) == 200_000
+    assert growth_cap(249, 2.0) == 249 + GROWTH_FLOOR
+    assert growth_cap(249, 2.0, growth_floor=0) == 498
+
+
+def test_a_small_box_grows_past_twice_its_tets_and_its_stuck_tets_get_a_local_round():
+    from meshlab_smooth.tet.improve.pipeline import GROWTH_FLOOR, GROWTH_PER_OPERATION, improve_work_mesh
+
+    tet = _flat_box()
+    out, st = improve_tet_mesh(tet, time_limit=float("inf"))
+    check_invariants(tet, out)
+    # at the 2x cap this box ended at 0.109 (its frozen-boundary bound is 0.179)
+    assert st["final_min_quality"] > 0.15
+    assert st["local_rounds"] > 0
+    assert 2 * tet.n_tets < out.n_tets <= tet.n_tets + GROWTH_FLOOR + 2 * GROWTH_PER_OPERATION
+    wm = WorkMesh(tet, spare=0.5)
+    st_capped = improve_work_mesh(wm, time_limit=float("inf"), growth_floor=0)
+    assert wm.n_tets <= 2 * tet.n_tets + 2 * GROWTH_PER_OPERATION
+    assert st_capped["final_min_quality"] < st["final_min_quality"]
 
 
 def test_fixed_vertex_phase_runs_first_and_progress_names_the_stage(capsys):

@@ -19,8 +19,10 @@ which no better tet exists (its quality cannot rise), 1% fewer tets below the th
 phase runs the stages with the vertex set fixed (flips, edge removal, smoothing: cheap, and they
 lift most of the mesh), then the node operators join. The run has a time budget by default
 (:func:`default_time_limit`, growing with the tets and the slivers of the input), and node
-insertion stops at ``max_growth`` times the input's tets (checked between small chunks of the
-insertion sweeps, so that it holds). Every accepted change
+insertion stops at ``max_growth`` times the input's tets, or GROWTH_FLOOR more tets where that is
+more (checked between small chunks of the insertion sweeps, so that it holds). A stage that stalls
+with a few tets below its threshold also works on the tets around them as the last stage would
+(a local round). Every accepted change
 strictly raises the local minimum (but the surface mode's shape pass, undone where it does not
 pay), so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
@@ -75,6 +77,21 @@ CAVITY_RELAX_FROM = 0.9
 #: triangles (a raw marching-cubes surface) pins the worst tets, insertion would otherwise go
 #: on for minutes (105k -> 464k tets in 8 min on the bundled torus) without lifting them.
 MAX_GROWTH = 2.0
+#: ... but a small mesh may always grow by this many tets: a 249-tet box whose worst tets have two
+#: boundary faces at an edge of the box needs about 4x its tets to lift them (combined quality
+#: 0.109 at the 2x cap, 0.167 with the floor, no time limit; a few thousand tets cost little time)
+GROWTH_FLOOR = 1000
+#: A stage that stalls with at most this many tets below its threshold gets a local round: the
+#: tets around them (sharing a vertex) are worked on as the last stage would (its threshold),
+#: which a stuck tet often needs first (its neighbours smoothed and split), without the last
+#: stage's queue over the whole mesh (the 249-tet box: 0.109 -> 0.167 within its default budget)
+LOCAL_MAX = 64
+def growth_cap(n_tets: int, max_growth: float, growth_floor: int = GROWTH_FLOOR) -> float:
+    """Tets after which node insertion stops: ``max_growth`` times ``n_tets``, and at least
+    ``n_tets + growth_floor``."""
+    return max(max_growth * n_tets, n_tets + growth_floor)
+
+
 #: A round counts as progress when it lifts the worst quality by this share (or, at the frozen
 #: boundary's bound, removes 1% of the bad tets): ``patience`` rounds without it end a stage. Any
 #: gain at all let the wide stage crawl on (a 756-tet annulus: 10 rounds, 7 s, for 6% of its worst).
@@ -224,6 +241,44 @@ def _refine_boundary(wm: WorkMesh, stats: dict, threshold: float, max_ring: int,
     stats["boundary_seconds"] += time.perf_counter() - t0
 
 
+def _insert(wm: WorkMesh, stats: dict, queue, threshold: float, ec: int, smooth_iter: int, cavity: bool,
+            deadline: float | None, tet_cap: float) -> None:
+    """The node operators (NE / NF / NI, then cavity insertion) over the tets ``queue()`` gives
+    (worst first; asked again before each sweep), below ``tet_cap`` tets."""
+    if wm.n_tets >= tet_cap or (deadline is not None and time.perf_counter() > deadline):
+        return
+    wm.ensure(4096, 1024)
+    stats["insertions"] += _run(wm, insertion_sweep, queue(), wm.qm, threshold, ec, True, True, True, smooth_iter,
+                                deadline=deadline, tet_cap=tet_cap)
+    if cavity and wm.n_tets < tet_cap and (deadline is None or time.perf_counter() <= deadline):
+        stats["cavity_insertions"] += _run(wm, cavity_insertion_sweep, queue(), wm.qm, threshold, CAVITY_DEPTH,
+                                           smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX,
+                                           CAVITY_RELAX_FROM, deadline=deadline, tet_cap=tet_cap)
+
+
+def _local_round(wm: WorkMesh, stats: dict, threshold: float, wide: float, ec: int, smooth_iter: int,
+                 cavity: bool, deadline: float | None, tet_cap: float) -> None:
+    """The tets sharing a vertex with the few tets below ``threshold`` (at most LOCAL_MAX), as the
+    last stage would treat them (queue below ``wide``): smoothing, then the node operators."""
+    bad = wm.bad_sorted(threshold)
+    if not 0 < len(bad) <= LOCAL_MAX:
+        return
+    stuck = np.unique(wm.T[bad].ravel())
+
+    def near() -> np.ndarray:  # the tets below ``wide`` with a vertex of the stuck ones, worst first
+        mark = np.zeros(wm.P.shape[0], dtype=bool)  # the arrays may have grown since
+        mark[stuck] = True
+        ids = np.flatnonzero(wm.bad_mask(wide) & mark[np.maximum(wm.T[: wm.high], 0)].any(axis=1))
+        return ids[np.argsort(wm.Q[ids], kind="stable")]
+
+    verts = np.unique(wm.T[near()].ravel())
+    verts = verts[wm.VF[verts] != V_FIXED]
+    stats["smoothed"] += smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
+                                      smooth_iter)[0]
+    _insert(wm, stats, near, wide, ec, smooth_iter, cavity, deadline, tet_cap)
+    stats["local_rounds"] += 1
+
+
 def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, cavity: bool, max_rounds: int,
             threshold: float, max_ring: int, ec: int, smooth_iter: int, patience: int, band: float,
             tet_cap: float, deadline: float | None, t0: float, phase: str, progress) -> None:
@@ -272,17 +327,9 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
         if contract and not over_time():
             n = _run(wm, contraction_sweep, wm.bad_sorted(threshold), wm.qm, threshold, deadline=deadline)
             stats["contractions"] += n
-        inserting = insert_nodes and wm.n_tets < tet_cap
-        if inserting and not over_time():
-            wm.ensure(4096, 1024)
-            n = _run(wm, insertion_sweep, wm.bad_sorted(threshold), wm.qm, threshold, ec, True, True, True,
-                     smooth_iter, deadline=deadline, tet_cap=tet_cap)
-            stats["insertions"] += n
-        if inserting and cavity and not over_time() and wm.n_tets < tet_cap:
-            n = _run(wm, cavity_insertion_sweep, wm.bad_sorted(threshold), wm.qm, threshold, CAVITY_DEPTH,
-                     smooth_iter, threshold, CAVITY_PASSES, CAVITY_TRIES, CAVITY_RELAX, CAVITY_RELAX_FROM,
-                     deadline=deadline, tet_cap=tet_cap)
-            stats["cavity_insertions"] += n
+        if insert_nodes:
+            _insert(wm, stats, lambda: wm.bad_sorted(threshold), threshold, ec, smooth_iter, cavity, deadline,
+                    tet_cap)
         stage_rounds += 1
         stats["rounds"] += 1
         q = wm.min_quality()
@@ -301,6 +348,8 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
         else:
             stall += 1
         n_bad_best = n_bad if n_bad_best is None else min(n_bad_best, n_bad)
+        if stall and insert_nodes and stage + 1 < len(stages) and not over_time():
+            _local_round(wm, stats, threshold, stages[-1], ec, smooth_iter, cavity, deadline, tet_cap)
         if stall >= patience or stage_rounds >= max_rounds:
             if stage + 1 == len(stages):
                 break
@@ -311,7 +360,8 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                       time_limit: float | None = None, threshold: float = DEFAULT_THRESHOLD,
                       max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
                       contract: bool = True, patience: int = 3, band: float = np.inf,
-                      cavity: bool = True, max_growth: float = MAX_GROWTH, progress=None,
+                      cavity: bool = True, max_growth: float = MAX_GROWTH, growth_floor: int = GROWTH_FLOOR,
+                      progress=None,
                       default_budget: bool = False) -> dict:
     """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics.
 
@@ -327,11 +377,11 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
     stats = {"rounds": 0, "flips": 0, "edge_removals": 0, "face_removals": 0, "smoothed": 0, "boundary_flips": 0,
              "boundary_splits": 0, "boundary_collapses": 0, "boundary_moved": 0, "boundary_seconds": 0.0,
              "refine_splits": 0, "refine_flips": 0, "refine_undone": False, "insertions": 0,
-             "contractions": 0, "cavity_insertions": 0, "initial_min_quality": wm.min_quality(),
+             "contractions": 0, "cavity_insertions": 0, "local_rounds": 0, "initial_min_quality": wm.min_quality(),
              "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
     deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
     common = dict(cavity=cavity, max_rounds=max_rounds, threshold=threshold, max_ring=max_ring, ec=ec,
-                  smooth_iter=smooth_iter, patience=patience, band=band, tet_cap=max_growth * wm.n_tets,
+                  smooth_iter=smooth_iter, patience=patience, band=band, tet_cap=growth_cap(wm.n_tets, max_growth, growth_floor),
                   deadline=deadline, t0=t0, progress=progress)
     trial = None  # surface mode: the mesh before the shape pass, until the pass has paid
     if wm.boundary == "surface" and insert_nodes:
@@ -348,7 +398,7 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                 again = default_time_limit(wm.n_tets, int(np.count_nonzero(wm.bad_mask(STAGES[0]))))
                 common["deadline"] = time.perf_counter() + left
             trial = (state, worst_before, before, left, again)
-            common["tet_cap"] = max_growth * wm.n_tets
+            common["tet_cap"] = growth_cap(wm.n_tets, max_growth, growth_floor)
         del state
     if insert_nodes:
         # flips, edge removal and smoothing first, to their stall: they are cheap and lift most
@@ -472,8 +522,10 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         ``insert_nodes``), see :mod:`~meshlab_smooth.tet.improve.cavity_insertion`.
         (``improve_work_mesh`` also takes ``patience``, default 3: rounds without a
         better worst quality before stopping, ``band``, default inf: work only on
-        tets within this much of the current worst, and ``max_growth``, default 2:
-        no node insertion once the mesh has this many times the input's tets.)
+        tets within this much of the current worst, ``max_growth``, default 2:
+        no node insertion once the mesh has this many times the input's tets, and
+        ``growth_floor``, default GROWTH_FLOOR: but always up to this many more, see
+        :func:`growth_cap`.)
     feature_angle : float, default 30.0
         Feature edge angle (degrees) for ``boundary="slide"`` and ``"surface"``.
     max_distance : float, optional
