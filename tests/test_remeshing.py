@@ -77,6 +77,15 @@ def _nearest_segments(V, S, P):
     return np.argmin(np.linalg.norm(P[:, None, :] - mid[None, :, :], axis=2), axis=1)
 
 
+def test_a_cone_tip_stays_where_it_is():
+    c = trimesh.creation.cone(radius=1.0, height=2.0, sections=40)
+    s = SurfaceMesh(np.asarray(c.vertices, float), np.asarray(c.faces, np.int64))
+    tip = s.vertices[np.argmax(s.vertices[:, 2])]
+    out, _ = remesh_surface(s)
+    # the tip was a free vertex and moved by 6e-4 of the diagonal; as a corner it stays exactly
+    assert np.linalg.norm(out.vertices - tip, axis=1).min() == 0.0
+
+
 @pytest.mark.parametrize("plate", [
     dict(),  # 3 thick, a hole of radius 2 with 128 rim segments: its rim vertices slide
     dict(thickness=12.7, radius=3.0, segments=32, counterbore=(5.0, 6.35)),  # fixed rims

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+import trimesh
 from hypothesis import HealthCheck, given, settings, strategies as st
 from scipy.spatial import Delaunay, cKDTree
 
@@ -225,6 +226,24 @@ def test_features_slide_and_corners_stay():
     assert np.all(np.isclose(np.abs(out.vertices), 1.0, atol=1e-12).any(axis=1))
     assert stats["feature_edges"] > 0 and stats["sliding"] > 0 and stats["fixed"] >= 8
     assert min_angle(out.vertices, out.faces).min() > min_angle(s.vertices, s.faces).min()
+
+
+def test_a_cone_tip_is_a_corner_and_smooth_vertices_are_not():
+    from meshlab_smooth.surface.features import CONE_DEFICIT, cone_points
+    from meshlab_smooth.surface.topology import Topology
+
+    c = trimesh.creation.cone(radius=1.0, height=2.0, sections=40).subdivide()
+    cone = SurfaceMesh(np.asarray(c.vertices, float), np.asarray(c.faces, np.int64))
+    tip = int(np.argmax(cone.vertices[:, 2]))
+    found = cone_points(cone.vertices, cone.faces, Topology(cone.faces, cone.n_vertices).boundary_vertices())
+    assert np.flatnonzero(found).tolist() == [tip]  # the base's centre is flat, its rim a feature
+    # an icosahedron's vertices fall 60 deg short of a plane: a coarse sphere, not cone points
+    ico = trimesh.creation.icosphere(0)
+    assert 60.0 < CONE_DEFICIT
+    assert not cone_points(np.asarray(ico.vertices), np.asarray(ico.faces), np.zeros(12, bool)).any()
+    out, stats = smooth_surface(cone)
+    _check_invariants(cone, out)
+    np.testing.assert_array_equal(out.vertices[tip], cone.vertices[tip])
 
 
 def test_curved_feature_curves_are_kept_exactly():

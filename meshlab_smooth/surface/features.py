@@ -20,8 +20,9 @@ flipping in 2D and 3D", ch. 4 and 5.3). Here:
 * a vertex on exactly two curve edges of the same kind **slides** along its curve,
   unless the curve turns there by more than ``corner_angle`` (a corner);
 * a vertex on one or on more than two curve edges, on a boundary and a feature
-  edge at once, or a corner, is **fixed**; boundary vertices are fixed when
-  ``boundary="fixed"``;
+  edge at once, a corner, or a cone point (an interior vertex whose face angles sum to
+  less than 360 - ``CONE_DEFICIT`` degrees: a cone's tip, which sliding would blunt) is
+  **fixed**; boundary vertices are fixed when ``boundary="fixed"``;
 * every other vertex is **free**: it moves in its tangent plane and is
   projected back onto the input surface.
 """
@@ -36,7 +37,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from meshlab_smooth.errors import FilterError
-from meshlab_smooth.surface.geometry import dot3, sin_min_angle
+from meshlab_smooth.surface.geometry import dot3, face_corner_angles, sin_min_angle
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.topology import Topology
 
@@ -50,6 +51,10 @@ BOUNDARY_MODES = ("fixed", "slide")
 #: curves that turn more than this per vertex (the holes of plate_holes.stl turn by 5-15 deg)
 #: keep their vertices, and the input's feature curves stay exact
 CORNER_ANGLE = 5.0
+#: degrees; an interior vertex whose faces' angles sum to less than 360 minus this is a cone point
+#: (the tip of a cone or a spike): a corner. A 90-degree-opening cone's apex falls 106 deg short, the
+#: vertices of a coarse smooth surface far less (an icosahedron's: 60)
+CONE_DEFICIT = 90.0
 
 
 def halfedge_dihedral_angles(V: np.ndarray, F: np.ndarray, N: np.ndarray, geom=None) -> np.ndarray:
@@ -247,6 +252,14 @@ class VertexConstraints:
         return int(self.feature.sum() // 2)
 
 
+def cone_points(V: np.ndarray, F: np.ndarray, on_boundary: np.ndarray, deficit: float = CONE_DEFICIT) -> np.ndarray:
+    """(n,) bool: the interior vertices whose face angles sum to less than 360 - ``deficit``
+    degrees (boundary vertices: never)."""
+    total = np.bincount(F.reshape(-1), weights=face_corner_angles(V, F).reshape(-1), minlength=V.shape[0])
+    used = np.bincount(F.reshape(-1), minlength=V.shape[0]) > 0
+    return used & ~on_boundary & (total < 2.0 * np.pi - np.radians(deficit))
+
+
 def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | None = 60.0,
                        corner_angle: float = CORNER_ANGLE, min_feature_edges: int = 3,
                        selected=None, pinned=None, locked=None, topology=None, geom=None,
@@ -326,6 +339,7 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
     slide[two[turn > corner_angle]] = False
     kind[deg > 0] = FIXED
     kind[slide] = SLIDE
+    kind[cone_points(V, F, on_boundary)] = FIXED
     if boundary == "fixed":
         kind[on_boundary] = FIXED
     if selected is not None:

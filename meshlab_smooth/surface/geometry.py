@@ -200,6 +200,15 @@ def face_edge_lengths(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     return np.linalg.norm(face_edge_vectors(V, F), axis=2)
 
 
+def face_corner_angles(V: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """(m, 3) interior angle in radians at every corner ``F[:, k]`` (``atan2(|u x w|, u . w)`` of
+    its two edges: accurate at angles near 0 and 180 degrees; 0 at a corner with a zero-length edge)."""
+    E = face_edge_vectors(V, F)
+    u = E  # corner k to corner k + 1
+    w = -np.roll(E, 1, axis=1)  # corner k to corner k - 1
+    return np.arctan2(np.linalg.norm(np.cross(u, w), axis=2), np.einsum("mkd,mkd->mk", u, w))
+
+
 def face_cross(V: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Unnormalized face normals (m, 3): (p1 - p0) x (p2 - p0), length = 2 * area."""
     p0, p1, p2 = face_corners(V, F)
