@@ -131,6 +131,19 @@ def test_planar_square_stays_planar_with_its_boundary():
     assert len(out.boundary_loops) == 1 and _euler(out) == 1
 
 
+@pytest.mark.parametrize("n_interior, length", [(2000, 0.1), (5000, 0.08)])
+def test_a_fine_mesh_coarsens_to_its_target_length(n_interior, length):
+    # random points of a unit square, remeshed at 5-8x their spacing: nearly every vertex goes by
+    # collapses of two free ends; where neither end may stay (an edge too long at the far side)
+    # they meet halfway. With kept ends only: 1.25x and 1.27x the faces the length asks for, and
+    # 31.7 / 28.2 deg; meeting halfway: 1.06x and 1.01x, 41.3 / 40.2 deg
+    s = square_delaunay(n_interior=n_interior, n_per_side=40, seed=1)
+    out, stats = remesh_surface(s, target_length=length)
+    assert out.n_faces <= 1.15 * stats["expected_faces"]
+    assert triangle_quality(out.vertices, out.faces, "min_angle").min() >= 35.0
+    assert np.all(out.vertices[:, 2] == 0.0) and len(out.boundary_loops) == 1
+
+
 def test_attributes_follow_the_input():
     s = _cylinder(24)
     color = np.tile([0.2, 0.4, 0.6, 1.0], (s.n_faces, 1))

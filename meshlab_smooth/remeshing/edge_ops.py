@@ -11,7 +11,9 @@ the boundary.
   curve for a curve edge (so curves stay exact); a split whose new faces would be folded,
   inverted or nearly degenerate is skipped.
 * :func:`collapse_pass_nb` collapses every edge shorter than ``lo`` times its target length into
-  one of its ends, which stays where it is: a FREE vertex into any neighbour, a SLIDE vertex only
+  one of its ends, which stays where it is (or, where neither end can stay and both are FREE, at
+  the edge's midpoint on the input surface):
+  a FREE vertex into any neighbour, a SLIDE vertex only
   along its curve and only while the new curve edge stays within ``curve_tol`` of the input curve;
   FIXED vertices never go. The collapse must keep the surface's topology and every face usable
   (:func:`~meshlab_smooth.surface.operators.collapse_ok_nb`), make no edge longer than ``hi``
@@ -43,6 +45,10 @@ SPLIT_QUALITY_FLOOR = 0.25
 #: a collapse may lower the smallest angle of the faces it changes, but not below this sine
 #: (about 15 degrees; the smoothing that follows raises it) nor below the smallest there was
 COLLAPSE_QUALITY_FLOOR = math.sin(math.radians(15.0))
+#: where neither end of a short edge may stay, two FREE ends meet at its midpoint (on the input
+#: surface) if no new edge is longer than this share of the split threshold (0.9, with the midpoint
+#: tried before the ends, was tried: 8-11% more faces on the shared CAD meshes)
+MERGED_LENGTH_SHARE = 1.0
 
 
 @kernel
@@ -293,6 +299,79 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
 
 
 @kernel
+def _merged_star_ok(M, f, gone, kept, px, py, pz, fp, h, feet, I, hi, limit, star, star2):  # pragma: no cover - compiled
+    """The remeshing rules for merging two FREE vertices ``gone`` and ``kept`` of face ``f`` at the
+    point ``p`` of the input surface (over input face ``fp``): every face of both stars but the
+    edge's own keeps the smallest angle of the two stars (or 15 degrees), no edge at ``p`` longer
+    than ``hi`` x its target, every face within ``limit``. ``V[kept]`` and ``feet[kept]`` are as
+    they were on return."""
+    F, N, vf, V = M.F, M.N, M.vf, M.V
+    nga, _ = star_nb(gone, F, N, vf, star)
+    ngb, _ = star_nb(kept, F, N, vf, star2)
+    if nga <= 0 or ngb <= 0:
+        return False
+    i = local_index(F, f, gone)
+    g = N[f, i] if F[f, (i + 1) % 3] == kept else N[f, (i + 2) % 3]
+    old_min = 1.0
+    for t in range(nga):
+        e = star[t]
+        old_min = min(old_min, _sin_min(V, F[e, 0], F[e, 1], F[e, 2]))
+    for t in range(ngb):
+        e = star2[t]
+        old_min = min(old_min, _sin_min(V, F[e, 0], F[e, 1], F[e, 2]))
+    ox, oy, oz, of = V[kept, 0], V[kept, 1], V[kept, 2], feet[kept]
+    V[kept, 0], V[kept, 1], V[kept, 2] = px, py, pz
+    feet[kept] = fp
+    ok = True
+    new_min = 1.0
+    for side in range(2):
+        count = nga if side == 0 else ngb
+        for t in range(count):
+            e = star[t] if side == 0 else star2[t]
+            if e == f or e == g:
+                continue
+            q0 = kept if F[e, 0] == gone else F[e, 0]
+            q1 = kept if F[e, 1] == gone else F[e, 1]
+            q2 = kept if F[e, 2] == gone else F[e, 2]
+            if q0 == q1 or q1 == q2 or q2 == q0:
+                ok = False  # a third face on the edge: the link condition fails
+                break
+            s_new = _sin_min(V, q0, q1, q2)
+            if s_new <= 0.0:
+                ok = False
+                break
+            new_min = min(new_min, s_new)
+            for y in (q0, q1, q2):
+                if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
+                    ok = False
+            if not ok:
+                break
+        if not ok:
+            break
+    if ok and new_min < min(old_min, COLLAPSE_QUALITY_FLOOR):
+        ok = False
+    if ok and limit > 0.0:
+        for side in range(2):
+            count = nga if side == 0 else ngb
+            for t in range(count):
+                e = star[t] if side == 0 else star2[t]
+                if e == f or e == g:
+                    continue
+                q0 = kept if F[e, 0] == gone else F[e, 0]
+                q1 = kept if F[e, 1] == gone else F[e, 1]
+                q2 = kept if F[e, 2] == gone else F[e, 2]
+                if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
+                               I.max_steps, I.two_sided):
+                    ok = False
+                    break
+            if not ok:
+                break
+    V[kept, 0], V[kept, 1], V[kept, 2] = ox, oy, oz
+    feet[kept] = of
+    return ok
+
+
+@kernel
 def collapse_pass_nb(M, h, kind, feet, segs, I, lo, hi, cos_ref, curve_tol, limit):  # pragma: no cover - compiled
     """Collapse every edge shorter than ``lo`` x its target that the rules allow (see the module
     docstring); the freer end goes first (FREE before SLIDE). Returns the number of collapses."""
@@ -310,6 +389,7 @@ def collapse_pass_nb(M, h, kind, feet, segs, I, lo, hi, cos_ref, curve_tol, limi
             a, b = F[f, i], F[f, (i + 1) % 3]
             if _len2(V, a, b) >= (lo * 0.5 * (h[a] + h[b])) ** 2:
                 continue
+            merged = False
             for attempt in range(2):
                 remove_first = (kind[a] <= kind[b]) == (attempt == 0)
                 gone, kept = (a, b) if remove_first else (b, a)
@@ -319,5 +399,17 @@ def collapse_pass_nb(M, h, kind, feet, segs, I, lo, hi, cos_ref, curve_tol, limi
                 if collapse_edge_nb(M, f, i, remove_first, V[kept, 0], V[kept, 1], V[kept, 2], cos_ref,
                                     star_a, star_b, ring_a, ring_b):
                     done += 1
+                    merged = True
                     break
+            if not merged and kind[a] == FREE and kind[b] == FREE and feet[b] >= 0:
+                # neither end could stay (most often: an edge too long at the far side): two free
+                # ends meet halfway, on the input surface, where the new edges are shorter
+                qx, qy, qz, _, fq, _ = walk_to_surface_nb(0.5 * (V[a, 0] + V[b, 0]), 0.5 * (V[a, 1] + V[b, 1]),
+                                                          0.5 * (V[a, 2] + V[b, 2]), feet[b], I.V0, I.F0,
+                                                          I.vptr, I.vidx, I.max_steps)
+                if (_merged_star_ok(M, f, a, b, qx, qy, qz, fq, h, feet, I, MERGED_LENGTH_SHARE * hi, limit,
+                                    star_a, star_b)
+                        and collapse_edge_nb(M, f, i, True, qx, qy, qz, cos_ref, star_a, star_b, ring_a, ring_b)):
+                    feet[b] = fq
+                    done += 1
     return done
