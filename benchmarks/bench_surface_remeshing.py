@@ -20,7 +20,8 @@ flips and the polish, ``max_distance`` 5e-4 of the diagonal, the remesher's defa
 Columns, computed by the same code for every run: faces, min angle, p1 of the min angle, two-sided
 Hausdorff distance (both ways on dense samples, :mod:`meshlab_smooth.surface.distance`, as a
 fraction of the diagonal), the sharp-edge distance (points on the input's edges sharper than 60
-degrees to the result, exact), and wall-clock seconds (ours after one warm-up call that compiles the kernels).
+degrees to the result, exact), and wall-clock seconds (ours after a one-iteration call on the same
+input that compiles the kernels it reaches).
 
     .venv/bin/python benchmarks/bench_surface_remeshing.py [--only NAME ...]
 
@@ -110,6 +111,9 @@ def run_input(name: str, surface, kind: str) -> list[dict]:
               f"{row['hausdorff']:9.1e} {sharp:>9s} {row['seconds']:8.2f}", flush=True)
 
     add("input", surface, 0.0)
+    # one short run first compiles the kernels this input reaches (a folded input's untangling, a
+    # planar one's): compilation stays out of the timing, as pymeshlab's is compiled code
+    remesh_surface(surface, iterations=1)
     t0 = time.perf_counter()
     ours, _ = remesh_surface(surface)
     add("ours", ours, time.perf_counter() - t0)
@@ -164,8 +168,6 @@ def main() -> None:
         print(f"{SHARED} not found: the shared meshes are skipped")
     if args.only:
         inputs = [i for i in inputs if i[0] in args.only]
-    if inputs:  # compile the kernels once, outside the timings
-        remesh_surface(inputs[0][1] if inputs[0][1] is not None else load_input(inputs[0][0]), iterations=1)
     print(f"{'mesh':16s} {'run':18s} {'faces':>7s} {'min':>7s} {'p1':>7s} {'hausdorff':>9s} {'sharp':>9s} "
           f"{'seconds':>8s}")
     rows = []

@@ -45,10 +45,6 @@ SPLIT_QUALITY_FLOOR = 0.25
 #: a collapse may lower the smallest angle of the faces it changes, but not below this sine
 #: (about 15 degrees; the smoothing that follows raises it) nor below the smallest there was
 COLLAPSE_QUALITY_FLOOR = math.sin(math.radians(15.0))
-#: where neither end of a short edge may stay, two FREE ends meet at its midpoint (on the input
-#: surface) if no new edge is longer than this share of the split threshold (0.9, with the midpoint
-#: tried before the ends, was tried: 8-11% more faces on the shared CAD meshes)
-MERGED_LENGTH_SHARE = 1.0
 
 
 @kernel
@@ -240,6 +236,13 @@ def _chord_far(V, b, x, I, seg, curve_tol):  # pragma: no cover - compiled
 
 
 @kernel
+def _renamed(F, e, gone, kept):  # pragma: no cover - compiled
+    """The corners of face ``e`` with ``gone`` renamed ``kept``."""
+    return (kept if F[e, 0] == gone else F[e, 0], kept if F[e, 1] == gone else F[e, 1],
+            kept if F[e, 2] == gone else F[e, 2])
+
+
+@kernel
 def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol, limit,
                       star):  # pragma: no cover - compiled
     """The remeshing rules for merging ``gone`` into ``kept`` along half-edge (f, i) (the
@@ -270,9 +273,7 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
         old_min = min(old_min, _sin_min(V, p0, p1, p2))
         if e == f or e == g:
             continue
-        q0 = kept if p0 == gone else p0
-        q1 = kept if p1 == gone else p1
-        q2 = kept if p2 == gone else p2
+        q0, q1, q2 = _renamed(F, e, gone, kept)
         if q0 == q1 or q1 == q2 or q2 == q0:
             return False  # a third face on the edge: the link condition fails
         s_new = _sin_min(V, q0, q1, q2)
@@ -289,9 +290,7 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
             e = star[t]
             if e == f or e == g:
                 continue
-            q0 = kept if F[e, 0] == gone else F[e, 0]
-            q1 = kept if F[e, 1] == gone else F[e, 1]
-            q2 = kept if F[e, 2] == gone else F[e, 2]
+            q0, q1, q2 = _renamed(F, e, gone, kept)
             if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
                            I.max_steps, I.two_sided):
                 return False
@@ -299,7 +298,8 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
 
 
 @kernel
-def _merged_star_ok(M, f, gone, kept, px, py, pz, fp, h, feet, I, hi, limit, star, star2):  # pragma: no cover - compiled
+def _merged_star_ok(M, f, gone, kept, px, py, pz, fp, h, feet, I, hi, limit, star,
+                    star2):  # pragma: no cover - compiled
     """The remeshing rules for merging two FREE vertices ``gone`` and ``kept`` of face ``f`` at the
     point ``p`` of the input surface (over input face ``fp``): every face of both stars but the
     edge's own keeps the smallest angle of the two stars (or 15 degrees), no edge at ``p`` longer
@@ -308,63 +308,44 @@ def _merged_star_ok(M, f, gone, kept, px, py, pz, fp, h, feet, I, hi, limit, sta
     F, N, vf, V = M.F, M.N, M.vf, M.V
     nga, _ = star_nb(gone, F, N, vf, star)
     ngb, _ = star_nb(kept, F, N, vf, star2)
-    if nga <= 0 or ngb <= 0:
+    if nga <= 0 or ngb <= 0 or nga + ngb > star.shape[0]:
         return False
     i = local_index(F, f, gone)
     g = N[f, i] if F[f, (i + 1) % 3] == kept else N[f, (i + 2) % 3]
+    # both stars in ``star``, the edge's own faces dropped: the faces the merge changes
     old_min = 1.0
-    for t in range(nga):
-        e = star[t]
+    n = 0
+    for t in range(nga + ngb):
+        e = star[t] if t < nga else star2[t - nga]
         old_min = min(old_min, _sin_min(V, F[e, 0], F[e, 1], F[e, 2]))
-    for t in range(ngb):
-        e = star2[t]
-        old_min = min(old_min, _sin_min(V, F[e, 0], F[e, 1], F[e, 2]))
+        if e != f and e != g:
+            star[n] = e
+            n += 1
     ox, oy, oz, of = V[kept, 0], V[kept, 1], V[kept, 2], feet[kept]
     V[kept, 0], V[kept, 1], V[kept, 2] = px, py, pz
     feet[kept] = fp
     ok = True
     new_min = 1.0
-    for side in range(2):
-        count = nga if side == 0 else ngb
-        for t in range(count):
-            e = star[t] if side == 0 else star2[t]
-            if e == f or e == g:
-                continue
-            q0 = kept if F[e, 0] == gone else F[e, 0]
-            q1 = kept if F[e, 1] == gone else F[e, 1]
-            q2 = kept if F[e, 2] == gone else F[e, 2]
-            if q0 == q1 or q1 == q2 or q2 == q0:
-                ok = False  # a third face on the edge: the link condition fails
-                break
-            s_new = _sin_min(V, q0, q1, q2)
-            if s_new <= 0.0:
+    for t in range(n):
+        q0, q1, q2 = _renamed(F, star[t], gone, kept)
+        s_new = _sin_min(V, q0, q1, q2)
+        if q0 == q1 or q1 == q2 or q2 == q0 or s_new <= 0.0:
+            ok = False  # a third face on the edge (the link condition fails), or a degenerate face
+            break
+        new_min = min(new_min, s_new)
+        for y in (q0, q1, q2):
+            if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
                 ok = False
-                break
-            new_min = min(new_min, s_new)
-            for y in (q0, q1, q2):
-                if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
-                    ok = False
-            if not ok:
-                break
         if not ok:
             break
     if ok and new_min < min(old_min, COLLAPSE_QUALITY_FLOOR):
         ok = False
     if ok and limit > 0.0:
-        for side in range(2):
-            count = nga if side == 0 else ngb
-            for t in range(count):
-                e = star[t] if side == 0 else star2[t]
-                if e == f or e == g:
-                    continue
-                q0 = kept if F[e, 0] == gone else F[e, 0]
-                q1 = kept if F[e, 1] == gone else F[e, 1]
-                q2 = kept if F[e, 2] == gone else F[e, 2]
-                if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
-                               I.max_steps, I.two_sided):
-                    ok = False
-                    break
-            if not ok:
+        for t in range(n):
+            q0, q1, q2 = _renamed(F, star[t], gone, kept)
+            if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
+                           I.max_steps, I.two_sided):
+                ok = False
                 break
     V[kept, 0], V[kept, 1], V[kept, 2] = ox, oy, oz
     feet[kept] = of
@@ -403,12 +384,12 @@ def collapse_pass_nb(M, h, kind, feet, segs, I, lo, hi, cos_ref, curve_tol, limi
                     break
             if not merged and kind[a] == FREE and kind[b] == FREE and feet[b] >= 0:
                 # neither end could stay (most often: an edge too long at the far side): two free
-                # ends meet halfway, on the input surface, where the new edges are shorter
+                # ends meet halfway, on the input surface, where the new edges are shorter (tried:
+                # the midpoint before the ends, new edges up to 0.9 x hi: 8-11% more faces)
                 qx, qy, qz, _, fq, _ = walk_to_surface_nb(0.5 * (V[a, 0] + V[b, 0]), 0.5 * (V[a, 1] + V[b, 1]),
                                                           0.5 * (V[a, 2] + V[b, 2]), feet[b], I.V0, I.F0,
                                                           I.vptr, I.vidx, I.max_steps)
-                if (_merged_star_ok(M, f, a, b, qx, qy, qz, fq, h, feet, I, MERGED_LENGTH_SHARE * hi, limit,
-                                    star_a, star_b)
+                if (_merged_star_ok(M, f, a, b, qx, qy, qz, fq, h, feet, I, hi, limit, star_a, star_b)
                         and collapse_edge_nb(M, f, i, True, qx, qy, qz, cos_ref, star_a, star_b, ring_a, ring_b)):
                     feet[b] = fq
                     done += 1

@@ -84,8 +84,10 @@ GROWTH_FLOOR = 1000
 #: A stage that stalls with at most this many tets below its threshold gets a local round: the
 #: tets around them (sharing a vertex) are worked on as the last stage would (its threshold),
 #: which a stuck tet often needs first (its neighbours smoothed and split), without the last
-#: stage's queue over the whole mesh (the 249-tet box: 0.109 -> 0.167 within its default budget)
+#: stage's queue over the whole mesh (the 249-tet box: 0.109 -> 0.16 within its default budget)
 LOCAL_MAX = 64
+
+
 def growth_cap(n_tets: int, max_growth: float, growth_floor: int = GROWTH_FLOOR) -> float:
     """Tets after which node insertion stops: ``max_growth`` times ``n_tets``, and at least
     ``n_tets + growth_floor``."""
@@ -361,8 +363,7 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
                       max_ring: int = 20, edge_choice: str = "LE", smooth_iter: int = 8,
                       contract: bool = True, patience: int = 3, band: float = np.inf,
                       cavity: bool = True, max_growth: float = MAX_GROWTH, growth_floor: int = GROWTH_FLOOR,
-                      progress=None,
-                      default_budget: bool = False) -> dict:
+                      progress=None, default_budget: bool = False) -> dict:
     """:func:`improve_tet_mesh` on a :class:`WorkMesh`, in place; returns statistics.
 
     ``time_limit`` None or inf: no limit. ``progress(round, stage, worst, bad, tets, seconds)`` is
@@ -381,8 +382,9 @@ def improve_work_mesh(wm: WorkMesh, *, insert_nodes: bool = True, max_rounds: in
              "stopped_at_boundary_bound": False, "input_tets": wm.n_tets}
     deadline = None if time_limit is None or not np.isfinite(time_limit) else t0 + time_limit
     common = dict(cavity=cavity, max_rounds=max_rounds, threshold=threshold, max_ring=max_ring, ec=ec,
-                  smooth_iter=smooth_iter, patience=patience, band=band, tet_cap=growth_cap(wm.n_tets, max_growth, growth_floor),
-                  deadline=deadline, t0=t0, progress=progress)
+                  smooth_iter=smooth_iter, patience=patience, band=band,
+                  tet_cap=growth_cap(wm.n_tets, max_growth, growth_floor), deadline=deadline, t0=t0,
+                  progress=progress)
     trial = None  # surface mode: the mesh before the shape pass, until the pass has paid
     if wm.boundary == "surface" and insert_nodes:
         state, worst_before = wm.state(), wm.min_quality()
