@@ -228,7 +228,7 @@ def test_features_slide_and_corners_stay():
     assert min_angle(out.vertices, out.faces).min() > min_angle(s.vertices, s.faces).min()
 
 
-def test_a_cone_tip_is_a_corner_and_smooth_vertices_are_not():
+def test_cone_points_are_a_cone_tip_and_not_a_coarse_sphere():
     from meshlab_smooth.surface.features import CONE_DEFICIT, cone_points
     from meshlab_smooth.surface.topology import Topology
 
@@ -241,9 +241,6 @@ def test_a_cone_tip_is_a_corner_and_smooth_vertices_are_not():
     ico = trimesh.creation.icosphere(0)
     assert 60.0 < CONE_DEFICIT
     assert not cone_points(np.asarray(ico.vertices), np.asarray(ico.faces), np.zeros(12, bool)).any()
-    out, stats = smooth_surface(cone)
-    _check_invariants(cone, out)
-    np.testing.assert_array_equal(out.vertices[tip], cone.vertices[tip])
 
 
 def test_curved_feature_curves_are_kept_exactly():

@@ -18,7 +18,8 @@ lengths are adaptive by default (:mod:`meshlab_smooth.remeshing.sizing`) or one 
 Features: edges sharper than ``feature_angle`` and boundary edges stay on the input's curves
 (new curve points are projected onto them, a curve vertex leaves only along its curve, and only
 while the shortened curve stays within ``curve_tolerance`` of the input curve); corners (curve
-ends, vertices where other than two curve edges meet, turns sharper than ``corner_angle``, and
+ends, vertices where other than two curve edges meet, turns sharper than ``corner_angle``, cone
+points such as a cone's tip, and
 input curve vertices where the curve bends by more than ``curve_tolerance``: sliding them would
 cut the bend) never move. Every change is checked: no inverted, folded (``max_normal_angle`` from the input normal) or
 degenerate face, manifold with the same genus and boundary loops, orientation kept, and with
@@ -52,7 +53,15 @@ from meshlab_smooth.smoothing.methods import CODES
 from meshlab_smooth.smoothing.polish import DEFAULT_POLISH_ANGLE, polish_worst
 from meshlab_smooth.smoothing.sequential import sweep_nb
 from meshlab_smooth.smoothing.untangle import untangle_folds
-from meshlab_smooth.surface.features import AGREE_ANGLE, FIXED, FREE, SLIDE, VertexMoves, vertex_constraints
+from meshlab_smooth.surface.features import (
+    AGREE_ANGLE,
+    CONE_DEFICIT,
+    FIXED,
+    FREE,
+    SLIDE,
+    VertexMoves,
+    vertex_constraints,
+)
 from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.orientation import against_orientation, folded_faces, local_orientation
@@ -237,7 +246,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
                                           inp.initial_feet(), limit, folded=folded)
     work1 = work if V1 is V0 else SurfaceMesh(V1, F0)
     cons = vertex_constraints(work1, boundary="slide", feature_angle=feature_angle, corner_angle=corner_angle,
-                              topology=topology)
+                              topology=topology, cone_deficit=CONE_DEFICIT)
     kind = cons.kind.copy()
     kind[_curve_bends(V1, topology, cons.locked, kind, curve_tol)] = FIXED
     n_fixed = int((kind == FIXED).sum())

@@ -20,9 +20,9 @@ flipping in 2D and 3D", ch. 4 and 5.3). Here:
 * a vertex on exactly two curve edges of the same kind **slides** along its curve,
   unless the curve turns there by more than ``corner_angle`` (a corner);
 * a vertex on one or on more than two curve edges, on a boundary and a feature
-  edge at once, a corner, or a cone point (an interior vertex whose face angles sum to
-  less than 360 - ``CONE_DEFICIT`` degrees: a cone's tip, which sliding would blunt) is
-  **fixed**; boundary vertices are fixed when ``boundary="fixed"``;
+  edge at once, or a corner, is **fixed**, and so, where asked (remeshing), is a cone point
+  (an interior vertex whose face angles sum to less than 360 - ``CONE_DEFICIT`` degrees: a
+  cone's tip, which sliding would blunt); boundary vertices are fixed when ``boundary="fixed"``;
 * every other vertex is **free**: it moves in its tangent plane and is
   projected back onto the input surface.
 """
@@ -263,7 +263,7 @@ def cone_points(V: np.ndarray, F: np.ndarray, on_boundary: np.ndarray, deficit: 
 def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | None = 60.0,
                        corner_angle: float = CORNER_ANGLE, min_feature_edges: int = 3,
                        selected=None, pinned=None, locked=None, topology=None, geom=None,
-                       folded=None) -> VertexConstraints:
+                       folded=None, cone_deficit: float | None = None) -> VertexConstraints:
     """Classify the vertices of ``surface`` (see module docstring).
 
     Parameters
@@ -291,6 +291,10 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
         Precomputed face geometry of the surface.
     folded : (m,) bool array or None, default None
         Folded faces, whose edges are never features (see :func:`feature_halfedges`).
+    cone_deficit : float or None, default None
+        Degrees; if given, cone points (:func:`cone_points`) are fixed too. Remeshing fixes them
+        (a CAD cone's tip); smoothing does not: on a noisy scan a spike or a fold is a cone point
+        by this measure, and smoothing is what removes it.
     """
     if boundary not in BOUNDARY_MODES:
         raise FilterError(f"boundary mode must be one of {', '.join(BOUNDARY_MODES)}, got {boundary!r}")
@@ -339,7 +343,8 @@ def vertex_constraints(surface, boundary: str = "fixed", feature_angle: float | 
     slide[two[turn > corner_angle]] = False
     kind[deg > 0] = FIXED
     kind[slide] = SLIDE
-    kind[cone_points(V, F, on_boundary)] = FIXED
+    if cone_deficit is not None:
+        kind[cone_points(V, F, on_boundary, cone_deficit)] = FIXED
     if boundary == "fixed":
         kind[on_boundary] = FIXED
     if selected is not None:
