@@ -243,6 +243,35 @@ def _renamed(F, e, gone, kept):  # pragma: no cover - compiled
 
 
 @kernel
+def _renamed_faces_ok(V, F, faces, n, gone, kept, old_min, h, feet, I, hi, limit):  # pragma: no cover - compiled
+    """The faces ``faces[:n]`` with ``gone`` renamed ``kept`` (positions as ``V`` has them): none
+    degenerate or a third face on an edge (the link condition), no edge at ``kept`` longer than
+    ``hi`` x its target, a smallest angle not under ``min(old_min, 15 degrees)``, then (the costly
+    test, last) none farther than ``limit`` from the input."""
+    new_min = 1.0
+    for t in range(n):
+        q0, q1, q2 = _renamed(F, faces[t], gone, kept)
+        if q0 == q1 or q1 == q2 or q2 == q0:
+            return False  # a third face on the edge: the link condition fails
+        s_new = _sin_min(V, q0, q1, q2)
+        if s_new <= 0.0:
+            return False  # a degenerate new face (the operator would refuse it too)
+        new_min = min(new_min, s_new)
+        for y in (q0, q1, q2):
+            if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
+                return False
+    if new_min < min(old_min, COLLAPSE_QUALITY_FLOOR):
+        return False
+    if limit > 0.0:
+        for t in range(n):
+            q0, q1, q2 = _renamed(F, faces[t], gone, kept)
+            if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
+                           I.max_steps, I.two_sided):
+                return False
+    return True
+
+
+@kernel
 def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol, limit,
                       star):  # pragma: no cover - compiled
     """The remeshing rules for merging ``gone`` into ``kept`` along half-edge (f, i) (the
@@ -262,39 +291,17 @@ def _collapse_allowed(M, f, i, gone, kept, h, kind, feet, segs, I, hi, curve_tol
             return False
     elif curve:
         return False  # a FREE vertex has no curve edge
-    # no new edge too long, no lower smallest angle, then (the costly test, last) no face farther
-    # than the limit
+    # the faces the collapse changes (the star but the edge's own), kept in ``star``
     g = N[f, i]
     old_min = 1.0
-    new_min = 1.0
+    n = 0
     for t in range(count):
         e = star[t]
-        p0, p1, p2 = F[e, 0], F[e, 1], F[e, 2]
-        old_min = min(old_min, _sin_min(V, p0, p1, p2))
-        if e == f or e == g:
-            continue
-        q0, q1, q2 = _renamed(F, e, gone, kept)
-        if q0 == q1 or q1 == q2 or q2 == q0:
-            return False  # a third face on the edge: the link condition fails
-        s_new = _sin_min(V, q0, q1, q2)
-        if s_new <= 0.0:
-            return False  # a degenerate new face (the operator would refuse it too)
-        new_min = min(new_min, s_new)
-        for y in (q0, q1, q2):
-            if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
-                return False
-    if new_min < min(old_min, COLLAPSE_QUALITY_FLOOR):
-        return False
-    if limit > 0.0:
-        for t in range(count):
-            e = star[t]
-            if e == f or e == g:
-                continue
-            q0, q1, q2 = _renamed(F, e, gone, kept)
-            if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
-                           I.max_steps, I.two_sided):
-                return False
-    return True
+        old_min = min(old_min, _sin_min(V, F[e, 0], F[e, 1], F[e, 2]))
+        if e != f and e != g:
+            star[n] = e
+            n += 1
+    return _renamed_faces_ok(V, F, star, n, gone, kept, old_min, h, feet, I, hi, limit)
 
 
 @kernel
@@ -324,29 +331,7 @@ def _merged_star_ok(M, f, gone, kept, px, py, pz, fp, h, feet, I, hi, limit, sta
     ox, oy, oz, of = V[kept, 0], V[kept, 1], V[kept, 2], feet[kept]
     V[kept, 0], V[kept, 1], V[kept, 2] = px, py, pz
     feet[kept] = fp
-    ok = True
-    new_min = 1.0
-    for t in range(n):
-        q0, q1, q2 = _renamed(F, star[t], gone, kept)
-        s_new = _sin_min(V, q0, q1, q2)
-        if q0 == q1 or q1 == q2 or q2 == q0 or s_new <= 0.0:
-            ok = False  # a third face on the edge (the link condition fails), or a degenerate face
-            break
-        new_min = min(new_min, s_new)
-        for y in (q0, q1, q2):
-            if y != kept and _len2(V, kept, y) > (hi * 0.5 * (h[kept] + h[y])) ** 2:
-                ok = False
-        if not ok:
-            break
-    if ok and new_min < min(old_min, COLLAPSE_QUALITY_FLOOR):
-        ok = False
-    if ok and limit > 0.0:
-        for t in range(n):
-            q0, q1, q2 = _renamed(F, star[t], gone, kept)
-            if face_far_nb(V, q0, q1, q2, feet[q0], feet[q1], feet[q2], I.V0, I.F0, I.vptr, I.vidx, limit,
-                           I.max_steps, I.two_sided):
-                ok = False
-                break
+    ok = _renamed_faces_ok(V, F, star, n, gone, kept, old_min, h, feet, I, hi, limit)
     V[kept, 0], V[kept, 1], V[kept, 2] = ox, oy, oz
     feet[kept] = of
     return ok

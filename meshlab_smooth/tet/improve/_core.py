@@ -597,9 +597,15 @@ class WorkMesh:
         high = self.high
         return (self.Q[:high] < threshold) & (self.T[:high, 0] >= 0)
 
-    def bad_sorted(self, threshold: float) -> np.ndarray:
-        """The live tets below ``threshold``, worst first."""
-        ids = np.flatnonzero(self.bad_mask(threshold))
+    def bad_sorted(self, threshold: float, touching: np.ndarray | None = None) -> np.ndarray:
+        """The live tets below ``threshold`` (with a vertex in ``touching``, point ids, if given),
+        worst first."""
+        mask = self.bad_mask(threshold)
+        if touching is not None:
+            mark = np.zeros(self.P.shape[0], dtype=bool)
+            mark[touching] = True
+            mask &= mark[np.maximum(self.T[: self.high], 0)].any(axis=1)
+        ids = np.flatnonzero(mask)
         return ids[np.argsort(self.Q[ids], kind="stable")]
 
     def sweep_passes(self, sweep, threshold: float, max_passes: int, *args) -> tuple[int, int]:

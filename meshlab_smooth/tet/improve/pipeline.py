@@ -258,6 +258,13 @@ def _insert(wm: WorkMesh, stats: dict, queue, threshold: float, ec: int, smooth_
                                            CAVITY_RELAX_FROM, deadline=deadline, tet_cap=tet_cap)
 
 
+def _smooth_tets(wm: WorkMesh, tets: np.ndarray, smooth_iter: int) -> int:
+    """Optimization-based smoothing of the vertices of ``tets`` that may move; returns how many moved."""
+    verts = np.unique(wm.T[tets].ravel())
+    verts = verts[wm.VF[verts] != V_FIXED]
+    return int(smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False, smooth_iter)[0])
+
+
 def _local_round(wm: WorkMesh, stats: dict, threshold: float, wide: float, ec: int, smooth_iter: int,
                  cavity: bool, deadline: float | None, tet_cap: float) -> None:
     """The tets sharing a vertex with the few tets below ``threshold`` (at most LOCAL_MAX), as the
@@ -268,15 +275,9 @@ def _local_round(wm: WorkMesh, stats: dict, threshold: float, wide: float, ec: i
     stuck = np.unique(wm.T[bad].ravel())
 
     def near() -> np.ndarray:  # the tets below ``wide`` with a vertex of the stuck ones, worst first
-        mark = np.zeros(wm.P.shape[0], dtype=bool)  # the arrays may have grown since
-        mark[stuck] = True
-        ids = np.flatnonzero(wm.bad_mask(wide) & mark[np.maximum(wm.T[: wm.high], 0)].any(axis=1))
-        return ids[np.argsort(wm.Q[ids], kind="stable")]
+        return wm.bad_sorted(wide, touching=stuck)
 
-    verts = np.unique(wm.T[near()].ravel())
-    verts = verts[wm.VF[verts] != V_FIXED]
-    stats["smoothed"] += smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
-                                      smooth_iter)[0]
+    stats["smoothed"] += _smooth_tets(wm, near(), smooth_iter)
     _insert(wm, stats, near, wide, ec, smooth_iter, cavity, deadline, tet_cap)
     stats["local_rounds"] += 1
 
@@ -316,14 +317,8 @@ def _rounds(wm: WorkMesh, stats: dict, *, insert_nodes: bool, contract: bool, ca
         n = _run(wm, multiface_removal_sweep, wm.bad_sorted(threshold), wm.qm, MAX_FACES, threshold, face_scratch,
                  deadline=deadline)
         stats["face_removals"] += n
-        bad = wm.bad_sorted(threshold)
-        verts = np.unique(wm.T[bad].ravel())
-        verts = verts[wm.VF[verts] != V_FIXED]
-        moved = 0
         if not over_time():
-            moved = smooth_sweep(*wm.arrays, verts, M_OPTIMIZE, wm.qm, ACCEPT_IMPROVE, False, False,
-                                 smooth_iter)[0]
-        stats["smoothed"] += moved
+            stats["smoothed"] += _smooth_tets(wm, wm.bad_sorted(threshold), smooth_iter)
         if wm.boundary == "surface" and not over_time():
             _move_boundary(wm, stats, threshold, max_ring, smooth_iter, deadline, insert_nodes, tet_cap)
         if contract and not over_time():
