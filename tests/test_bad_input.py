@@ -68,6 +68,43 @@ def test_zero_area_faces_are_counted_not_nan():
     assert summary["metrics"]["min_angle"]["min"] == 0.0
 
 
+_NONFINITE_LAYER = """
+import sys, numpy as np, pymeshlab
+from meshlab_smooth import MeshInputError, MeshSet
+ms = pymeshlab.MeshSet(); ms.create_sphere(subdiv=1)
+V = np.array(ms.current_mesh().vertex_matrix()); F = np.array(ms.current_mesh().face_matrix())
+V[3] = float(sys.argv[1])
+ms = MeshSet(); ms.add_mesh(pymeshlab.Mesh(V, F), "m")
+out = ms.compute_scalar_by_triangle_quality_per_face(metric="min_angle")
+q = ms.current_mesh().face_scalar_array()
+touching = (F == 3).any(axis=1)
+assert np.isnan(q[touching]).all() and np.isfinite(q[~touching]).all(), q
+colors = ms.current_mesh().face_color_matrix()
+assert np.allclose(colors[touching], colors[touching][0]) and np.isfinite(colors).all()
+try:
+    ms.apply_coord_odt_smoothing()
+except MeshInputError as e:
+    assert "vertices have NaN or infinite coordinates (first ids: 3)" in str(e), e
+else:
+    raise AssertionError("smoothing accepted a non-finite vertex")
+assert np.array_equal(ms.current_mesh().vertex_matrix(), V, equal_nan=True)
+print("ok")
+"""
+
+
+@pytest.mark.parametrize("value", ["nan", "inf"])
+def test_a_layer_with_a_non_finite_vertex_is_measured_and_refused_clearly(value):
+    # MeshLab's colour ramp indexes its table by the face quality: a NaN quality aborted the whole
+    # process (pymeshlab's compute_color_from_scalar_per_face); so this runs in a child process
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", _NONFINITE_LAYER, value], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stdout + run.stderr
+    assert "RuntimeWarning" not in run.stderr, run.stderr
+
+
 def test_duplicate_vertices_and_soup_are_handled():
     # two triangles that share an edge only through duplicated vertices
     ms = _meshset_with([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],

@@ -28,7 +28,7 @@ from meshlab_smooth.surface.convert import from_pymeshlab, standard_attribute_ch
 from meshlab_smooth.surface.geometry import box_diagonal
 
 from ..smoothing.first_run import announce_compilation
-from ..errors import FilterError, FilterScriptError, MeshLabSmoothError
+from ..errors import FilterError, FilterScriptError, MeshInputError, MeshLabSmoothError, first_ids
 from ..io.project import load_project, save_project
 from ..io.surface import MESHLAB_LOCK, load_mesh, save_mesh
 from . import layers, native
@@ -115,7 +115,16 @@ class MeshSet(pymeshlab.MeshSet):
         if spec.requires_mesh and not has_mesh:
             raise FilterError(f"filter '{spec.name}' needs a current mesh; the MeshSet is empty")
         diagonal = self._diagonal() if has_mesh else None
-        values = spec.bind(kwargs, diagonal)
+        try:
+            values = spec.bind(kwargs, diagonal)
+        except FilterError as exc:
+            if diagonal is None or np.isfinite(diagonal):
+                raise
+            # a percentage of an infinite diagonal: the mesh is what is wrong
+            bad = np.flatnonzero(~np.all(np.isfinite(self.current_mesh().vertex_matrix()), axis=1))
+            raise MeshInputError(f"current mesh: {bad.size} vertices have NaN or infinite coordinates "
+                                 f"(first ids: {first_ids(bad)}), so filter '{spec.name}' cannot take its "
+                                 "lengths as percentages of the bounding-box diagonal") from exc
         outer = self._depth == 0
         if outer and spec.category in ("smoothing", "flip"):
             announce_compilation(quiet=self.quiet)

@@ -145,16 +145,16 @@ class Param:
                 return value.lower() == "true"
             if isinstance(value, bool) or (isinstance(value, int) and value in (0, 1)):
                 return bool(value)
-            raise FilterError(f"{where} expects a bool, got {value!r}")
+            raise FilterError(f"{where} expects a bool, got {_value_text(value)}")
         if t == "RichInt":
             out = _as_int(value)
             if out is None:
-                raise FilterError(f"{where} expects an integer, got {value!r}")
+                raise FilterError(f"{where} expects an integer, got {_value_text(value)}")
             return self._check_range(out, where)
         if t == "RichFloat":
             out = _as_float(value)
             if out is None or not math.isfinite(out):
-                raise FilterError(f"{where} expects a finite number, got {value!r}")
+                raise FilterError(f"{where} expects a finite number, got {_value_text(value)}")
             return self._check_range(out, where)
         if t == "RichEnum":
             if isinstance(value, str):
@@ -163,24 +163,27 @@ class Param:
                         return choice
             elif _as_int(value) is not None and 0 <= _as_int(value) < len(self.choices):
                 return self.choices[_as_int(value)]
-            raise FilterError(f"{where} must be one of {list(self.choices)}, got {value!r}")
+            raise FilterError(f"{where} must be one of {list(self.choices)}, got {_value_text(value)}")
         if t == "RichAbsPerc":
             if isinstance(value, pymeshlab.PercentageValue):
                 if diagonal is None:
                     raise FilterError(f"{where}: a percentage needs a current mesh")
+                if not math.isfinite(diagonal):
+                    raise FilterError(f"{where}: {value.value():g}% of the current mesh's bounding-box diagonal "
+                                      f"({diagonal}) is not a length")
                 out = value.value() / 100.0 * diagonal
             elif isinstance(value, pymeshlab.PureValue):
                 out = float(value.value())
             else:
                 out = _as_float(value)
                 if out is None:
-                    raise FilterError(f"{where} expects a length or pymeshlab.PercentageValue, got {value!r}")
+                    raise FilterError(f"{where} expects a length or pymeshlab.PercentageValue, got {_value_text(value)}")
             if not math.isfinite(out):
-                raise FilterError(f"{where} must be finite, got {value!r}")
+                raise FilterError(f"{where} must be finite, got {_value_text(value)}")
             return self._check_range(out, where)
         # strings and file names
         if not isinstance(value, (str, bytes)) and not hasattr(value, "__fspath__"):
-            raise FilterError(f"{where} expects a string, got {value!r}")
+            raise FilterError(f"{where} expects a string, got {_value_text(value)}")
         return str(value if not isinstance(value, bytes) else value.decode())
 
     def _check_range(self, value: Any, where: str) -> Any:
@@ -259,6 +262,15 @@ def _as_int(value: Any) -> int | None:
     except ImportError:  # pragma: no cover
         pass
     return None
+
+
+def _value_text(value: Any) -> str:
+    """``value`` as a message shows it (pymeshlab's value classes have no readable repr)."""
+    if isinstance(value, pymeshlab.PercentageValue):
+        return f"PercentageValue({value.value():g})"
+    if isinstance(value, pymeshlab.PureValue):
+        return f"PureValue({value.value():g})"
+    return repr(value)
 
 
 def _as_float(value: Any) -> float | None:

@@ -31,7 +31,9 @@ _METRIC_PARAM = Param.enum(
 
 def _face_values(ms, metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     V, F = layers.read_geometry(ms)
-    return V, F, triangle_quality(V, F, metric)
+    # a face with a NaN or infinite corner has a NaN quality, as in MeshLab: no warning for it
+    with np.errstate(invalid="ignore", over="ignore"):
+        return V, F, triangle_quality(V, F, metric)
 
 
 def _stats(values: np.ndarray) -> dict:
@@ -65,10 +67,14 @@ def compute_scalar_by_triangle_quality_per_face(ms, *, metric, colorize):
     # in place: the layer keeps everything else (inf stays inf: the top of the colour ramp)
     mesh = ms.current_mesh()
     old_quality = np.array(mesh.face_scalar_array()) if colorize and mesh.has_face_scalar() else None
-    layers.write_face_quality(ms, values)
+    bad, good = span(metric, values)
+    # MeshLab's ramp indexes its colour table by the quality, and a NaN (a face with a non-finite
+    # corner) indexes outside it: pymeshlab aborts the process. Such faces are coloured as the bad
+    # end, and get their NaN back after the colouring
+    nan = np.isnan(values) if colorize else np.zeros(len(values), dtype=bool)
+    layers.write_face_quality(ms, np.where(nan, bad, values) if nan.any() else values)
     if colorize:
         # MeshLab's own ramp from the face quality: red at the bad end of the span, blue at the good
-        bad, good = span(metric, values)
         try:
             ms.native("compute_color_from_scalar_per_face", minval=float(bad), maxval=float(good), perc=0.0,
                       zerosym=False)
@@ -76,6 +82,8 @@ def compute_scalar_by_triangle_quality_per_face(ms, *, metric, colorize):
             if old_quality is not None:  # all or nothing, without copying the layer up front
                 layers.write_face_quality(ms, old_quality)
             raise
+        if nan.any():
+            layers.write_face_quality(ms, values)
     out = _stats(values)
     if colorize:
         out["colors"] = describe(metric, values)
@@ -94,12 +102,13 @@ def compute_scalar_by_triangle_quality_per_face(ms, *, metric, colorize):
 def compute_scalar_by_triangle_quality_per_vertex(ms, *, metric):
     vertices, faces, values = _face_values(ms, metric)
     n = len(vertices)
-    if metric in HIGHER_IS_BETTER:
-        per_vertex = np.full(n, np.inf)
-        np.minimum.at(per_vertex, faces.ravel(), np.repeat(values, 3))
-    else:
-        per_vertex = np.full(n, -np.inf)
-        np.maximum.at(per_vertex, faces.ravel(), np.repeat(values, 3))
+    with np.errstate(invalid="ignore"):  # NaN faces (non-finite corners) make NaN vertices
+        if metric in HIGHER_IS_BETTER:
+            per_vertex = np.full(n, np.inf)
+            np.minimum.at(per_vertex, faces.ravel(), np.repeat(values, 3))
+        else:
+            per_vertex = np.full(n, -np.inf)
+            np.maximum.at(per_vertex, faces.ravel(), np.repeat(values, 3))
     unreferenced = np.ones(n, dtype=bool)
     unreferenced[faces.ravel()] = False
     if unreferenced.any():
@@ -119,4 +128,5 @@ def compute_scalar_by_triangle_quality_per_vertex(ms, *, metric):
     category="quality",
 )
 def get_triangle_quality_measures(ms):
-    return triangle_quality_summary(ms.current_surface(attributes=False))
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN faces: see _face_values
+        return triangle_quality_summary(ms.current_surface(attributes=False))
