@@ -161,3 +161,30 @@ def test_a_shape_pass_that_does_not_pay_is_undone():
     rebuilt = TetMesh(out.points, out.tets, orient="reject")
     assert (rebuilt.orientation() == 1).all()
     assert _hausdorff(tet, out) <= st["max_distance"] * (1 + 1e-9)
+
+
+def test_a_crease_that_fades_out_has_moving_ends_in_the_surface_mode():
+    # a spindle-shaped ridge on a sphere: its feature curve (at 30 deg) ends on the smooth surface.
+    # Held fixed, such ends pinned the worst tets of blub (shared mesh): they move on the surface now,
+    # within the bound, and only in the surface mode (the slide mode keeps them as corners)
+    import trimesh
+
+    from meshlab_smooth.tet.improve._core import B_CORNER, B_CURVE, B_SURFACE, V_FIXED, WorkMesh
+
+    s = trimesh.creation.icosphere(subdivisions=2)
+    x, y, z = s.vertices.T
+    ridge = np.exp(-(y / 0.25) ** 2) * np.clip(x, 0, None) * np.clip(1 - np.abs(z) / 0.8, 0, None)
+    tet = _tets(SurfaceMesh(s.vertices * (1 + 0.35 * ridge)[:, None], s.faces))
+    fe = tet.feature_edges(30.0)
+    deg = np.bincount(fe.ravel(), minlength=len(tet.points))
+    ends, inner = np.flatnonzero(deg == 1), np.flatnonzero(deg == 2)
+    assert len(ends) == 2 and len(inner) >= 2
+    surface = WorkMesh(tet, boundary="surface", feature_angle=30.0)
+    assert (surface.BK[ends] == B_SURFACE).all() and (surface.BK[inner] == B_CURVE).all()
+    assert not (surface.BK[: len(tet.points)] == B_CORNER).any()
+    assert (WorkMesh(tet, boundary="slide", feature_angle=30.0).VF[ends] == V_FIXED).all()
+    diag = float(np.linalg.norm(np.ptp(tet.points, axis=0)))
+    out, _ = improve_tet_mesh(tet, boundary="surface", max_distance=1e-3 * diag, time_limit=20)
+    assert (TetMesh(out.points, out.tets, orient="reject").orientation() == 1).all()
+    _boundary_is_closed_manifold(out)
+    assert _hausdorff(tet, out) <= 1e-3 * diag * (1 + 1e-9)

@@ -465,7 +465,8 @@ class WorkMesh:
         vertices); ``VF`` marks them fixed, so the other operations keep them.
     feature_angle : float, default 30.0
         Boundary edges whose faces meet at more than this (degrees) are features
-        (slide and surface modes); vertices on one or more than two feature edges are corners.
+        (slide and surface modes); vertices on more than two feature edges are corners, and in
+        the slide mode those on one too (in the surface mode a curve's end moves on the surface).
     spare : float, default 1.0
         Extra capacity (as a fraction of the input size) for inserted tets/points.
     max_distance : float, optional
@@ -512,7 +513,15 @@ class WorkMesh:
         else:
             fe = tet.feature_edges(feature_angle)
             deg = np.bincount(fe.ravel(), minlength=n) if len(fe) else np.zeros(n, np.int64)
-            corner = (deg == 1) | (deg > 2)
+            # the end of a curve (one feature edge) is where a crease fades out, not a point of the
+            # shape: in the surface mode it moves on the input surface as the boundary around it,
+            # within the distance bound (held fixed, such ends pinned blub's worst tets: 14.2 deg
+            # -> 18.2). Junctions of three or more feature edges stay
+            corner = deg > 2
+            if boundary == "surface":
+                deg[deg == 1] = 0
+            else:
+                corner |= deg == 1
             corner[tet.nonmanifold_boundary_vertices] = True
             if boundary == "slide":
                 self.VF[:n][bnd] = V_SURFACE
