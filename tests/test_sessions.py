@@ -287,3 +287,99 @@ def test_the_cleanup_script_repairs_and_smooths_the_non_manifold_gear(shared_mes
     # what MeshLab's re-orientation cannot orient (a few faces) the smoother holds
     assert after["faces"] > 40000 and after["nonmanifold_edges"] == 0
     assert after["metrics"]["min_angle"]["p50"] > before["metrics"]["min_angle"]["p50"]
+
+
+def _ply_with_fields(path: Path, text: bool) -> tuple[np.ndarray, np.ndarray]:
+    """A jittered, bumpy 16 x 16 grid as PLY with the fields a scan or a simulation brings:
+    per-vertex ``temperature`` (20 + 10 x) and ``label`` (uchar), per-face ``pressure`` (its index)."""
+    from plyfile import PlyData, PlyElement
+
+    rng = np.random.default_rng(1)
+    n = 16
+    X, Y = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n))
+    inner = (X > 0) & (X < 1) & (Y > 0) & (Y < 1)
+    X = X + rng.uniform(-0.4, 0.4, X.shape) / n * inner
+    Y = Y + rng.uniform(-0.4, 0.4, Y.shape) / n * inner
+    V = np.c_[X.ravel(), Y.ravel(), 0.1 * np.sin(3 * X.ravel()) * np.cos(2 * Y.ravel())]
+    a = (np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None, :]).ravel()
+    F = np.r_[np.c_[a, a + 1, a + n + 1], np.c_[a, a + n + 1, a + n]]
+    vert = np.zeros(len(V), dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("temperature", "f4"), ("label", "u1")])
+    vert["x"], vert["y"], vert["z"] = V.T
+    vert["temperature"] = 20 + 10 * V[:, 0]
+    vert["label"] = np.arange(len(V)) % 7
+    face = np.zeros(len(F), dtype=[("vertex_indices", "i4", (3,)), ("pressure", "f4")])
+    face["vertex_indices"], face["pressure"] = F, np.arange(len(F))
+    PlyData([PlyElement.describe(vert, "vertex"), PlyElement.describe(face, "face")], text=text).write(str(path))
+    return V, F
+
+
+@pytest.mark.parametrize("text", [True, False])
+def test_ply_fields_meshlab_does_not_read_come_through_smoothing_remeshing_and_projects(tmp_path, text):
+    # pymeshlab drops PLY properties it does not know: we carry them as custom attributes and write
+    # them back (plain pymeshlab loses them both on loading and on saving)
+    from plyfile import PlyData
+
+    from meshlab_smooth.cli.main import main
+
+    src = tmp_path / "field.ply"
+    V, F = _ply_with_fields(src, text)
+    plain = pymeshlab.MeshSet()
+    plain.load_new_mesh(str(src))
+    with pytest.raises(pymeshlab.PyMeshLabException):
+        plain.current_mesh().vertex_custom_scalar_attribute_array("temperature")
+    before = src.read_bytes()
+    ROOT = Path(__file__).resolve().parents[1]
+    out = tmp_path / "smoothed.ply"
+    assert main(["-i", str(src), "-o", str(out), "-s", str(ROOT / "filters" / "odt_smoothing.mlx"), "-q"]) == 0
+    assert src.read_bytes() == before
+    data = PlyData.read(str(out))
+    assert data.text == False  # noqa: E712 - MeshLab's exporter writes binary; we append to it
+    vert, face = data["vertex"], data["face"]
+    assert vert.count == len(V) and face.count == len(F)
+    np.testing.assert_allclose(vert["temperature"], (20 + 10 * V[:, 0]).astype(np.float32))
+    np.testing.assert_array_equal(vert["label"], np.arange(len(V)) % 7)
+    np.testing.assert_array_equal(np.sort(face["pressure"]), np.arange(len(F)))  # flips keep the slots
+    moved = np.c_[vert["x"], vert["y"], vert["z"]]
+    assert not np.allclose(moved, V)
+
+    # remeshing changes the vertex set: a new vertex takes the values of the input vertex it comes
+    # from (the nearest corner of the input face under it), a face those of its input face
+    ms = mls.MeshSet()
+    ms.load_new_mesh(src)
+    assert ms.custom_attribute_names() == [("face_scalar", "pressure"), ("vertex_scalar", "label"),
+                                           ("vertex_scalar", "temperature")]
+    ms.meshing_quality_remeshing(target_length=pymeshlab.PercentageValue(3))
+    ms.save_project(tmp_path / "session.mlp")
+    layer = tmp_path / "session_0_field.ply"
+    data = PlyData.read(str(layer))
+    vert, face = data["vertex"], data["face"]
+    assert vert.count == ms.current_mesh().vertex_number() != len(V)
+    x = np.asarray(vert["x"])
+    assert np.abs(vert["temperature"] - (20 + 10 * x)).max() < 10 * 0.1  # a corner within a cell
+    assert set(np.unique(vert["label"])) <= set(range(7))
+    assert face.count == ms.current_mesh().face_number() and set(face["pressure"]) <= set(range(len(F)))
+    # and a project brings them back in
+    again = mls.MeshSet()
+    again.load_project(tmp_path / "session.mlp")
+    np.testing.assert_array_equal(again.current_mesh().vertex_custom_scalar_attribute_array("temperature"),
+                                  vert["temperature"])
+
+
+def test_ply_face_fields_of_polygons_are_left_out_and_other_formats_just_save(tmp_path):
+    # MeshLab splits a quad into two triangles: the file's face values have no triangle each
+    from plyfile import PlyData, PlyElement
+
+    vert = np.zeros(4, dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("weight", "f8")])
+    vert["x"], vert["y"], vert["weight"] = [0, 1, 1, 0], [0, 0, 1, 1], [1, 2, 3, 4]
+    face = np.zeros(1, dtype=[("vertex_indices", "O"), ("region", "i4")])
+    face["vertex_indices"][0] = np.array([0, 1, 2, 3], np.int32)
+    path = tmp_path / "quad.ply"
+    PlyData([PlyElement.describe(vert, "vertex"), PlyElement.describe(face, "face")], text=True).write(str(path))
+    ms = mls.MeshSet()
+    ms.load_new_mesh(path)
+    assert ms.current_mesh().face_number() == 2
+    assert ms.custom_attribute_names() == [("vertex_scalar", "weight")]
+    with pytest.warns(UserWarning, match="fields weight are not saved: .obj files have no place for them"):
+        ms.save_current_mesh(tmp_path / "quad.obj")
+    ms.save_current_mesh(tmp_path / "quad_out.ply")
+    np.testing.assert_array_equal(PlyData.read(str(tmp_path / "quad_out.ply"))["vertex"]["weight"], [1, 2, 3, 4])

@@ -184,6 +184,12 @@ class MeshSet(pymeshlab.MeshSet):
         lid = self.current_mesh_id() if layer_id is None else layer_id
         self._custom_names.setdefault(lid, set()).add((kind, name))
 
+    def custom_attribute_names(self, layer_id: int | None = None) -> list[tuple[str, str]]:
+        """``(kind, name)`` of the custom attributes of a layer (default: the current one) that our
+        filters carry (:meth:`keep_custom_attribute`); a saved PLY file gets the scalar ones."""
+        lid = self.current_mesh_id() if layer_id is None else layer_id
+        return sorted(self._custom_names.get(lid, set()))
+
     def _diagonal(self) -> float:
         box = self.current_mesh().bounding_box()  # its diagonal() overflows near 1e300
         return box_diagonal(box.min(), box.max())
@@ -192,11 +198,14 @@ class MeshSet(pymeshlab.MeshSet):
         """Load a mesh file as a new layer, like pymeshlab, but with clear errors:
         missing file, unknown extension, corrupt file, empty mesh and NaN/inf
         coordinates (which pymeshlab drops silently) are ``MeshInputError``."""
-        load_mesh(self, file_name, require_faces=False, **kwargs)
+        names: list[tuple[str, str]] = []
+        load_mesh(self, file_name, require_faces=False, custom=names, **kwargs)
+        for kind, name in names:  # the file's PLY properties MeshLab does not read, carried by our filters
+            self.keep_custom_attribute(name, kind)
 
     def save_current_mesh(self, file_name: str | os.PathLike, **kwargs: Any) -> None:
         """Save the current layer, like pymeshlab, with clear errors for a bad path."""
-        save_mesh(self, file_name, **kwargs)
+        save_mesh(self, file_name, custom=self.custom_attribute_names(), **kwargs)
 
     def load_project(self, file_name: str | os.PathLike) -> None:
         """Load every layer of a MeshLab project (``.mlp``), like pymeshlab, with its mesh files

@@ -88,3 +88,89 @@ def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] |
         fh.write(("\n".join(header) + "\n").encode("ascii"))
         fh.write(vert.tobytes())
         fh.write(face.tobytes())
+
+
+# ---------------------------------------------------------------- properties MeshLab does not read
+#: per-vertex PLY properties MeshLab's reader (VCG) or common readers give a meaning: positions,
+#: normals, colours, quality, flags, radius, texture coordinates
+KNOWN_VERTEX_PROPERTIES = frozenset({
+    "x", "y", "z", "nx", "ny", "nz", "red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red",
+    "diffuse_green", "diffuse_blue", "diffuse_alpha", "quality", "flags", "radius", "texture_u", "texture_v",
+    "texture_s", "texture_t", "u", "v", "s", "t", "texnumber"})
+#: per-face ones (the index and texture-coordinate lists are lists, never carried)
+KNOWN_FACE_PROPERTIES = frozenset({
+    "red", "green", "blue", "alpha", "r", "g", "b", "a", "quality", "flags", "texnumber", "nx", "ny", "nz"})
+#: what a carried property becomes on the layer: (PLY element, custom attribute kind)
+EXTRA_KINDS = (("vertex", "vertex_scalar"), ("face", "face_scalar"))
+
+
+def read_extra_properties(path: str | os.PathLike, n_vertices: int, n_faces: int) -> list[tuple[str, str, np.ndarray]]:
+    """The scalar per-vertex and per-face properties of PLY file ``path`` that MeshLab does not read
+    (a scan's ``confidence`` or ``intensity``, a simulation's ``temperature``): ``(kind, name,
+    values)`` with kind ``vertex_scalar`` or ``face_scalar``, values as doubles.
+
+    pymeshlab drops them; a layer carries them as custom attributes. They are returned only where
+    the element count is the layer's (``n_vertices``, ``n_faces``): a file of polygons that MeshLab
+    split into triangles has no face values per triangle."""
+    if not _header_has_extras(path):
+        return []  # the common case: no second read of the file
+    from plyfile import PlyData
+
+    data = PlyData.read(str(path))
+    out = []
+    for element, kind in EXTRA_KINDS:
+        if element not in data:
+            continue
+        el = data[element]
+        known = KNOWN_VERTEX_PROPERTIES if element == "vertex" else KNOWN_FACE_PROPERTIES
+        if el.count != (n_vertices if element == "vertex" else n_faces):
+            continue
+        for prop in el.properties:
+            if prop.name in known or not hasattr(prop, "val_dtype") or hasattr(prop, "len_dtype"):
+                continue  # known, or a list
+            out.append((kind, prop.name, np.asarray(el[prop.name], dtype=np.float64)))
+    return out
+
+
+def _header_has_extras(path: str | os.PathLike) -> bool:
+    """True if the PLY header of ``path`` names a scalar vertex or face property outside the known ones."""
+    element = None
+    with open(path, "rb") as fh:
+        for _ in range(10000):
+            line = fh.readline()
+            if not line:
+                break
+            words = line.decode("ascii", "replace").split()
+            if not words:
+                continue
+            if words[0] == "end_header":
+                break
+            if words[0] == "element" and len(words) > 1:
+                element = words[1]
+            elif words[0] == "property" and len(words) == 3 and words[1] != "list":
+                known = {"vertex": KNOWN_VERTEX_PROPERTIES, "face": KNOWN_FACE_PROPERTIES}.get(element)
+                if known is not None and words[2] not in known:
+                    return True
+    return False
+
+
+def append_properties(path: str | os.PathLike, properties: list[tuple[str, str, np.ndarray]]) -> None:
+    """Add ``(kind, name, values)`` (as :func:`read_extra_properties` returns them) to the vertex and
+    face elements of PLY file ``path`` as double properties, in place; the file keeps its format,
+    comments and every other property. A name the element already has is left as it is."""
+    from numpy.lib import recfunctions
+    from plyfile import PlyData, PlyElement
+
+    data = PlyData.read(str(path))
+    elements = []
+    for el in data.elements:
+        kind = dict(EXTRA_KINDS).get(el.name)
+        extra = [(name, np.asarray(v, np.float64)) for k, name, v in properties
+                 if k == kind and name not in el.data.dtype.names and len(v) == el.count]
+        if extra:
+            table = recfunctions.append_fields(el.data, [name for name, _ in extra], [v for _, v in extra],
+                                               dtypes=["<f8"] * len(extra), usemask=False)
+            el = PlyElement.describe(table, el.name, comments=el.comments)
+        elements.append(el)
+    PlyData(elements, text=data.text, byte_order=data.byte_order, comments=data.comments,
+            obj_info=data.obj_info).write(str(path))

@@ -37,6 +37,7 @@ from ..errors import MeshInputError
 from .surface import (
     MESHLAB_LOCK,
     WRITE_EXTENSIONS,
+    attach_extra_properties,
     check_layer,
     check_loaded_layer,
     check_writable_file,
@@ -113,6 +114,11 @@ def load_project(ms: pymeshlab.MeshSet, path: str | os.PathLike) -> list[int]:
             ms.set_current_mesh(lid)
             pymeshlab.MeshSet.delete_current_mesh(ms)
         raise
+    keep = getattr(ms, "keep_custom_attribute", None)  # our MeshSet carries them through its filters
+    for lid, e in zip(ids, entries):
+        for kind, name in attach_extra_properties(ms.mesh(lid), e["file"]):
+            if keep is not None:
+                keep(name, kind, lid)
     return ids
 
 
@@ -182,7 +188,8 @@ def save_project(ms, path: str | os.PathLike, protect: set[Path] | None = None) 
     try:
         for lid, label, name in zip(ids, labels, names):
             ms.set_current_mesh(lid)
-            save_mesh(ms, p.parent / name)
+            names = getattr(ms, "custom_attribute_names", None)
+            save_mesh(ms, p.parent / name, custom=names(lid) if names else ())
             mesh = ms.current_mesh()
             entries.append({"label": label, "filename": name, "visible": bool(mesh.is_visible()),
                             "matrix": np.array(mesh.transform_matrix(), dtype=np.float64)})

@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import re
 import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,7 @@ import pymeshlab
 import trimesh
 
 from ..errors import MeshInputError
+from .ply import append_properties, read_extra_properties
 from ..surface.convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from ..surface.merge import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from ..surface.mesh import SurfaceMesh
@@ -247,13 +249,17 @@ def _first_detail(exc: Exception) -> str:
 
 
 def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: bool = True,
-              **importer_params) -> int:
+              custom: list | None = None, **importer_params) -> int:
     """Load the mesh file ``path`` as a new layer of ``ms``; return the layer id.
 
     pymeshlab reads it (every MeshLab importer); a file it cannot read but trimesh can
     (some glTF and 3MF variants) comes in through trimesh. Raises MeshInputError for a
     missing file, unknown extension, corrupt file, NaN/inf coordinates, an empty mesh,
     faces naming missing vertices, or (``require_faces``) a point cloud.
+
+    The scalar PLY properties MeshLab does not read (:func:`meshlab_smooth.io.ply.read_extra_properties`)
+    become custom attributes of the layer, named as in the file; their ``(kind, name)`` are appended
+    to ``custom`` (if given).
     """
     p, face_lines = check_layer(path)
     try:
@@ -272,7 +278,30 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
     if problem:
         pymeshlab.MeshSet.delete_current_mesh(ms)
         raise MeshInputError(f"{p}: {problem}")
+    names = attach_extra_properties(ms.current_mesh(), p)
+    if custom is not None:
+        custom.extend(names)
     return layer
+
+
+def attach_extra_properties(mesh: pymeshlab.Mesh, path: str | os.PathLike) -> list[tuple[str, str]]:
+    """Give ``mesh``, just read from ``path``, the scalar PLY properties MeshLab does not read as
+    custom attributes (:func:`meshlab_smooth.io.ply.read_extra_properties`); return their
+    ``(kind, name)``. Nothing for other formats."""
+    p = Path(path)
+    if _extension(p) != "ply":
+        return []
+    try:
+        extra = read_extra_properties(p, mesh.vertex_number(), mesh.face_number())
+    except Exception as exc:  # noqa: BLE001 - MeshLab read the file: its extras are a bonus
+        warnings.warn(f"{p}: its extra PLY properties are not read ({exc})", stacklevel=3)
+        return []
+    for kind, name, values in extra:
+        if kind == "vertex_scalar":
+            mesh.add_vertex_custom_scalar_attribute(values, name)
+        else:
+            mesh.add_face_custom_scalar_attribute(values, name)
+    return [(kind, name) for kind, name, _ in extra]
 
 
 def _trimesh_mesh(p: Path) -> pymeshlab.Mesh | None:
@@ -378,12 +407,14 @@ def _uniform_vertex_color(mesh: pymeshlab.Mesh) -> bool:
     return bool(np.all(C == C[0]))
 
 
-def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, **exporter_params) -> Path:
+def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, custom=(), **exporter_params) -> Path:
     """Save the current layer of ``ms`` to ``path`` (format from the extension).
 
     A vertex colour that is the same on every vertex is left out of the file when the layer has
     face colours (unless ``save_vertex_color`` is given), so that MeshLab shows the face colours
-    (e.g. the quality colours of ``compute_scalar_by_triangle_quality_per_face``)."""
+    (e.g. the quality colours of ``compute_scalar_by_triangle_quality_per_face``). A PLY file also
+    gets the layer's scalar custom attributes named in ``custom`` (``(kind, name)`` pairs, kind
+    ``vertex_scalar`` or ``face_scalar``) as properties, which pymeshlab does not write."""
     p = check_writable(path)
     if (_extension(p) in _VERTEX_COLOR_FORMATS and "save_vertex_color" not in exporter_params
             and _uniform_vertex_color(ms.current_mesh())):
@@ -393,4 +424,25 @@ def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, **exporter_params)
             pymeshlab.MeshSet.save_current_mesh(ms, str(p), **exporter_params)
     except pymeshlab.PyMeshLabException as exc:
         raise MeshInputError(f"{p}: cannot write the mesh ({' '.join(str(exc).split())})") from None
+    extra = _custom_scalars(ms.current_mesh(), custom)
+    if extra and _extension(p) == "ply":
+        append_properties(p, extra)
+    elif extra:
+        warnings.warn(f"{p}: the layer's fields {', '.join(name for _, name, _ in extra)} are not saved: "
+                      f".{_extension(p)} files have no place for them (PLY files do)", stacklevel=2)
     return p
+
+
+def _custom_scalars(mesh: pymeshlab.Mesh, custom) -> list[tuple[str, str, np.ndarray]]:
+    """The scalar custom attributes of ``mesh`` named in ``custom`` that it has."""
+    out = []
+    for kind, name in sorted(custom):
+        read = {"vertex_scalar": mesh.vertex_custom_scalar_attribute_array,
+                "face_scalar": mesh.face_custom_scalar_attribute_array}.get(kind)
+        if read is None:
+            continue
+        try:
+            out.append((kind, name, np.array(read(name), dtype=np.float64)))
+        except pymeshlab.PyMeshLabException:
+            continue  # named but gone
+    return out
