@@ -109,6 +109,35 @@ def test_self_intersecting_surface_reports_tetgen(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
+_CRASHING_TETGEN = """
+import numpy as np, trimesh
+from meshlab_smooth.errors import MeshInputError
+from meshlab_smooth.tet.generate import generate_tet_mesh
+a = trimesh.creation.icosphere(subdivisions=2)
+b = trimesh.creation.icosphere(subdivisions=2)
+b.apply_translation([0.5, 0, 0])
+both = trimesh.util.concatenate([a, b])
+try:
+    generate_tet_mesh(both.vertices, both.faces, name="overlapping balls")
+except MeshInputError as e:
+    print(e)
+"""
+
+
+def test_a_surface_that_crashes_tetgen_is_an_error_not_a_crash(tmp_path):
+    # on these two overlapping icospheres TetGen corrupts its heap and aborts (glibc: "malloc(): invalid
+    # size"); it runs in a forked child, so the caller gets an error (a child process here, so that a
+    # crash cannot take the test run with it)
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", _CRASHING_TETGEN], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "overlapping balls: TetGen" in run.stdout and ("crashed" in run.stdout or "failed" in run.stdout)
+    assert list(tmp_path.iterdir()) == []  # TetGen's scratch files stay out of the working folder
+
+
 @pytest.mark.parametrize(
     "change, message",
     [

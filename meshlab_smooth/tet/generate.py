@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import pickle
 import sys
 import tempfile
 import warnings
@@ -146,8 +147,8 @@ def tetgen_switches(mode: str = "thesis", max_volume: float | None = None, ratio
 
 
 @contextmanager
-def _tetgen_sandbox():
-    """Run TetGen in a scratch folder, collecting what it prints.
+def _tetgen_sandbox(scratch: str):
+    """Run TetGen in the folder ``scratch``, collecting what it prints.
 
     TetGen prints progress on the C stdout/stderr and, on self-intersecting input,
     writes ``tetgen-tmpfile_skipped.*`` into the working folder; both are kept
@@ -162,7 +163,7 @@ def _tetgen_sandbox():
     except OSError:
         pass
     cwd = os.getcwd()
-    with tempfile.TemporaryDirectory(prefix="meshlab_smooth_tetgen_") as scratch, tempfile.TemporaryFile() as tmp:
+    with tempfile.TemporaryFile(dir=scratch) as tmp:
         saved = [os.dup(1), os.dup(2)]
         try:
             os.chdir(scratch)
@@ -179,6 +180,48 @@ def _tetgen_sandbox():
             os.chdir(cwd)
             tmp.seek(0)
             box.append(tmp.read().decode(errors="replace"))
+
+
+def _tetrahedralize(sv: np.ndarray, sfaces: np.ndarray, switches: str, scratch: str):
+    """TetGen on the surface ``(sv, sfaces)``, run in the folder ``scratch``: ``(result, error,
+    output)``, the error of a refusal (TetGen's RuntimeError or ValueError) as text."""
+    import tetgen
+
+    with _tetgen_sandbox(scratch) as log:
+        try:
+            gen = tetgen.TetGen(sv, sfaces.astype(np.int32))
+            result, error = gen.tetrahedralize(switches=switches)[:2], None
+        except (RuntimeError, ValueError, TypeError) as exc:
+            result, error = None, str(exc)
+    return result, error, log[0] if log else ""
+
+
+def _contained(function, *args):
+    """``function(*args)`` in a forked child process, its result sent back through a pipe; None if
+    the child died (TetGen corrupts its heap and aborts on some self-intersecting surfaces, which
+    would take the user's session with it). Where there is no fork, it runs here."""
+    if not hasattr(os, "fork"):  # pragma: no cover - Windows
+        return function(*args)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child (coverage cannot follow it)
+        code = 1
+        try:
+            os.close(read_end)
+            with os.fdopen(write_end, "wb") as pipe:
+                pickle.dump(function(*args), pipe, protocol=pickle.HIGHEST_PROTOCOL)
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(write_end)
+    with os.fdopen(read_end, "rb") as pipe:
+        data = pipe.read()
+    _, status = os.waitpid(pid, 0)
+    if status != 0 or not data:
+        return None
+    return pickle.loads(data)
 
 
 def generate_tet_mesh(
@@ -234,23 +277,24 @@ def generate_tet_mesh(
         vol = default_max_volume(sv, sfaces) if max_volume is None else max_volume
         switches = tetgen_switches(mode, vol, ratio)
     try:
-        import tetgen
+        import tetgen  # noqa: F401
     except ImportError as exc:  # pragma: no cover - a declared dependency
         raise MeshInputError("the 'tetgen' package is needed to generate tet meshes") from exc
-    with _tetgen_sandbox() as log:
-        try:
-            gen = tetgen.TetGen(sv, sfaces.astype(np.int32))
-            result = gen.tetrahedralize(switches=switches)
-            error = None
-        except (RuntimeError, ValueError, TypeError) as exc:
-            error = exc
+    with tempfile.TemporaryDirectory(prefix="meshlab_smooth_tetgen_") as scratch:  # gone even after a crash
+        outcome = _contained(_tetrahedralize, sv, sfaces, switches, scratch)
+    if outcome is None:
+        raise MeshInputError(
+            f"{name}: TetGen crashed with switches {switches!r} (its process aborted; MeshLab's "
+            "compute_selection_by_self_intersections_per_face shows whether the surface intersects "
+            "itself, which TetGen does not always detect)")
+    result, error, log = outcome
     # drop TetGen's fixed chatter, keep anything that explains a failure
-    text = " ".join(log[0].replace("parsing switches", "").replace("success", "").split()) if log else ""
+    text = " ".join(log.replace("parsing switches", "").replace("success", "").split())
     if error is not None:
         raise MeshInputError(
             f"{name}: TetGen failed with switches {switches!r}: {error}"
             + (f" (TetGen output: {text[-300:]})" if text else "")
-        ) from error
+        ) from None
     nodes, elems = np.asarray(result[0]), np.asarray(result[1])
     if len(elems) == 0:
         raise MeshInputError(f"{name}: TetGen produced no tetrahedra with switches {switches!r}")
