@@ -429,7 +429,7 @@ def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, custom=(), **expor
         append_properties(p, extra)
     elif extra:
         warnings.warn(f"{p}: the layer's fields {', '.join(name for _, name, _ in extra)} are not saved: "
-                      f".{_extension(p)} files have no place for them (PLY files do)", stacklevel=2)
+                      f".{_extension(p)} files have no place for them (PLY files do)", stacklevel=3)
     return p
 
 
