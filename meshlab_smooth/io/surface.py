@@ -24,10 +24,10 @@ import pymeshlab
 import trimesh
 
 from ..errors import MeshInputError
-from .ply import append_properties, read_extra_properties
 from ..surface.convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from ..surface.merge import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from ..surface.mesh import SurfaceMesh
+from .ply import append_properties, read_extra_properties
 
 #: extensions pymeshlab reads (MeshLab's importers); lower case, no dot
 READ_EXTENSIONS = frozenset(
