@@ -358,6 +358,7 @@ def test_ply_fields_meshlab_does_not_read_come_through_smoothing_remeshing_and_p
     assert np.abs(vert["temperature"] - (20 + 10 * x)).max() < 10 * 0.1  # a corner within a cell
     assert set(np.unique(vert["label"])) <= set(range(7))
     assert face.count == ms.current_mesh().face_number() and set(face["pressure"]) <= set(range(len(F)))
+    ms.compute_scalar_by_triangle_quality_per_face()  # MeshLab's per-face function filters after the change
     # and a project brings them back in
     again = mls.MeshSet()
     again.load_project(tmp_path / "session.mlp")
@@ -365,8 +366,7 @@ def test_ply_fields_meshlab_does_not_read_come_through_smoothing_remeshing_and_p
                                   vert["temperature"])
 
 
-def test_ply_face_fields_of_polygons_are_left_out_and_other_formats_just_save(tmp_path):
-    # MeshLab splits a quad into two triangles: the file's face values have no triangle each
+def test_ply_vertex_fields_of_polygon_files_are_kept_and_other_formats_warn(tmp_path):
     from plyfile import PlyData, PlyElement
 
     vert = np.zeros(4, dtype=[("x", "f4"), ("y", "f4"), ("z", "f4"), ("weight", "f8")])
@@ -376,10 +376,47 @@ def test_ply_face_fields_of_polygons_are_left_out_and_other_formats_just_save(tm
     path = tmp_path / "quad.ply"
     PlyData([PlyElement.describe(vert, "vertex"), PlyElement.describe(face, "face")], text=True).write(str(path))
     ms = mls.MeshSet()
-    ms.load_new_mesh(path)
+    with pytest.warns(UserWarning, match="face fields region are not read: the file's 1 faces are 2 triangles"):
+        ms.load_new_mesh(path)
     assert ms.current_mesh().face_number() == 2
     assert ms.custom_attribute_names() == [("vertex_scalar", "weight")]
     with pytest.warns(UserWarning, match="fields weight are not saved: .obj files have no place for them"):
         ms.save_current_mesh(tmp_path / "quad.obj")
     ms.save_current_mesh(tmp_path / "quad_out.ply")
     np.testing.assert_array_equal(PlyData.read(str(tmp_path / "quad_out.ply"))["vertex"]["weight"], [1, 2, 3, 4])
+
+
+_COPIED_ATTRIBUTES = """
+import numpy as np, pymeshlab
+import meshlab_smooth as mls
+ms = mls.MeshSet()
+base = pymeshlab.MeshSet(); base.create_sphere(subdiv=3)
+V = np.array(base.current_mesh().vertex_matrix())
+V += 0.02 * np.random.default_rng(0).standard_normal(V.shape)
+F = np.array(base.current_mesh().face_matrix())
+ms.add_mesh(pymeshlab.Mesh(V, F), "other")
+ms.compute_new_custom_scalar_attribute_per_face(name="ident", expr="fi")
+ms.add_mesh(pymeshlab.Mesh(V, F), "changed")
+ms.compute_new_custom_scalar_attribute_per_face(name="ident", expr="fi")
+ms.meshing_edge_flip_by_delaunay()           # a change of connectivity: the layer is rebuilt
+changed = ms.current_mesh_id()
+carried = np.array(ms.current_mesh().face_custom_scalar_attribute_array("ident"))
+ms.compute_scalar_by_triangle_quality_per_face()            # MeshLab's per-face function filters run
+ms.compute_scalar_by_function_per_face(q="ident")           # read the attribute as MeshLab does
+assert np.array_equal(ms.current_mesh().face_scalar_array(), carried)
+ms.set_current_mesh([i for i in range(10) if ms.mesh_id_exists(i) and i != changed][0])
+ms.compute_scalar_by_function_per_face(q="ident")
+assert np.array_equal(ms.current_mesh().face_scalar_array(), np.arange(len(F)))
+print("ok")
+"""
+
+
+def test_custom_attributes_read_by_meshlab_filters_after_a_change_of_connectivity():
+    # pymeshlab's add_mesh copies a custom attribute so that MeshLab's function filters still read
+    # the original's storage: after our rebuild of a layer they read garbage or crashed (segmentation
+    # fault), on the changed layer and on the others. A child process: a crash cannot end the run
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", _COPIED_ATTRIBUTES], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stdout[-1000:] + run.stderr[-2000:]

@@ -339,17 +339,20 @@ def build_layer(surface, *, textures: dict | None = None, custom: dict | None = 
     return scratch
 
 
-def replace_current_layer(ms, scratch: pymeshlab.MeshSet) -> int:
+def replace_current_layer(ms, scratch: pymeshlab.MeshSet, others_in_place: bool = False) -> int:
     """Make the layer of ``scratch`` (see :func:`build_layer`) the current layer of ``ms`` in
     its place: same id, label, visibility and transform, every other layer copied and added
     back with its id (module docstring). Returns the layer's id, which is new only when the
-    other layers cannot be copied whole or the session holds rasters."""
+    other layers cannot be copied whole, the session holds rasters, or ``others_in_place``
+    (other layers with custom attributes: a copy made by pymeshlab's ``add_mesh`` keeps reading
+    their values from the original's storage in MeshLab's function filters, garbage or a crash once
+    the original is gone)."""
     cur = ms.current_mesh_id()
     props = LayerProperties.of(ms.current_mesh())
     new_mesh = scratch.current_mesh()
     props.textures = dict(new_mesh.textures()) if new_mesh.texture_number() else {}
     others = [i for i in layer_ids(ms) if i != cur]
-    if ms.raster_number() or not all(copyable(ms.mesh(i)) for i in others):
+    if others_in_place or ms.raster_number() or not all(copyable(ms.mesh(i)) for i in others):
         ms.delete_current_mesh()
         ms.add_mesh(new_mesh, props.label)
         new_id = ms.current_mesh_id()

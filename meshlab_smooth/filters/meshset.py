@@ -253,8 +253,17 @@ class MeshSet(pymeshlab.MeshSet):
                 np.arange(out.n_vertices) if vertex_origin is None else np.asarray(vertex_origin),
                 np.arange(out.n_faces) if face_origin is None else np.asarray(face_origin))
             textures = dict(mesh.textures()) if mesh.texture_number() == 1 else None
-            scratch = layers.build_layer(out, textures=textures, custom=custom)
-            return layers.replace_current_layer(self, scratch)
+            cur = self.current_mesh_id()
+            others_custom = any(names for i, names in self._custom_names.items() if i != cur)
+            lid = layers.replace_current_layer(self, layers.build_layer(out, textures=textures),
+                                               others_in_place=others_custom)
+            if lid != cur:  # the layer's custom attribute names follow it to its new id
+                self._custom_names[lid] = self._custom_names.pop(cur, set())
+            # the custom attributes go onto the layer in its place, not onto the scratch layer before
+            # the copy: pymeshlab's add_mesh leaves a copied custom attribute reading the source's
+            # storage in MeshLab's function filters (garbage, or a crash once the source is gone)
+            layers.add_custom_attributes(self.current_mesh(), custom)
+            return lid
 
     def replace_current_mesh(self, surface_or_mesh: Any) -> None:
         """Replace the current layer's mesh by a new one (SurfaceMesh or pymeshlab.Mesh), keeping

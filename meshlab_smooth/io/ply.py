@@ -12,6 +12,7 @@ file's folder). Selection travels in VCG's ``flags`` property (bit 0x20).
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
@@ -110,13 +111,19 @@ def read_extra_properties(path: str | os.PathLike, n_vertices: int, n_faces: int
     values)`` with kind ``vertex_scalar`` or ``face_scalar``, values as doubles.
 
     pymeshlab drops them; a layer carries them as custom attributes. They are returned only where
-    the element count is the layer's (``n_vertices``, ``n_faces``): a file of polygons that MeshLab
-    split into triangles has no face values per triangle."""
+    the element count is the layer's (``n_vertices``, ``n_faces``): the face fields of a file of
+    polygons, which MeshLab splits into triangles, are named in a warning instead."""
     if not _header_has_extras(path):
         return []  # the common case: no second read of the file
     from plyfile import PlyData
 
     data = PlyData.read(str(path))
+    if "face" in data and data["face"].count != n_faces:
+        left = [p.name for p in data["face"].properties
+                if p.name not in KNOWN_FACE_PROPERTIES and not hasattr(p, "len_dtype")]
+        if left:
+            warnings.warn(f"{path}: face fields {', '.join(left)} are not read: the file's {data['face'].count} "
+                          f"faces are {n_faces} triangles on the layer", stacklevel=4)
     out = []
     for element, kind in EXTRA_KINDS:
         if element not in data:
