@@ -316,11 +316,12 @@ def add_custom_attributes(mesh: pymeshlab.Mesh, values: dict[tuple[str, str], np
 
 
 # -- a new layer for a change of connectivity ----------------------------------------------------
-def build_layer(surface, *, textures: dict | None = None, custom: dict | None = None) -> pymeshlab.MeshSet:
+def build_layer(surface, *, textures: dict | None = None) -> pymeshlab.MeshSet:
     """A private MeshSet whose only layer is ``surface`` (SurfaceMesh) with its standard attributes
-    and selections, ``textures`` (name -> ``pymeshlab.Image``; face texture index 0) and the
-    ``custom`` attributes ((kind, name) -> array). Made by loading a PLY written with exactly
-    these components (:mod:`meshlab_smooth.io.ply`), so nothing else appears on the layer."""
+    and selections and ``textures`` (name -> ``pymeshlab.Image``; face texture index 0). Made by
+    loading a PLY written with exactly these components (:mod:`meshlab_smooth.io.ply`), so nothing
+    else appears on the layer. No custom attributes: they go onto the layer once it is in its
+    session (:func:`add_custom_attributes`; see :func:`replace_current_layer` for why)."""
     scratch = pymeshlab.MeshSet()
     with tempfile.TemporaryDirectory() as tmp:
         names = []
@@ -334,8 +335,6 @@ def build_layer(surface, *, textures: dict | None = None, custom: dict | None = 
         write_layer_ply(path, surface, names)
         with MESHLAB_LOCK:  # MeshLab's importers change the working directory
             scratch.load_new_mesh(path)
-    if custom:
-        add_custom_attributes(scratch.current_mesh(), custom)
     return scratch
 
 
