@@ -49,13 +49,12 @@ import pymeshlab
 
 from meshlab_smooth.surface.convert import from_pymeshlab, rgba_255
 
+from ..io.attributes import read_custom_attributes
 from ..io.ply import write_layer_ply
 from ..io.surface import MESHLAB_LOCK, layer_ids
 
 #: prefix of the temporary custom attributes of in-place writes
 TEMP_PREFIX = "mls_tmp"
-#: the kinds of custom attributes, as (element, value) pairs
-CUSTOM_KINDS = ("vertex_scalar", "vertex_point", "face_scalar", "face_point")
 
 
 @dataclass
@@ -272,23 +271,6 @@ def read_geometry(ms) -> tuple[np.ndarray, np.ndarray]:
 
 
 
-def read_custom_attributes(mesh: pymeshlab.Mesh, names: set[tuple[str, str]]) -> dict[tuple[str, str], np.ndarray]:
-    """The custom attributes ``(kind, name)`` of ``mesh`` that exist (see :data:`CUSTOM_KINDS`)."""
-    getters = {
-        "vertex_scalar": mesh.vertex_custom_scalar_attribute_array,
-        "vertex_point": mesh.vertex_custom_point_attribute_matrix,
-        "face_scalar": mesh.face_custom_scalar_attribute_array,
-        "face_point": mesh.face_custom_point_attribute_matrix,
-    }
-    out = {}
-    for kind, name in sorted(names):
-        try:
-            out[(kind, name)] = np.array(getters[kind](name), dtype=np.float64, copy=True)
-        except (pymeshlab.PyMeshLabException, RuntimeError, ValueError):
-            continue  # not on this layer (or removed by a topology-changing native filter)
-    return out
-
-
 def carried_custom_attributes(mesh: pymeshlab.Mesh, names: set[tuple[str, str]], counts: tuple[int, int],
                               vertex_origin: np.ndarray, face_origin: np.ndarray) -> dict:
     """The named custom attributes of ``mesh`` (``counts`` = its vertex and face counts) moved to a
@@ -303,25 +285,14 @@ def carried_custom_attributes(mesh: pymeshlab.Mesh, names: set[tuple[str, str]],
     return out
 
 
-def add_custom_attributes(mesh: pymeshlab.Mesh, values: dict[tuple[str, str], np.ndarray]) -> None:
-    """Add custom attributes ``(kind, name) -> array`` to ``mesh``."""
-    adders = {
-        "vertex_scalar": mesh.add_vertex_custom_scalar_attribute,
-        "vertex_point": mesh.add_vertex_custom_point_attribute,
-        "face_scalar": mesh.add_face_custom_scalar_attribute,
-        "face_point": mesh.add_face_custom_point_attribute,
-    }
-    for (kind, name), a in values.items():
-        adders[kind](np.ascontiguousarray(a, dtype=np.float64), name)
-
-
 # -- a new layer for a change of connectivity ----------------------------------------------------
 def build_layer(surface, *, textures: dict | None = None) -> pymeshlab.MeshSet:
     """A private MeshSet whose only layer is ``surface`` (SurfaceMesh) with its standard attributes
     and selections and ``textures`` (name -> ``pymeshlab.Image``; face texture index 0). Made by
     loading a PLY written with exactly these components (:mod:`meshlab_smooth.io.ply`), so nothing
     else appears on the layer. No custom attributes: they go onto the layer once it is in its
-    session (:func:`add_custom_attributes`; see :func:`replace_current_layer` for why)."""
+    session (:func:`meshlab_smooth.io.attributes.add_custom_attributes`; see
+    :func:`replace_current_layer` for why)."""
     scratch = pymeshlab.MeshSet()
     with tempfile.TemporaryDirectory() as tmp:
         names = []

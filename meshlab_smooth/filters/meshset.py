@@ -29,13 +29,14 @@ from meshlab_smooth.surface.geometry import box_diagonal
 
 from ..smoothing.first_run import announce_compilation
 from ..errors import FilterError, FilterScriptError, MeshInputError, MeshLabSmoothError, first_ids
+from ..io.attributes import CUSTOM_KINDS, add_custom_attributes
 from ..io.project import load_project, save_project
 from ..io.surface import MESHLAB_LOCK, load_mesh, save_mesh
 from . import layers, native
 from .registry import FilterSpec, closest_filter_names, get_filter, on_register
 from .script import ScriptStep, our_filter_element, read_filter_script, write_filter_script
 
-#: native filters that create a custom attribute: filter name -> kind (layers.CUSTOM_KINDS)
+#: native filters that create a custom attribute: filter name -> kind (CUSTOM_KINDS)
 _CUSTOM_ATTRIBUTE_FILTERS = {
     "compute_new_custom_scalar_attribute_per_vertex": "vertex_scalar",
     "compute_new_custom_scalar_attribute_per_face": "face_scalar",
@@ -179,8 +180,8 @@ class MeshSet(pymeshlab.MeshSet):
         attributes; those made by MeshLab's ``compute_new_custom_*`` filters through this
         MeshSet are named automatically. ``kind``: vertex_scalar, vertex_point, face_scalar
         or face_point."""
-        if kind not in layers.CUSTOM_KINDS:
-            raise FilterError(f"custom attribute kind must be one of {', '.join(layers.CUSTOM_KINDS)}, got {kind!r}")
+        if kind not in CUSTOM_KINDS:
+            raise FilterError(f"custom attribute kind must be one of {', '.join(CUSTOM_KINDS)}, got {kind!r}")
         lid = self.current_mesh_id() if layer_id is None else layer_id
         self._custom_names.setdefault(lid, set()).add((kind, name))
 
@@ -210,7 +211,10 @@ class MeshSet(pymeshlab.MeshSet):
     def load_project(self, file_name: str | os.PathLike) -> None:
         """Load every layer of a MeshLab project (``.mlp``), like pymeshlab, with its mesh files
         checked first (a missing or broken one is a ``MeshInputError`` naming it)."""
-        load_project(self, file_name)
+        names: list[tuple[int, str, str]] = []
+        load_project(self, file_name, custom=names)
+        for lid, kind, name in names:  # the layer files' PLY properties MeshLab does not read
+            self.keep_custom_attribute(name, kind, lid)
 
     def save_project(self, file_name: str | os.PathLike, protect=None) -> list[str]:
         """Save the session as a MeshLab project: every layer's mesh is written beside
@@ -218,7 +222,7 @@ class MeshSet(pymeshlab.MeshSet):
         own ``save_project`` writes only the ``.mlp``, pointing at the files the layers came
         from). ``protect``: paths that must not be overwritten. Returns notes on what a project
         cannot hold."""
-        return save_project(self, file_name, protect=protect)
+        return save_project(self, file_name, protect=protect, custom=self._custom_names)
 
     # -- helpers for filters ---------------------------------------------------
     def current_surface(self, attributes: bool = True):
@@ -262,7 +266,7 @@ class MeshSet(pymeshlab.MeshSet):
             # the custom attributes go onto the layer in its place, not onto the scratch layer before
             # the copy: pymeshlab's add_mesh leaves a copied custom attribute reading the source's
             # storage in MeshLab's function filters (garbage, or a crash once the source is gone)
-            layers.add_custom_attributes(self.current_mesh(), custom)
+            add_custom_attributes(self.current_mesh(), custom)
             return lid
 
     def replace_current_mesh(self, surface_or_mesh: Any) -> None:

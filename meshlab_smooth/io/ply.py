@@ -92,56 +92,61 @@ def write_layer_ply(path: str | os.PathLike, surface, texture_names: list[str] |
 
 
 # ---------------------------------------------------------------- properties MeshLab does not read
-#: per-vertex PLY properties MeshLab's reader (VCG) or common readers give a meaning: positions,
-#: normals, colours, quality, flags, radius, texture coordinates
-KNOWN_VERTEX_PROPERTIES = frozenset({
-    "x", "y", "z", "nx", "ny", "nz", "red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red",
-    "diffuse_green", "diffuse_blue", "diffuse_alpha", "quality", "flags", "radius", "texture_u", "texture_v",
-    "texture_s", "texture_t", "u", "v", "s", "t", "texnumber"})
-#: per-face ones (the index and texture-coordinate lists are lists, never carried)
-KNOWN_FACE_PROPERTIES = frozenset({
-    "red", "green", "blue", "alpha", "r", "g", "b", "a", "quality", "flags", "texnumber", "nx", "ny", "nz"})
-#: what a carried property becomes on the layer: (PLY element, custom attribute kind)
-EXTRA_KINDS = (("vertex", "vertex_scalar"), ("face", "face_scalar"))
+#: per-element PLY properties MeshLab's reader (VCG) or common readers give a meaning: positions,
+#: normals, colours, quality, flags, radius, texture coordinates (the index and texture-coordinate
+#: lists of a face are lists, never carried)
+KNOWN_PROPERTIES = {
+    "vertex": frozenset({
+        "x", "y", "z", "nx", "ny", "nz", "red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red",
+        "diffuse_green", "diffuse_blue", "diffuse_alpha", "quality", "flags", "radius", "texture_u", "texture_v",
+        "texture_s", "texture_t", "u", "v", "s", "t", "texnumber"}),
+    "face": frozenset({
+        "red", "green", "blue", "alpha", "r", "g", "b", "a", "quality", "flags", "texnumber", "nx", "ny", "nz"}),
+}
+#: what a carried property becomes on the layer: PLY element -> custom attribute kind
+EXTRA_KINDS = {"vertex": "vertex_scalar", "face": "face_scalar"}
 
 
-def read_extra_properties(path: str | os.PathLike, n_vertices: int, n_faces: int) -> list[tuple[str, str, np.ndarray]]:
+def _extra_names(element, properties) -> list[str]:
+    """The scalar properties among ``properties`` (PLY header names with their list flag:
+    ``(name, is_list)``) of ``element`` that MeshLab does not read."""
+    known = KNOWN_PROPERTIES.get(element)
+    return [] if known is None else [name for name, is_list in properties if not is_list and name not in known]
+
+
+def read_extra_properties(path: str | os.PathLike, n_vertices: int, n_faces: int) -> dict[tuple[str, str], np.ndarray]:
     """The scalar per-vertex and per-face properties of PLY file ``path`` that MeshLab does not read
-    (a scan's ``confidence`` or ``intensity``, a simulation's ``temperature``): ``(kind, name,
-    values)`` with kind ``vertex_scalar`` or ``face_scalar``, values as doubles.
+    (a scan's ``confidence`` or ``intensity``, a simulation's ``temperature``): ``(kind, name) ->
+    values`` with kind ``vertex_scalar`` or ``face_scalar``, values as doubles.
 
     pymeshlab drops them; a layer carries them as custom attributes. They are returned only where
     the element count is the layer's (``n_vertices``, ``n_faces``): the face fields of a file of
     polygons, which MeshLab splits into triangles, are named in a warning instead."""
-    if not _header_has_extras(path):
-        return []  # the common case: no second read of the file
+    if not any(_extra_names(element, props) for element, props in _header_properties(path)):
+        return {}  # the common case: no second read of the file
     from plyfile import PlyData
 
     data = PlyData.read(str(path))
-    if "face" in data and data["face"].count != n_faces:
-        left = [p.name for p in data["face"].properties
-                if p.name not in KNOWN_FACE_PROPERTIES and not hasattr(p, "len_dtype")]
-        if left:
-            warnings.warn(f"{path}: face fields {', '.join(left)} are not read: the file's {data['face'].count} "
-                          f"faces are {n_faces} triangles on the layer", stacklevel=4)
-    out = []
-    for element, kind in EXTRA_KINDS:
+    counts = {"vertex": n_vertices, "face": n_faces}
+    out = {}
+    for element, kind in EXTRA_KINDS.items():
         if element not in data:
             continue
         el = data[element]
-        known = KNOWN_VERTEX_PROPERTIES if element == "vertex" else KNOWN_FACE_PROPERTIES
-        if el.count != (n_vertices if element == "vertex" else n_faces):
+        names = _extra_names(element, [(p.name, hasattr(p, "len_dtype")) for p in el.properties])
+        if el.count != counts[element]:
+            if names and element == "face":
+                warnings.warn(f"{path}: face fields {', '.join(names)} are not read: the file's {el.count} "
+                              f"faces are {n_faces} triangles on the layer", stacklevel=4)
             continue
-        for prop in el.properties:
-            if prop.name in known or not hasattr(prop, "val_dtype") or hasattr(prop, "len_dtype"):
-                continue  # known, or a list
-            out.append((kind, prop.name, np.asarray(el[prop.name], dtype=np.float64)))
+        for name in names:
+            out[(kind, name)] = np.asarray(el[name], dtype=np.float64)
     return out
 
 
-def _header_has_extras(path: str | os.PathLike) -> bool:
-    """True if the PLY header of ``path`` names a scalar vertex or face property outside the known ones."""
-    element = None
+def _header_properties(path: str | os.PathLike) -> list[tuple[str, list[tuple[str, bool]]]]:
+    """The elements of the PLY header of ``path`` with their properties ``(name, is_list)``."""
+    elements: list[tuple[str, list[tuple[str, bool]]]] = []
     with open(path, "rb") as fh:
         for _ in range(10000):
             line = fh.readline()
@@ -153,17 +158,15 @@ def _header_has_extras(path: str | os.PathLike) -> bool:
             if words[0] == "end_header":
                 break
             if words[0] == "element" and len(words) > 1:
-                element = words[1]
-            elif words[0] == "property" and len(words) == 3 and words[1] != "list":
-                known = {"vertex": KNOWN_VERTEX_PROPERTIES, "face": KNOWN_FACE_PROPERTIES}.get(element)
-                if known is not None and words[2] not in known:
-                    return True
-    return False
+                elements.append((words[1], []))
+            elif words[0] == "property" and len(words) >= 3 and elements:
+                elements[-1][1].append((words[-1], words[1] == "list"))
+    return elements
 
 
-def append_properties(path: str | os.PathLike, properties: list[tuple[str, str, np.ndarray]]) -> None:
-    """Add ``(kind, name, values)`` (as :func:`read_extra_properties` returns them) to the vertex and
-    face elements of PLY file ``path`` as double properties, in place; the file keeps its format,
+def append_properties(path: str | os.PathLike, properties: dict[tuple[str, str], np.ndarray]) -> None:
+    """Add ``(kind, name) -> values`` (as :func:`read_extra_properties` returns them) to the vertex
+    and face elements of PLY file ``path`` as double properties, in place; the file keeps its format,
     comments and every other property. A name the element already has is left as it is."""
     from numpy.lib import recfunctions
     from plyfile import PlyData, PlyElement
@@ -171,8 +174,8 @@ def append_properties(path: str | os.PathLike, properties: list[tuple[str, str, 
     data = PlyData.read(str(path))
     elements = []
     for el in data.elements:
-        kind = dict(EXTRA_KINDS).get(el.name)
-        extra = [(name, np.asarray(v, np.float64)) for k, name, v in properties
+        kind = EXTRA_KINDS.get(el.name)
+        extra = [(name, np.asarray(v, np.float64)) for (k, name), v in properties.items()
                  if k == kind and name not in el.data.dtype.names and len(v) == el.count]
         if extra:
             table = recfunctions.append_fields(el.data, [name for name, _ in extra], [v for _, v in extra],

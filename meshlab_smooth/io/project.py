@@ -82,11 +82,14 @@ def project_layers(path: str | os.PathLike) -> list[dict]:
     return layers
 
 
-def load_project(ms: pymeshlab.MeshSet, path: str | os.PathLike) -> list[int]:
+def load_project(ms: pymeshlab.MeshSet, path: str | os.PathLike, custom: list | None = None) -> list[int]:
     """Load every layer of the project ``path`` into ``ms``; return the new layer ids.
 
     Each mesh file is checked first (:func:`meshlab_smooth.io.surface.check_layer`), so a
-    missing or broken one is a :class:`MeshInputError` naming the project and the file.
+    missing or broken one is a :class:`MeshInputError` naming the project and the file. The scalar
+    fields of PLY layer files that MeshLab does not read become custom attributes
+    (:func:`meshlab_smooth.io.surface.attach_extra_properties`); their ``(layer id, kind, name)``
+    are appended to ``custom`` (if given).
     """
     p = Path(path)
     entries = project_layers(p)
@@ -114,11 +117,10 @@ def load_project(ms: pymeshlab.MeshSet, path: str | os.PathLike) -> list[int]:
             ms.set_current_mesh(lid)
             pymeshlab.MeshSet.delete_current_mesh(ms)
         raise
-    keep = getattr(ms, "keep_custom_attribute", None)  # our MeshSet carries them through its filters
     for lid, e in zip(ids, entries):
-        for kind, name in attach_extra_properties(ms.mesh(lid), e["file"]):
-            if keep is not None:
-                keep(name, kind, lid)
+        names = attach_extra_properties(ms.mesh(lid), e["file"])
+        if custom is not None:
+            custom.extend((lid, kind, name) for kind, name in names)
     return ids
 
 
@@ -160,7 +162,8 @@ def layer_file_names(stem: str, labels: list[str]) -> list[str]:
     return names
 
 
-def save_project(ms, path: str | os.PathLike, protect: set[Path] | None = None) -> list[str]:
+def save_project(ms, path: str | os.PathLike, protect: set[Path] | None = None,
+                 custom: dict | None = None) -> list[str]:
     """Write every layer of ``ms`` beside ``path`` and the project ``path`` naming them; return notes
     about what a project cannot hold (rasters).
 
@@ -172,6 +175,9 @@ def save_project(ms, path: str | os.PathLike, protect: set[Path] | None = None) 
         The ``.mlp`` file to write.
     protect : set of Path or None, default None
         Files that must not be overwritten (the inputs); a layer file that would is an error.
+    custom : dict or None, default None
+        Layer id -> ``(kind, name)`` of its custom attributes that its PLY file gets
+        (:func:`meshlab_smooth.io.surface.save_mesh`).
     """
     p = check_writable_file(path, (PROJECT_EXTENSION,))
     ids = layer_ids(ms)
@@ -188,8 +194,7 @@ def save_project(ms, path: str | os.PathLike, protect: set[Path] | None = None) 
     try:
         for lid, label, name in zip(ids, labels, names):
             ms.set_current_mesh(lid)
-            names = getattr(ms, "custom_attribute_names", None)
-            save_mesh(ms, p.parent / name, custom=names(lid) if names else ())
+            save_mesh(ms, p.parent / name, custom=(custom or {}).get(lid, ()))
             mesh = ms.current_mesh()
             entries.append({"label": label, "filename": name, "visible": bool(mesh.is_visible()),
                             "matrix": np.array(mesh.transform_matrix(), dtype=np.float64)})

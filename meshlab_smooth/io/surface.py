@@ -27,6 +27,7 @@ from ..errors import MeshInputError
 from ..surface.convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from ..surface.merge import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from ..surface.mesh import SurfaceMesh
+from .attributes import add_custom_attributes, read_custom_attributes
 from .ply import append_properties, read_extra_properties
 
 #: extensions pymeshlab reads (MeshLab's importers); lower case, no dot
@@ -296,12 +297,8 @@ def attach_extra_properties(mesh: pymeshlab.Mesh, path: str | os.PathLike) -> li
     except Exception as exc:  # noqa: BLE001 - MeshLab read the file: its extras are a bonus
         warnings.warn(f"{p}: its extra PLY properties are not read ({exc})", stacklevel=3)
         return []
-    for kind, name, values in extra:
-        if kind == "vertex_scalar":
-            mesh.add_vertex_custom_scalar_attribute(values, name)
-        else:
-            mesh.add_face_custom_scalar_attribute(values, name)
-    return [(kind, name) for kind, name, _ in extra]
+    add_custom_attributes(mesh, extra)
+    return list(extra)
 
 
 def _trimesh_mesh(p: Path) -> pymeshlab.Mesh | None:
@@ -424,25 +421,10 @@ def save_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, custom=(), **expor
             pymeshlab.MeshSet.save_current_mesh(ms, str(p), **exporter_params)
     except pymeshlab.PyMeshLabException as exc:
         raise MeshInputError(f"{p}: cannot write the mesh ({' '.join(str(exc).split())})") from None
-    extra = _custom_scalars(ms.current_mesh(), custom)
+    extra = read_custom_attributes(ms.current_mesh(), [c for c in custom if c[0].endswith("_scalar")])
     if extra and _extension(p) == "ply":
         append_properties(p, extra)
     elif extra:
-        warnings.warn(f"{p}: the layer's fields {', '.join(name for _, name, _ in extra)} are not saved: "
+        warnings.warn(f"{p}: the layer's fields {', '.join(name for _, name in extra)} are not saved: "
                       f".{_extension(p)} files have no place for them (PLY files do)", stacklevel=3)
     return p
-
-
-def _custom_scalars(mesh: pymeshlab.Mesh, custom) -> list[tuple[str, str, np.ndarray]]:
-    """The scalar custom attributes of ``mesh`` named in ``custom`` that it has."""
-    out = []
-    for kind, name in sorted(custom):
-        read = {"vertex_scalar": mesh.vertex_custom_scalar_attribute_array,
-                "face_scalar": mesh.face_custom_scalar_attribute_array}.get(kind)
-        if read is None:
-            continue
-        try:
-            out.append((kind, name, np.array(read(name), dtype=np.float64)))
-        except pymeshlab.PyMeshLabException:
-            continue  # named but gone
-    return out
