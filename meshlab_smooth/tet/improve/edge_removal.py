@@ -25,6 +25,7 @@ from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.tet.improve._core import WorkMesh, edge_ring, find_edge_tet, replace_cavity
 from meshlab_smooth.tet.improve._kernels import F1, I1, I2, P2, is_sliver, signature, tet_quality
+from meshlab_smooth.tet.improve.regions import keeps_cell_data
 
 #: Largest ring (tets around the edge) the dynamic program considers.
 MAX_RING = 32
@@ -247,6 +248,7 @@ def remove_edge(wm, a: int, b: int, *, require_improvement: bool = True, max_rin
     return max(r, 0)
 
 
+@keeps_cell_data
 def remove_edges(tet, *, quality: str = "combined", max_ring: int = 20, threshold: float = np.inf,
                  max_passes: int = 5):
     """Edge removal over a whole tet mesh: for every tet below ``threshold`` (worst

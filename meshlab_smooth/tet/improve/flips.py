@@ -50,6 +50,7 @@ from meshlab_smooth.tet.improve.edge_removal import (
     ring_triangulation,
     triangles_from_table,
 )
+from meshlab_smooth.tet.improve.regions import keeps_cell_data
 
 CRIT_QUALITY = 0
 CRIT_VALID = 1    # naive Delaunay
@@ -348,6 +349,7 @@ def flip_work_mesh(wm, criterion: str = "delaunay", mode: str = "guarded", max_p
     return {"flips": total, "passes": passes}
 
 
+@keeps_cell_data
 def flip_tet_mesh(tet, criterion: str = "delaunay", *, mode: str = "guarded", boundary: str = "frozen",
                   quality: str = "combined", max_passes: int = 10, threshold: float = np.inf,
                   feature_angle: float = 30.0):

@@ -31,6 +31,7 @@ from meshlab_smooth.jit import kernel
 from meshlab_smooth.tet.improve._core import (WorkMesh, best_subtrees, chosen_subtree, even_pair, find_edge_tet,
                                               local_index, neighbor_index, replace_cavity)
 from meshlab_smooth.tet.improve._kernels import tet_quality
+from meshlab_smooth.tet.improve.regions import keeps_cell_data
 
 #: Most sandwiched triangles one removal considers (2k old tets become k + 2)
 MAX_FACES = 12
@@ -178,6 +179,7 @@ def multiface_removal_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, tets, qm, max_f
     return done, False
 
 
+@keeps_cell_data
 def remove_faces(tet, *, quality: str = "combined", max_faces: int = MAX_FACES, threshold: float = np.inf,
                  max_passes: int = 5):
     """Multi-face removal over a whole tet mesh: for every tet below ``threshold`` (worst first),

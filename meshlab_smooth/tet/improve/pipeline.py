@@ -47,6 +47,7 @@ from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
 from meshlab_smooth.tet.improve.multiface_removal import MAX_FACES, multiface_removal_sweep, removal_scratch
 from meshlab_smooth.tet.improve.node_operators import EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep
+from meshlab_smooth.tet.improve.regions import keeps_cell_data
 from meshlab_smooth.tet.improve.smoothing import ACCEPT_IMPROVE, M_OPTIMIZE, smooth_sweep
 from meshlab_smooth.tet.mesh import TetMesh
 from meshlab_smooth.tet.untangle import untangle_tet_mesh
@@ -465,6 +466,7 @@ def _load_kernels() -> float:
     return time.perf_counter() - t0
 
 
+@keeps_cell_data
 def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: bool = True,
                      boundary: str = "frozen", max_rounds: int = 30, time_limit: float | None = None,
                      threshold: float = DEFAULT_THRESHOLD, max_ring: int = 20, edge_choice: str = "LE",

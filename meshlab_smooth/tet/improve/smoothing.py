@@ -66,6 +66,7 @@ from meshlab_smooth.tet.improve._kernels import (
     tet_volume,
 )
 from meshlab_smooth.tet.improve.flips import CRIT_GUARDED, CRIT_VALID, delaunay_flip_queue
+from meshlab_smooth.tet.improve.regions import keeps_cell_data
 from meshlab_smooth.tet.mesh import TetMesh
 
 ACCEPT_IMPROVE = 0  # worst star quality must not drop (Algorithm 1 without flips)
@@ -483,6 +484,7 @@ def smooth_sweep(P, T, N, VT, VF, Q, FREE, MARK, cnt, verts, method, qm, accept,
     return moved, flips, False
 
 
+@keeps_cell_data
 def smooth_tet_mesh(tet: TetMesh, method: str = "cvt", iterations: int = 5, *, flip: bool = False,
                     flip_mode: str = "guarded", boundary: str = "frozen", quality: str = "combined",
                     feature_angle: float = 30.0, max_iter: int = 6, time_limit: float | None = None):
