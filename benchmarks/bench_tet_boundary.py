@@ -9,6 +9,8 @@ Per input, at one boundary budget h (``--hausd``, default 1e-3 of the bounding-b
   equal boundary distance, against that run;
 * ours, ``improve_tet_mesh(boundary="surface", max_distance=h)`` at its defaults (feature angle
   30 deg, its own default time budget: nothing taken from MMG's run), timed the same way;
+* ours with ``boundary="remesh"`` (the boundary remeshed within h / 2, the inside tetrahedralized
+  again, then the surface mode with the rest), at its defaults, timed the same way;
 * ours with the boundary frozen (the default mode), for what the moving boundary adds.
 
 Every output is measured by one function: min dihedral, its 1st percentile, slivers (radius
@@ -56,6 +58,8 @@ RESULTS = Path(__file__).parent / "results" / "tet_boundary.json"
 FEATURE_ANGLE = 30.0
 #: the issue's margin over MMG, degrees of min dihedral
 TARGET_MARGIN = 5.0
+#: our moving-boundary modes, each compared with MMG
+MOVING = ("surface", "remesh")
 #: MMG runs with a smaller hausd when its output ends farther than the budget, at most this many
 #: times (the hausd scaled by the budget over the distance reached, but at most halved per run)
 MMG_RETRIES = 4
@@ -124,7 +128,7 @@ def run_ours(tet: TetMesh, boundary: str, hausd: float):
     from meshlab_smooth.tet.improve.pipeline import improve_tet_mesh
 
     t0 = time.perf_counter()
-    out, stats = improve_tet_mesh(tet, boundary=boundary, max_distance=hausd if boundary == "surface" else None,
+    out, stats = improve_tet_mesh(tet, boundary=boundary, max_distance=None if boundary == "frozen" else hausd,
                                   feature_angle=FEATURE_ANGLE)
     return out, time.perf_counter() - t0, stats
 
@@ -140,11 +144,11 @@ def row_of(tet: TetMesh, out: TetMesh, sec: float, diag: float, hausd: float) ->
 
 
 def targets_of(rows: dict) -> dict:
-    """The issue's target on one input: our min dihedral against MMG's at equal boundary distance
-    (its run within the budget), or, where no MMG run ended within it, against its run at the
-    nominal hausd (which it overshot: MMG then had the looser boundary)."""
-    ours = rows["ours_surface"]
-    t = {"ours_within_budget": ours["within_budget"]}
+    """The issue's target on one input, for each moving-boundary mode of ours: its min dihedral
+    against MMG's at equal boundary distance (its run within the budget), or, where no MMG run
+    ended within it, against its run at the nominal hausd (which it overshot: MMG then had the
+    looser boundary)."""
+    t = {}
     mmg = rows["mmg_within"]
     if "error" in mmg or not mmg["within_budget"]:
         t["mmg_never_within_budget"] = True
@@ -154,9 +158,13 @@ def targets_of(rows: dict) -> dict:
         return t
     t["mmg_compared"] = "mmg_within" if mmg is rows["mmg_within"] else "mmg_hausd"
     t["mmg_boundary_distance"] = mmg["boundary_distance"]
-    t["margin_over_mmg"] = ours["min_dihedral"] - mmg["min_dihedral"]
-    t[f"margin_ge_{TARGET_MARGIN:g}"] = bool(t["margin_over_mmg"] >= TARGET_MARGIN)
-    t["time_ratio_to_mmg"] = ours["seconds"] / mmg["seconds"]
+    for mode in MOVING:
+        ours = rows[f"ours_{mode}"]
+        t[f"{mode}_within_budget"] = ours["within_budget"]
+        t[f"{mode}_margin_over_mmg"] = ours["min_dihedral"] - mmg["min_dihedral"]
+        t[f"{mode}_margin_ge_{TARGET_MARGIN:g}"] = bool(ours["within_budget"]
+                                                        and t[f"{mode}_margin_over_mmg"] >= TARGET_MARGIN)
+        t[f"{mode}_time_ratio_to_mmg"] = ours["seconds"] / mmg["seconds"]
     return t
 
 
@@ -221,7 +229,7 @@ def main(argv=None) -> None:
             mmg["hausd"] = hm / diag
         rows["mmg_within"] = mmg
         print_row(name, "mmg_within", mmg)
-        for boundary in ("frozen", "surface"):
+        for boundary in ("frozen", *MOVING):
             out, sec, st = run_ours(tet, boundary, h)
             rows[f"ours_{boundary}"] = row_of(tet, out, sec, diag, h)
             rows[f"ours_{boundary}"]["stats"] = st

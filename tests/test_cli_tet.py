@@ -101,3 +101,19 @@ def test_improve_to_a_quality_target(sphere, tmp_path, capsys):
     assert any('name="max_time"' in p and 'value="20.0"' in p for p in params)
     assert main(["tet", str(sphere), "--improve", "--target", "1.5"]) == 2
     assert "--target" in capsys.readouterr().err
+
+
+def test_improve_with_a_remeshed_boundary(tmp_path, capsys):
+    """``--boundary remesh``: a CAD-like prism of long side triangles comes out with no sliver, its
+    boundary within --max-distance, and the script replays the mode (its fourth choice)."""
+    import trimesh
+
+    s = trimesh.creation.cylinder(radius=0.3, height=2.0, sections=20)
+    src, script = tmp_path / "prism.stl", tmp_path / "prism.mlx"
+    s.export(src)
+    assert main(["tet", str(src), "--improve", "--boundary", "remesh", "--max-distance", "0.1", "--max-time", "10",
+                 "--save-script", str(script), "--json", "-q"]) == 0
+    after = json.loads(capsys.readouterr().out)["after"]
+    assert after["slivers"] == 0 and after["min_dihedral_min"] > 15.0
+    params = re.findall(r"<Param [^>]*>", script.read_text())
+    assert any('name="boundary"' in p and 'value="3"' in p for p in params)

@@ -188,3 +188,55 @@ def test_a_crease_that_fades_out_has_moving_ends_in_the_surface_mode():
     assert (TetMesh(out.points, out.tets, orient="reject").orientation() == 1).all()
     _boundary_is_closed_manifold(out)
     assert _hausdorff(tet, out) <= 1e-3 * diag * (1 + 1e-9)
+
+
+def _prism(sections: int = 24) -> TetMesh:
+    """A CAD export's cylinder: its side is ``sections`` pairs of triangles as long as the body
+    (aspect about 48), no interior vertex after TetGen's thesis mode."""
+    import trimesh
+
+    return _tets(trimesh.creation.cylinder(radius=0.2, height=2.5, sections=sections))
+
+
+def test_the_remesh_mode_repairs_long_thin_boundary_triangles():
+    from meshlab_smooth.tet.quality import quality_summary
+
+    tet = _prism()
+    h = 1e-3 * float(np.linalg.norm(np.ptp(tet.points, axis=0)))
+    _, surf = improve_tet_mesh(tet, boundary="surface", max_distance=h, time_limit=10)
+    out, st = improve_tet_mesh(tet, boundary="remesh", max_distance=h)
+    assert st["rebuild"]["boundary_faces"][1] > 4 * st["rebuild"]["boundary_faces"][0]
+    q_in, q_out = quality_summary(tet)["min_dihedral_min"], quality_summary(out)["min_dihedral_min"]
+    assert q_in < 5.0 and q_out > 20.0  # the surface mode cannot lift it (undone: 2-3 deg)
+    assert st["final_min_quality"] > 3 * surf["final_min_quality"]
+    assert _hausdorff(tet, out) <= h * (1 + 1e-9)
+    assert (TetMesh(out.points, out.tets, orient="reject").orientation() == 1).all()
+    _boundary_is_closed_manifold(out)
+    assert _euler(out) == 2
+    v0, v1 = tet.signed_volumes().sum(), out.signed_volumes().sum()
+    assert abs(v1 - v0) <= 1e-2 * v0
+    # the rims are feature curves, kept: every boundary vertex off the side is on a flat cap
+    b = out.points[np.unique(out.boundary_faces)]
+    off_side = np.hypot(b[:, 0], b[:, 1]) < 0.2 * np.cos(np.pi / 24) - h
+    assert np.isclose(np.abs(b[off_side, 2]), 1.25, rtol=0, atol=1e-12).all()
+
+
+def test_the_remesh_mode_carries_a_ref_and_refuses_a_cavity():
+    import trimesh
+
+    from meshlab_smooth.tet.generate import generate_tet_mesh
+
+    tet = _prism(16)
+    tet = TetMesh(tet.points, tet.tets, cell_data={"medit:ref": np.full(tet.n_tets, 3)})
+    out, _ = improve_tet_mesh(tet, boundary="remesh", time_limit=5)
+    assert (out.cell_data["medit:ref"] == 3).all() and len(out.cell_data["medit:ref"]) == out.n_tets
+    # a hollow ball (the tets between two spheres): TetGen would fill the cavity
+    outer, inner = trimesh.creation.icosphere(2, radius=1.0), trimesh.creation.icosphere(1, radius=0.5)
+    v = np.vstack([outer.vertices, inner.vertices])
+    f = np.vstack([outer.faces, inner.faces[:, ::-1] + len(outer.vertices)])
+    full = generate_tet_mesh(v, f, switches="pYQ")
+    keep = np.linalg.norm(full.points[full.tets].mean(axis=1), axis=1) > 0.5
+    hollow = TetMesh(full.points, full.tets[keep], name="hollow ball")
+    assert len(hollow.boundary_faces) == len(f)
+    with pytest.raises(MeshInputError, match="hollow ball: boundary='remesh' cannot rebuild a body with a cavity"):
+        improve_tet_mesh(hollow, boundary="remesh", time_limit=5)

@@ -33,12 +33,13 @@ def _add_arguments(p) -> None:
     p.add_argument("--switches", default="", help="TetGen switches, replacing the preset")
     p.add_argument("--improve", action="store_true",
                    help="run apply_tet_mesh_improvement (smoothing, flips, node operators) before measuring")
-    p.add_argument("--boundary", choices=["frozen", "slide", "surface"], default="frozen",
-                   help="with --improve: boundary triangles unchanged (default), sliding on planar parts, or moving "
-                   "on the input boundary surface within --max-distance (flips, splits, merges)")
+    p.add_argument("--boundary", choices=["frozen", "slide", "surface", "remesh"], default="frozen",
+                   help="with --improve: boundary triangles unchanged (default), sliding on planar parts, moving "
+                   "on the input boundary surface within --max-distance (flips, splits, merges), or remeshed within "
+                   "--max-distance and the inside tetrahedralized again (remesh: for long thin boundary triangles)")
     p.add_argument("--max-distance", type=float, default=0.0, metavar="PERCENT",
-                   help="with --boundary surface: the boundary's largest distance from the input, both ways, in "
-                   f"percent of the bounding-box diagonal (0: the default, {100 * DEFAULT_MAX_DISTANCE:g}%%)")
+                   help="with --boundary surface or remesh: the boundary's largest distance from the input, both "
+                   f"ways, in percent of the bounding-box diagonal (0: the default, {100 * DEFAULT_MAX_DISTANCE:g}%%)")
     p.add_argument("--target", type=float, default=DEFAULT_THRESHOLD, metavar="Q",
                    help="with --improve: work on the tets below quality Q (1: the regular tet; default "
                    f"{DEFAULT_THRESHOLD:g}, about 35 deg of dihedral; 0.6, about 42 deg, takes longer) until none is "

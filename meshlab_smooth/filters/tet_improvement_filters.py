@@ -31,9 +31,12 @@ _FROZEN_OR_SLIDE = ("frozen: boundary vertices and triangles unchanged; slide: b
                     "parts of the boundary and along straight feature curves (corners fixed), 2-2 flips allowed")
 _BOUNDARY = Param.enum("boundary", ["frozen", "slide"], "frozen", "Boundary", _FROZEN_OR_SLIDE + ".")
 _IMPROVE_BOUNDARY = Param.enum(
-    "boundary", ["frozen", "slide", "surface"], "frozen", "Boundary",
+    "boundary", ["frozen", "slide", "surface", "remesh"], "frozen", "Boundary",
     _FROZEN_OR_SLIDE + "; surface: boundary vertices move on the input boundary surface and along its feature "
-    "curves, boundary edges flip, split and merge, all within Max boundary distance of the input (corners fixed).")
+    "curves, boundary edges flip, split and merge, all within Max boundary distance of the input (corners fixed); "
+    "remesh: the boundary is remeshed for triangle quality (feature curves kept) and the inside tetrahedralized "
+    "again by TetGen, then improved as with surface, all within Max boundary distance (for boundaries of long "
+    "thin triangles that no local change repairs; every tet is new).")
 _FLIP_MODE = Param.enum(
     "flip_mode", ["guarded", "naive"], "guarded", "Flip mode",
     "naive: the thesis's immediate Delaunay flipping (may multiply slivers, thesis Table 4.4); "
@@ -170,7 +173,7 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
     "flips, edge removal, multi-face removal, optimization-based smoothing and (insert_nodes) the NE/NF/NI node operators "
     "of 'On Measuring the Quality of 3-D Triangulation' and edge contraction, each kept only if it raises the worst quality of the tets it "
     "touches. The worst quality never drops, no tet is inverted, and with boundary=frozen the boundary "
-    "triangles are unchanged; with boundary=surface they move within Max boundary distance of the input. "
+    "triangles are unchanged; with boundary=surface or remesh they move within Max boundary distance of the input. "
     "Returns the operation counts and the quality summary before/after.",
     category="tet",
     params=[
@@ -179,10 +182,11 @@ def meshing_tet_edge_removal(ms, *, quality, max_ring, max_passes):
                    "contraction (the vertex set changes); off: smoothing and flips only."),
         _IMPROVE_BOUNDARY,
         Param.abs_perc("max_distance", pymeshlab.PercentageValue(0.0), "Max boundary distance",
-                       "boundary=surface: largest distance between the result's boundary and the input's, both "
-                       f"ways. 0: {100 * DEFAULT_MAX_DISTANCE:g}% of the diagonal."),
-        Param.float("feature_angle", 30.0, "Feature angle (deg)", "boundary=slide or surface: boundary edges whose "
-                    "faces' normals differ by more than this are feature curves (their vertices stay on them).",
+                       "boundary=surface or remesh: largest distance between the result's boundary and the "
+                       f"input's, both ways. 0: {100 * DEFAULT_MAX_DISTANCE:g}% of the diagonal."),
+        Param.float("feature_angle", 30.0, "Feature angle (deg)", "boundary=slide, surface or remesh: boundary "
+                    "edges whose faces' normals differ by more than this are feature curves (their vertices stay on "
+                    "them).",
                     minimum=0.0, maximum=180.0),
         Param.int("max_iterations", 30, "Max rounds", "Rounds over the queue of bad tets.", minimum=1),
         Param.float("quality_target", DEFAULT_THRESHOLD, "Quality target", "Tets below this quality (1 is the "

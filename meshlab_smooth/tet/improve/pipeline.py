@@ -26,7 +26,9 @@ with a few tets below its threshold also works on the tets around them as the la
 strictly raises the local minimum (but the surface mode's shape pass, undone where it does not
 pay), so the worst quality of the mesh never drops,
 no tet is ever inverted or flat (exact ``orient3d``), and with the boundary frozen
-the boundary triangles and the volume are exactly those of the input.
+the boundary triangles and the volume are exactly those of the input. ``boundary="remesh"``
+first rebuilds the mesh from its remeshed boundary (:mod:`~meshlab_smooth.tet.improve.rebuild`),
+then runs the surface mode on it.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from meshlab_smooth.tet.improve.edge_removal import edge_removal_sweep
 from meshlab_smooth.tet.improve.flips import quality_flip_sweep
 from meshlab_smooth.tet.improve.multiface_removal import MAX_FACES, multiface_removal_sweep, removal_scratch
 from meshlab_smooth.tet.improve.node_operators import EDGE_LE, EDGE_LE_LT, contraction_sweep, insertion_sweep
+from meshlab_smooth.tet.improve.rebuild import rebuild_tet_mesh
 from meshlab_smooth.tet.improve.regions import keeps_cell_data
 from meshlab_smooth.tet.improve.smoothing import ACCEPT_IMPROVE, M_OPTIMIZE, smooth_sweep
 from meshlab_smooth.tet.mesh import TetMesh
@@ -484,7 +487,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         Also use the solid-angle paper's node operators NE / NF / NI (vertex set changes).
         False keeps the vertex set fixed (smoothing and flips only; ``contract``
         is then ignored too).
-    boundary : {"frozen", "slide", "surface"}, default "frozen"
+    boundary : {"frozen", "slide", "surface", "remesh"}, default "frozen"
         Boundary triangles unchanged; boundary vertices sliding on planar fans
         and straight feature curves (2-2 flips on coplanar boundary faces); or boundary
         vertices moving on the input boundary surface and along its feature curves, and
@@ -498,7 +501,11 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         what is left of the input's default budget) leave a tet worse than the input's worst:
         the run then goes on from the input with that budget afresh; kept, the rest of the run
         has the refined mesh's default budget (``stats["refine_splits"]``, ``["refine_flips"]``,
-        ``["refine_undone"]``).
+        ``["refine_undone"]``). "remesh": the boundary is remeshed for triangle quality within half of
+        ``max_distance`` (feature curves at ``feature_angle`` kept) and the inside tetrahedralized again
+        by TetGen, then this runs in the surface mode on the new mesh with the other half
+        (:mod:`~meshlab_smooth.tet.improve.rebuild`; every tet is new, ``stats["rebuild"]``): for
+        boundaries of long thin triangles, which no local change repairs.
     max_rounds : int, default 30
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
@@ -526,9 +533,9 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         ``growth_floor``, default GROWTH_FLOOR: but always up to this many more, see
         :func:`growth_cap`.)
     feature_angle : float, default 30.0
-        Feature edge angle (degrees) for ``boundary="slide"`` and ``"surface"``.
+        Feature edge angle (degrees) for ``boundary="slide"``, ``"surface"`` and ``"remesh"``.
     max_distance : float, optional
-        ``boundary="surface"``: the largest distance between the result's boundary and the
+        ``boundary="surface"`` or ``"remesh"``: the largest distance between the result's boundary and the
         input's, both ways (absolute; sampled on every changed boundary triangle). Default
         (None): :data:`~meshlab_smooth.smoothing.framework.DEFAULT_MAX_DISTANCE` of the
         bounding-box diagonal, as the surface smoothers; ``math.inf``: no bound.
@@ -549,7 +556,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         no better tet, see :mod:`~meshlab_smooth.tet.improve.bounds`).
     """
     untangled = None
-    if (tet.orientation() < 0).any():
+    if boundary != "remesh" and (tet.orientation() < 0).any():
         # a tangled mesh: interior vertices move until no tet is inverted, then the pipeline runs
         tet, untangled = untangle_tet_mesh(tet, verbose=verbose)
         if untangled["inverted_after"]:
@@ -558,9 +565,14 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
             return tet, {"untangle": untangled, "rounds": 0, "inverted_tets": untangled["inverted_after"]}
     if time_limit is not None and not time_limit > 0:
         raise MeshInputError(f"time_limit must be positive, None (the default budget) or inf, got {time_limit}")
-    check_boundary_mode(boundary)
     if max_distance is not None and not max_distance > 0:
         raise MeshInputError(f"max_distance must be positive, None (the default) or inf, got {max_distance}")
+    if boundary == "remesh":
+        return _improve_rebuilt(tet, max_distance, time_limit, feature_angle, verbose,
+                                dict(quality=quality, insert_nodes=insert_nodes, max_rounds=max_rounds,
+                                     threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
+                                     contract=contract, cavity=cavity))
+    check_boundary_mode(boundary)
     compile_seconds = _load_kernels()
     t_start = time.perf_counter()
     limit = None
@@ -592,3 +604,27 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         stats["untangle"] = untangled
     stats["inverted_tets"] = 0
     return wm.to_tetmesh(release=True), stats
+
+
+def _improve_rebuilt(tet: TetMesh, max_distance, time_limit, feature_angle: float, verbose: bool, options: dict):
+    """``improve_tet_mesh(boundary="remesh")``: :func:`~meshlab_smooth.tet.improve.rebuild.rebuild_tet_mesh`,
+    then the surface mode on the new mesh with what is left of the distance budget and of a given
+    time limit (the default: the new mesh's default budget)."""
+    t0 = time.perf_counter()
+    limit = resolve_max_distance(max_distance, float(np.linalg.norm(np.ptp(tet.points, axis=0))))
+    if not np.isfinite(limit):
+        raise MeshInputError(f"{tet.name}: boundary='remesh' needs a finite max_distance (the remeshing's bound)")
+    rebuilt, info = rebuild_tet_mesh(tet, max_distance=limit, feature_angle=feature_angle, verbose=verbose)
+    info["seconds"] = time.perf_counter() - t0
+    left = time_limit
+    if time_limit is not None and np.isfinite(time_limit):
+        left = max(time_limit - info["seconds"], 1e-9)
+    out, stats = improve_tet_mesh(rebuilt, boundary="surface", max_distance=limit - info["distance"], time_limit=left,
+                                  feature_angle=feature_angle, verbose=verbose, **options)
+    stats["rebuild"] = info
+    stats["input_tets"] = tet.n_tets
+    stats["max_distance"] = limit
+    stats["seconds"] += info["seconds"]
+    if np.isfinite(stats["time_limit"]):
+        stats["time_limit"] += info["seconds"]
+    return out, stats
