@@ -52,9 +52,9 @@ def test_two_materials_keep_their_interface_and_refs():
     check_invariants(tet, out)  # valid, conforming, volume kept, outer boundary frozen
     assert len(stats["regions"]) == 2
     assert _interface(out) == _interface(tet)  # the interface triangles are the input's, none lost or added
-    ref = out.cell_data["medit:ref"]
+    ref, ref0 = out.cell_data["medit:ref"], tet.cell_data["medit:ref"]
     for r in (1, 2):  # each material fills the same volume
-        assert np.isclose(out.signed_volumes()[ref == r].sum(), tet.signed_volumes()[tet.cell_data["medit:ref"] == r].sum())
+        assert np.isclose(out.signed_volumes()[ref == r].sum(), tet.signed_volumes()[ref0 == r].sum())
     assert stats["final_min_quality"] >= stats["initial_min_quality"] and stats["rounds"] > 0
     # the field is carried (values of input tets, of the same material)
     temp = out.cell_data["temperature"]
@@ -87,7 +87,8 @@ def test_a_moving_boundary_is_refused_for_several_regions():
 def test_the_cli_writes_the_refs_of_an_improved_medit_file(tmp_path):
     tet = _two_materials()
     src, out = tmp_path / "two.mesh", tmp_path / "out.mesh"
-    meshio.write(src, meshio.Mesh(tet.points, [("tetra", tet.tets)], cell_data={"medit:ref": [tet.cell_data["medit:ref"]]}))
+    refs = {"medit:ref": [tet.cell_data["medit:ref"]]}
+    meshio.write(src, meshio.Mesh(tet.points, [("tetra", tet.tets)], cell_data=refs))
     assert main(["tet", str(src), "--improve", "--max-time", "5", "-o", str(out), "-q"]) == 0
     raw = meshio.read(out)
     ref = raw.cell_data["medit:ref"][0]

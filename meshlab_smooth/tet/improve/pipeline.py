@@ -504,8 +504,9 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         ``["refine_undone"]``). "remesh": the boundary is remeshed for triangle quality within half of
         ``max_distance`` (feature curves at ``feature_angle`` kept) and the inside tetrahedralized again
         by TetGen, then this runs in the surface mode on the new mesh with the other half
-        (:mod:`~meshlab_smooth.tet.improve.rebuild`; every tet is new, ``stats["rebuild"]``): for
-        boundaries of long thin triangles, which no local change repairs.
+        (:mod:`~meshlab_smooth.tet.improve.rebuild`; every tet is new, ``stats["rebuild"]``; the
+        time limit is the improvement's, after the rebuild): for boundaries of long thin triangles,
+        which no local change repairs.
     max_rounds : int, default 30
         Rounds over the queue of bad tets, per stage.
     time_limit : float, optional
@@ -608,23 +609,20 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
 
 def _improve_rebuilt(tet: TetMesh, max_distance, time_limit, feature_angle: float, verbose: bool, options: dict):
     """``improve_tet_mesh(boundary="remesh")``: :func:`~meshlab_smooth.tet.improve.rebuild.rebuild_tet_mesh`,
-    then the surface mode on the new mesh with what is left of the distance budget and of a given
-    time limit (the default: the new mesh's default budget)."""
+    then the surface mode on the new mesh with what is left of the distance budget, within the
+    time limit (the default: the new mesh's default budget). The rebuild is outside the limit, as the
+    kernels' compilation is: its first run compiles the remesher's kernels (a minute on a new machine),
+    which would leave nothing of a limit of seconds to the improvement."""
     t0 = time.perf_counter()
     limit = resolve_max_distance(max_distance, float(np.linalg.norm(np.ptp(tet.points, axis=0))))
     if not np.isfinite(limit):
         raise MeshInputError(f"{tet.name}: boundary='remesh' needs a finite max_distance (the remeshing's bound)")
     rebuilt, info = rebuild_tet_mesh(tet, max_distance=limit, feature_angle=feature_angle, verbose=verbose)
     info["seconds"] = time.perf_counter() - t0
-    left = time_limit
-    if time_limit is not None and np.isfinite(time_limit):
-        left = max(time_limit - info["seconds"], 1e-9)
-    out, stats = improve_tet_mesh(rebuilt, boundary="surface", max_distance=limit - info["distance"], time_limit=left,
-                                  feature_angle=feature_angle, verbose=verbose, **options)
+    out, stats = improve_tet_mesh(rebuilt, boundary="surface", max_distance=limit - info["distance"],
+                                  time_limit=time_limit, feature_angle=feature_angle, verbose=verbose, **options)
     stats["rebuild"] = info
     stats["input_tets"] = tet.n_tets
     stats["max_distance"] = limit
     stats["seconds"] += info["seconds"]
-    if np.isfinite(stats["time_limit"]):
-        stats["time_limit"] += info["seconds"]
     return out, stats
