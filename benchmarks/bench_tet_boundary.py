@@ -24,7 +24,9 @@ dihedral than MMG at equal boundary distance (<= 1e-3 of the diagonal).
 Inputs: capsule (a ring of long thin triangles on its cylinder) and the bench_tet_improvement
 inputs spot, bob and blub (TetGen ``pYa<V>O0`` of ../shared/meshes/surface, skipped when absent),
 plus two built here that the tet benchmark has not seen: a thin cylinder (40 long triangles around
-its side) and a coarse torus (8 x 24 sections).
+its side) and a coarse torus (8 x 24 sections). With ``--only``, also CAD-like inputs (:data:`CAD`):
+a hexagonal bar and a thin ring built here, and the shared CAD exports plate_holes, featuretype and
+tray_bottom (TetGen ``pYa<V>O0`` as the others).
 
 Usage::
 
@@ -47,7 +49,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 import meshlab_smooth  # noqa: E402,F401  (before pymeshlab / mmgpy: numba's threading layer)
-from bench_tet_improvement import capsule, measure, shared_surface  # noqa: E402
+from bench_tet_improvement import SHARED, capsule, measure, shared_surface  # noqa: E402
 
 from meshlab_smooth.surface.distance import two_sided_distance  # noqa: E402
 from meshlab_smooth.surface.mesh import SurfaceMesh  # noqa: E402
@@ -67,15 +69,31 @@ MMG_RETRIES = 4
 MMG_TIMEOUT = 120
 
 
-def built(name: str) -> TetMesh:
+#: inputs run by default; ``--only`` also takes :data:`CAD` (the shared CAD exports and two CAD-like
+#: solids built here: a hexagonal bar, a thin ring)
+DEFAULT_INPUTS = ("capsule", "spot", "bob", "blub", "thin_cylinder", "torus")
+CAD = ("hex_bar", "annulus_ring", "plate_holes", "featuretype", "tray_bottom")
+
+
+def built(name: str) -> TetMesh | None:
     import trimesh
 
     from meshlab_smooth.tet.generate import default_max_volume, generate_tet_mesh
 
     if name == "thin_cylinder":
         s = trimesh.creation.cylinder(radius=0.25, height=3.0, sections=40)
-    else:  # coarse torus
+    elif name == "torus":  # coarse
         s = trimesh.creation.torus(major_radius=1.0, minor_radius=0.3, major_sections=24, minor_sections=8)
+    elif name == "hex_bar":
+        s = trimesh.creation.cylinder(radius=0.5, height=6.0, sections=6)
+    elif name == "annulus_ring":
+        s = trimesh.creation.annulus(r_min=0.8, r_max=1.0, height=0.3, sections=48)
+    else:  # a shared CAD export
+        path = SHARED / "surface" / f"{name}.stl"
+        if not path.exists():
+            return None
+        s = trimesh.load(path, force="mesh", process=True)
+        s.merge_vertices()
     v, f = s.vertices, s.faces
     return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), mode="thesis", name=name)
 
@@ -179,7 +197,7 @@ def print_row(name: str, method: str, r: dict) -> None:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--only", nargs="*", help="inputs: capsule spot bob blub thin_cylinder torus")
+    ap.add_argument("--only", nargs="*", help=f"inputs: {' '.join(DEFAULT_INPUTS)} (the default), {' '.join(CAD)}")
     ap.add_argument("--hausd", type=float, default=1e-3, help="boundary budget, fraction of the diagonal")
     ap.add_argument("--output", default=str(RESULTS))
     args = ap.parse_args(argv)
@@ -188,9 +206,9 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     _load_kernels()
     print(f"(numba kernels ready in {time.perf_counter() - t0:.1f} s)")
-    names = ["capsule", "spot", "bob", "blub", "thin_cylinder", "torus"]
+    names = list(DEFAULT_INPUTS)
     if args.only:
-        names = [n for n in names if n in args.only]
+        names = [n for n in (*DEFAULT_INPUTS, *CAD) if n in args.only]
     results: dict = {}
     doc = {"command": "benchmarks/bench_tet_boundary.py " + " ".join(argv if argv is not None else sys.argv[1:]),
            "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "platform": platform.platform()},
