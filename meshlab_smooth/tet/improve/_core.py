@@ -38,6 +38,8 @@ V_FIXED = 3     # corner, or any boundary vertex in frozen (and surface) mode
 
 #: what the boundary may do (:class:`WorkMesh`)
 BOUNDARY_MODES = ("frozen", "slide", "surface")
+#: the combined pipeline's (``improve_tet_mesh``): also the boundary remeshed and the mesh rebuilt
+IMPROVE_BOUNDARY_MODES = (*BOUNDARY_MODES, "remesh")
 # boundary kinds in surface mode (WorkMesh.BK)
 B_INTERIOR = 0
 B_SURFACE = 1  # moves on the input boundary surface
@@ -45,15 +47,15 @@ B_CURVE = 2    # on a feature curve: moves along it
 B_CORNER = 3   # fixed
 
 
-def check_boundary_mode(boundary: str, who: str | None = None) -> None:
-    """Refuse a ``boundary`` that is not one of :data:`BOUNDARY_MODES`, or, for ``who`` (a
-    function whose boundary is frozen or slides), the surface mode, which only the combined
-    pipeline runs."""
-    if boundary not in BOUNDARY_MODES:
-        raise MeshInputError(f"boundary must be one of {BOUNDARY_MODES}, got {boundary!r}")
-    if who is not None and boundary == "surface":
-        raise MeshInputError(f"{who}: boundary='surface' (boundary vertices on the input surface within a distance "
-                             "bound) is a mode of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
+def check_boundary_mode(boundary: str, who: str | None = None, modes: tuple = BOUNDARY_MODES) -> None:
+    """Refuse a ``boundary`` that is not one of ``modes`` (default :data:`BOUNDARY_MODES`, the work
+    mesh's; :data:`IMPROVE_BOUNDARY_MODES` for the combined pipeline), or, for ``who`` (a function
+    whose boundary is frozen or slides), the modes only the combined pipeline runs."""
+    if who is not None and boundary in IMPROVE_BOUNDARY_MODES[2:]:
+        raise MeshInputError(f"{who}: boundary={boundary!r} (the boundary moving within a distance bound) is a mode "
+                             "of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
+    if boundary not in modes:
+        raise MeshInputError(f"boundary must be one of {modes}, got {boundary!r}")
 
 
 class BoundaryArrays(NamedTuple):

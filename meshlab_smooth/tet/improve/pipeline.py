@@ -40,7 +40,15 @@ import numpy as np
 
 from meshlab_smooth.errors import MeshInputError
 from meshlab_smooth.smoothing.framework import resolve_max_distance
-from meshlab_smooth.tet.improve._core import B_CURVE, B_SURFACE, C_NPTS, V_FIXED, WorkMesh, check_boundary_mode
+from meshlab_smooth.tet.improve._core import (
+    B_CURVE,
+    B_SURFACE,
+    C_NPTS,
+    IMPROVE_BOUNDARY_MODES,
+    V_FIXED,
+    WorkMesh,
+    check_boundary_mode,
+)
 from meshlab_smooth.tet.improve.boundary_surface import boundary_collapse_sweep, boundary_edge_sweep, surface_smooth_sweep
 from meshlab_smooth.tet.improve.bounds import MEASURE_CODES, best_apex_quality
 from meshlab_smooth.tet.improve.budget import DEFAULT_THRESHOLD, default_time_limit
@@ -556,6 +564,7 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
         rounds ended because the worst tet sits on a boundary triangle that allows
         no better tet, see :mod:`~meshlab_smooth.tet.improve.bounds`).
     """
+    check_boundary_mode(boundary, modes=IMPROVE_BOUNDARY_MODES)
     untangled = None
     if boundary != "remesh" and (tet.orientation() < 0).any():
         # a tangled mesh: interior vertices move until no tet is inverted, then the pipeline runs
@@ -573,7 +582,6 @@ def improve_tet_mesh(tet: TetMesh, *, quality: str = "combined", insert_nodes: b
                                 dict(quality=quality, insert_nodes=insert_nodes, max_rounds=max_rounds,
                                      threshold=threshold, max_ring=max_ring, edge_choice=edge_choice,
                                      contract=contract, cavity=cavity))
-    check_boundary_mode(boundary)
     compile_seconds = _load_kernels()
     t_start = time.perf_counter()
     limit = None

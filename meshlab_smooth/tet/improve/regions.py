@@ -59,15 +59,12 @@ def carry_cell_data(source: TetMesh, out: TetMesh) -> TetMesh:
     return out
 
 
-def _local(tet: TetMesh, ids: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """The tets of ``mask`` over their points ``ids`` (sorted input ids), numbered 0.. in ``ids``."""
-    return np.searchsorted(ids, tet.tets[mask])
-
-
 def _region(tet: TetMesh, mask: np.ndarray, index: int) -> tuple[TetMesh, np.ndarray]:
     """The tets of ``mask`` as a mesh of their own, and the input id of each of its points."""
     ids = np.unique(tet.tets[mask])
-    sub = TetMesh(tet.points[ids], _local(tet, ids, mask), orient="reject", manifold_boundary="allow",
+    # the tets over their points, numbered 0.. in ``ids`` (sorted input ids)
+    sub = TetMesh(tet.points[ids], np.searchsorted(ids, tet.tets[mask]), orient="reject",
+                  manifold_boundary="allow",
                   cell_data={k: v[mask] for k, v in tet.cell_data.items()},
                   name=f"{tet.name} (region {index})")
     return sub, ids
@@ -78,18 +75,18 @@ def _as_keys(points: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(points, dtype=np.float64).view(np.dtype((np.void, 24))).reshape(-1)
 
 
-def join_regions(tet: TetMesh, parts: list[tuple[TetMesh, np.ndarray, np.ndarray]]) -> TetMesh:
+def join_regions(tet: TetMesh, parts: list[tuple[TetMesh, np.ndarray, np.ndarray, bool]]) -> TetMesh:
     """One mesh of the regions ``parts`` (each an operation's result, the input ids of its
-    input's points and the mask of its input's tets). Where no region's tets changed (smoothing),
+    input's points, the mask of its input's tets, and whether its tets are its input's). Where no
+    region's tets changed (smoothing),
     every point and tet keeps its input id. Else a point of a result where an input point of its
     region was is that point (frozen boundaries and interfaces do not move, so the regions meet
     on the same points), the others are new, and the tets come region after region; points no
     tet uses any more are dropped."""
-    if all(out.tets.shape == (len(mask.nonzero()[0]), 4) and np.array_equal(out.tets, _local(tet, ids, mask))
-           for out, ids, mask in parts):
+    if all(same for *_, same in parts):
         points, tets = tet.points.copy(), tet.tets.copy()
         data = {k: np.empty_like(v) for k, v in tet.cell_data.items()}
-        for out, ids, mask in parts:
+        for out, ids, mask, _ in parts:
             points[ids] = out.points
             for k in data:
                 data[k][mask] = out.cell_data[k]
@@ -97,7 +94,7 @@ def join_regions(tet: TetMesh, parts: list[tuple[TetMesh, np.ndarray, np.ndarray
     points = [tet.points]
     tets, data = [], {k: [] for k in tet.cell_data}
     n = tet.n_points
-    for out, ids, _ in parts:
+    for out, ids, *_ in parts:
         # a point is the input's where its coordinates are bit for bit those of a region's point
         known, mine = _as_keys(tet.points[ids]), _as_keys(out.points)
         order = np.argsort(known)
@@ -141,7 +138,7 @@ def keeps_cell_data(operation):
 
     @functools.wraps(operation)
     def run(tet: TetMesh, *args, **kwargs):
-        labels = region_labels(tet) if tet.cell_data else None
+        labels = region_labels(tet)
         if labels is None:
             out, stats = operation(tet, *args, **kwargs)
             return carry_cell_data(tet, out), stats
@@ -161,7 +158,8 @@ def keeps_cell_data(operation):
             if time_limit is not None and np.isfinite(time_limit):
                 kwargs["time_limit"] = time_limit * mask.sum() / len(labels)
             out, stats = operation(sub, *args, **kwargs)
-            parts.append((carry_cell_data(sub, out), ids, mask))
+            same = out.tets.shape == sub.tets.shape and np.array_equal(out.tets, sub.tets)
+            parts.append((carry_cell_data(sub, out), ids, mask, same))
             runs.append(stats)
         return join_regions(tet, parts), _joined_stats(runs)
 
