@@ -143,3 +143,23 @@ def test_polish_certificates_bound_every_face(shape):
     assert np.all(d <= bounds + 1e-4 * limit), np.max(d - bounds)  # the checks sample 7 points and the input
     assert bounds.max() <= limit * (1 + 1e-12)
     assert max(two_sided_distance(SurfaceMesh(V, state.F), surface)) <= limit * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("shape, seed", [("capsule", 1), ("icosphere", 2)])
+def test_flips_on_folded_input_keep_the_bound(shape, seed):
+    """Delaunay flips with a distance guard on a folded, noisy input (scan-like): a corner of a new
+    triangle over a folded input face is not over its own foot, and the input there was not
+    counted (before: 1.62x and 4.16x the bound in the input-to-result direction). Not yet every
+    folded input: where an input face is itself folded (facing away from the result) it is taken
+    for the far side of a thin part and its points count from the result's side only (a tangled
+    torus, seed 1: 2.64x)."""
+    from meshlab_smooth.flips.surface_flip import flip_to_delaunay
+
+    base = {"capsule": lambda: trimesh.creation.capsule(height=1.0, radius=0.5, count=[32, 32]),
+            "icosphere": lambda: trimesh.creation.icosphere(3)}[shape]()
+    surface = tangled_surface(_trimesh(base), noise=0.3, normal_noise=0.2, seed=seed)
+    limit = 2e-3 * surface.bounding_box_diagonal
+    out, flips = flip_to_delaunay(surface, max_distance=limit)
+    assert flips > 10
+    a, b = two_sided_distance(surface, out, level=8)
+    assert max(a, b) <= limit * (1 + 1e-9), (a / limit, b / limit)

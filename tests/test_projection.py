@@ -100,3 +100,23 @@ def test_face_check_bounds_both_ways_over_creases():
                 assert max(forward, backward) <= limit
             checked += 1
     assert checked > 60 and passed > 0
+
+
+def _segment_distance(p, a, b):
+    u = b - a
+    t = 0.0 if not u.any() else float(np.clip((p - a) @ u / (u @ u), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * u)))
+
+
+def test_distance_to_a_degenerate_triangle_is_to_its_edges():
+    """A triangle with two coincident corners (in each position) or three collinear ones is a
+    segment: the closest point is on it. Before, a coincident first pair divided 0 by 0 in the
+    kernel (SystemError from numba) and a collinear triangle answered with its first corner."""
+    A, B, C = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, 0.0]), np.array([1.0, 0.5, 0.0])
+    rng = np.random.default_rng(3)
+    P = np.vstack([rng.uniform(-1.0, 3.0, (200, 3)), [[1.0, 0.5, 0.2], [1.9, 1.0, 0.0]]])
+    for corners in ([A, A, B], [A, B, A], [B, A, A], [A, B, C], [C, A, B]):
+        V = np.array(corners)
+        d = InputSurface(V, np.array([[0, 1, 2]])).distances(P)
+        ref = [min(_segment_distance(p, V[i], V[(i + 1) % 3]) for i in range(3)) for p in P]
+        np.testing.assert_allclose(d, ref, rtol=1e-12, atol=1e-12)

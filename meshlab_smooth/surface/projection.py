@@ -48,6 +48,8 @@ def closest_point_triangle(px, py, pz, V, a, b, c):  # pragma: no cover - compil
         if d3 >= 0.0 and d4 <= d3:
             qx, qy, qz = V[b, 0], V[b, 1], V[b, 2]
         elif vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+            if d1 <= d3:  # d1 = d3 = 0: a and b coincide, the triangle is a segment
+                return closest_point_on_edges(px, py, pz, V, a, b, c)
             t = d1 / (d1 - d3)
             qx, qy, qz = ax + t * abx, ay + t * aby, az + t * abz
         else:
@@ -59,23 +61,27 @@ def closest_point_triangle(px, py, pz, V, a, b, c):  # pragma: no cover - compil
             if d6 >= 0.0 and d5 <= d6:
                 qx, qy, qz = V[c, 0], V[c, 1], V[c, 2]
             elif vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+                if d2 <= d6:  # a and c coincide
+                    return closest_point_on_edges(px, py, pz, V, a, b, c)
                 t = d2 / (d2 - d6)
                 qx, qy, qz = ax + t * acx, ay + t * acy, az + t * acz
             elif va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-                t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+                den = (d4 - d3) + (d5 - d6)
+                if den <= 0.0:  # b and c coincide
+                    return closest_point_on_edges(px, py, pz, V, a, b, c)
+                t = (d4 - d3) / den
                 qx = V[b, 0] + t * (V[c, 0] - V[b, 0])
                 qy = V[b, 1] + t * (V[c, 1] - V[b, 1])
                 qz = V[b, 2] + t * (V[c, 2] - V[b, 2])
             else:
                 den = va + vb + vc
-                if den == 0.0:  # degenerate triangle: fall back to vertex a
-                    qx, qy, qz = ax, ay, az
-                else:
-                    v = vb / den
-                    w = vc / den
-                    qx = ax + abx * v + acx * w
-                    qy = ay + aby * v + acy * w
-                    qz = az + abz * v + acz * w
+                if den == 0.0:  # collinear corners: the triangle is its longest edge
+                    return closest_point_on_edges(px, py, pz, V, a, b, c)
+                v = vb / den
+                w = vc / den
+                qx = ax + abx * v + acx * w
+                qy = ay + aby * v + acy * w
+                qz = az + abz * v + acz * w
     dx, dy, dz = px - qx, py - qy, pz - qz
     return qx, qy, qz, dx * dx + dy * dy + dz * dz
 
@@ -93,6 +99,20 @@ def closest_point_segment(px, py, pz, V, a, b):  # pragma: no cover - compiled
     qx, qy, qz = ax + t * ux, ay + t * uy, az + t * uz
     dx, dy, dz = px - qx, py - qy, pz - qz
     return qx, qy, qz, dx * dx + dy * dy + dz * dz
+
+
+@kernel
+def closest_point_on_edges(px, py, pz, V, a, b, c):  # pragma: no cover - compiled
+    """Closest point to ``p`` on the three edges of triangle ``(V[a], V[b], V[c])`` and its squared
+    distance: the closest point of a degenerate (zero-area) triangle."""
+    qx, qy, qz, best = closest_point_segment(px, py, pz, V, a, b)
+    x, y, z, d2 = closest_point_segment(px, py, pz, V, b, c)
+    if d2 < best:
+        qx, qy, qz, best = x, y, z, d2
+    x, y, z, d2 = closest_point_segment(px, py, pz, V, c, a)
+    if d2 < best:
+        qx, qy, qz, best = x, y, z, d2
+    return qx, qy, qz, best
 
 
 @kernel
@@ -219,9 +239,10 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
     farthest from it, and fixed barycentric samples miss them.
 
     ``two_sided``: an input vertex over the triangle (its foot inside it, or just
-    outside it over a ridge, :data:`RIDGE_OFFSET_ANGLE`) and an input crease point
-    over an edge count their offset from the triangle, which bounds both their
-    distance to the result and that of the triangle's point to the input (input
+    outside it over a ridge, :data:`RIDGE_OFFSET_ANGLE`), an input crease point
+    over an edge and a corner of the triangle over an input face (at a fold of the
+    input, not over its own foot) count their offset from the triangle, which bounds
+    both their distance to the result and that of the triangle's point to the input (input
     faces facing away, the far side of a thin part, are sampled from the triangle's
     side only). The input faces visited start around the corners of the input faces
     under the triangle's corners and grow over the input vertices under it or near it
@@ -317,6 +338,15 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
             bary[i, 1] = (ww * du - uw * dw) / den
             bary[i, 2] = (uu * dw - uw * du) / den
             bary[i, 0] = 1.0 - bary[i, 1] - bary[i, 2]
+        if same_side:
+            # 0. a corner of the triangle over input face g (seen along the normal): with the input
+            #    vertices over the triangle and the crossings of the edges below, the corners of the
+            #    overlay of g and the triangle, where their offset is largest (at a fold of the input
+            #    the corner's own foot is not the input under it)
+            d2 = _corners_over_face(P, a, b, c, V0, g0, g1, g2, bary)
+            worst = max(worst, d2)
+            if bounded and d2 > lim2:
+                return math.sqrt(worst)
         for i in range(3):
             q = F0[g, i]
             alpha, beta, gamma = bary[i, 0], bary[i, 1], bary[i, 2]
@@ -407,6 +437,37 @@ def face_distance_nb(P, a, b, c, foot, feet_b, feet_c, V0, F0, vptr, vidx, limit
                 if bounded and d2 > lim2:
                     return math.sqrt(worst)
     return math.sqrt(worst)
+
+
+@kernel
+def _corners_over_face(P, a, b, c, V0, g0, g1, g2, bary):  # pragma: no cover - compiled
+    """Largest squared offset between a corner of triangle ``(P[a], P[b], P[c])`` and the point of
+    input face ``(V0[g0], V0[g1], V0[g2])`` under it, seen along the triangle's normal (0 if no
+    corner is over the face); ``bary``: the face's corners in the triangle's barycentric
+    coordinates (rows alpha, beta, gamma)."""
+    # the face's corners in the (beta, gamma) plane, where the triangle's corners are (0, 0), (1, 0), (0, 1)
+    x0, y0 = bary[0, 1], bary[0, 2]
+    x1, y1 = bary[1, 1] - x0, bary[1, 2] - y0
+    x2, y2 = bary[2, 1] - x0, bary[2, 2] - y0
+    den = x1 * y2 - x2 * y1
+    worst = 0.0
+    if den == 0.0:
+        return worst
+    for k in range(3):
+        ox = (1.0 if k == 1 else 0.0) - x0
+        oy = (1.0 if k == 2 else 0.0) - y0
+        l1 = (ox * y2 - x2 * oy) / den
+        l2 = (x1 * oy - ox * y1) / den
+        l0 = 1.0 - l1 - l2
+        if l0 < 0.0 or l1 < 0.0 or l2 < 0.0:
+            continue
+        v = a if k == 0 else (b if k == 1 else c)
+        d2 = 0.0
+        for x in range(3):
+            e = l0 * V0[g0, x] + l1 * V0[g1, x] + l2 * V0[g2, x] - P[v, x]
+            d2 += e * e
+        worst = max(worst, d2)
+    return worst
 
 
 #: slots of the hash set of the input faces in a ring (a power of two, twice the capacity: short probes)
