@@ -150,9 +150,8 @@ def test_flips_on_folded_input_keep_the_bound(shape, seed):
     """Delaunay flips with a distance guard on a folded, noisy input (scan-like): a corner of a new
     triangle over a folded input face is not over its own foot, and the input there was not
     counted (before: 1.62x and 4.16x the bound in the input-to-result direction). Not yet every
-    folded input: where an input face is itself folded (facing away from the result) it is taken
-    for the far side of a thin part and its points count from the result's side only (a tangled
-    torus, seed 1: 2.64x)."""
+    folded input: a folded input face that a flip removes can stick out over unchanged faces, where
+    no check measures it against the new triangles (a tangled torus, seed 1: 2.64x)."""
     from meshlab_smooth.flips.surface_flip import flip_to_delaunay
 
     base = {"capsule": lambda: trimesh.creation.capsule(height=1.0, radius=0.5, count=[32, 32]),
