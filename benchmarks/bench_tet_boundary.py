@@ -49,7 +49,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 import meshlab_smooth  # noqa: E402,F401  (before pymeshlab / mmgpy: numba's threading layer)
-from bench_tet_improvement import SHARED, capsule, measure, shared_surface  # noqa: E402
+from bench_tet_improvement import capsule, measure, shared_surface  # noqa: E402
 
 from meshlab_smooth.surface.distance import two_sided_distance  # noqa: E402
 from meshlab_smooth.surface.mesh import SurfaceMesh  # noqa: E402
@@ -89,11 +89,7 @@ def built(name: str) -> TetMesh | None:
     elif name == "annulus_ring":
         s = trimesh.creation.annulus(r_min=0.8, r_max=1.0, height=0.3, sections=48)
     else:  # a shared CAD export
-        path = SHARED / "surface" / f"{name}.stl"
-        if not path.exists():
-            return None
-        s = trimesh.load(path, force="mesh", process=True)
-        s.merge_vertices()
+        return shared_surface(name, suffix=".stl")
     v, f = s.vertices, s.faces
     return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), mode="thesis", name=name)
 

@@ -134,8 +134,10 @@ def extra(name: str) -> TetMesh:
     return generate_tet_mesh(v, f, max_volume=default_max_volume(v, f), name=name)
 
 
-def shared_surface(name: str) -> TetMesh | None:
-    path = SHARED / "surface" / f"{name}.obj"
+def shared_surface(name: str, suffix: str = ".obj") -> TetMesh | None:
+    """TetGen's ``pYa<V>O0`` mesh of the shared surface ``name + suffix`` (None when the file is
+    absent or TetGen refuses it, saying why)."""
+    path = SHARED / "surface" / f"{name}{suffix}"
     if not path.exists():
         return None
     import trimesh

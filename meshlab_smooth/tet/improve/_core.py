@@ -40,6 +40,8 @@ V_FIXED = 3     # corner, or any boundary vertex in frozen (and surface) mode
 BOUNDARY_MODES = ("frozen", "slide", "surface")
 #: the combined pipeline's (``improve_tet_mesh``): also the boundary remeshed and the mesh rebuilt
 IMPROVE_BOUNDARY_MODES = (*BOUNDARY_MODES, "remesh")
+#: the modes only the combined pipeline runs (the boundary moving within a distance bound)
+PIPELINE_ONLY_MODES = ("surface", "remesh")
 # boundary kinds in surface mode (WorkMesh.BK)
 B_INTERIOR = 0
 B_SURFACE = 1  # moves on the input boundary surface
@@ -51,7 +53,7 @@ def check_boundary_mode(boundary: str, who: str | None = None, modes: tuple = BO
     """Refuse a ``boundary`` that is not one of ``modes`` (default :data:`BOUNDARY_MODES`, the work
     mesh's; :data:`IMPROVE_BOUNDARY_MODES` for the combined pipeline), or, for ``who`` (a function
     whose boundary is frozen or slides), the modes only the combined pipeline runs."""
-    if who is not None and boundary in IMPROVE_BOUNDARY_MODES[2:]:
+    if who is not None and boundary in PIPELINE_ONLY_MODES:
         raise MeshInputError(f"{who}: boundary={boundary!r} (the boundary moving within a distance bound) is a mode "
                              "of improve_tet_mesh; here the boundary is 'frozen' or 'slide'")
     if boundary not in modes:
