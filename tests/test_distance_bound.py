@@ -145,17 +145,20 @@ def test_polish_certificates_bound_every_face(shape):
     assert max(two_sided_distance(SurfaceMesh(V, state.F), surface)) <= limit * (1 + 1e-9)
 
 
-@pytest.mark.parametrize("shape, seed", [("capsule", 1), ("icosphere", 2)])
+@pytest.mark.parametrize("shape, seed", [("capsule", 1), ("icosphere", 2), ("torus", 1), ("uv_sphere", 4)])
 def test_flips_on_folded_input_keep_the_bound(shape, seed):
     """Delaunay flips with a distance guard on a folded, noisy input (scan-like): a corner of a new
     triangle over a folded input face is not over its own foot, and the input there was not
-    counted (before: 1.62x and 4.16x the bound in the input-to-result direction). Not yet every
-    folded input: a folded input face that a flip removes can stick out over unchanged faces, where
-    no check measures it against the new triangles (a tangled torus, seed 1: 2.64x)."""
+    counted (before: 1.62x and 4.16x the bound in the input-to-result direction); a folded input face
+    that a flip removes can stick out over unchanged faces or bridge over the new pair, where no check
+    of the new triangles measures it (a tangled torus, seed 1: 2.64x before the reverse check,
+    :mod:`meshlab_smooth.surface.left_behind`)."""
     from meshlab_smooth.flips.surface_flip import flip_to_delaunay
 
     base = {"capsule": lambda: trimesh.creation.capsule(height=1.0, radius=0.5, count=[32, 32]),
-            "icosphere": lambda: trimesh.creation.icosphere(3)}[shape]()
+            "icosphere": lambda: trimesh.creation.icosphere(3),
+            "torus": lambda: trimesh.creation.torus(2, 0.7, major_sections=48, minor_sections=24),
+            "uv_sphere": lambda: trimesh.creation.uv_sphere(radius=3.0, count=[24, 40])}[shape]()
     surface = tangled_surface(_trimesh(base), noise=0.3, normal_noise=0.2, seed=seed)
     limit = 2e-3 * surface.bounding_box_diagonal
     out, flips = flip_to_delaunay(surface, max_distance=limit)

@@ -13,6 +13,7 @@ from meshlab_smooth.samples.generators import (
     tangled_surface,
 )
 from meshlab_smooth.smoothing import smooth_surface
+from meshlab_smooth.surface.distance import two_sided_distance
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.orientation import folded_faces, local_orientation
 
@@ -152,14 +153,8 @@ def test_untangling_keeps_the_distance_bound():
     s = tangled_sphere(4)
     limit = 5e-3
     out, stats = smooth_surface(s, max_distance=limit)
-    from meshlab_smooth.surface.projection import InputSurface
-
-    inp = InputSurface(s.vertices, s.faces)
-    V, F = out.vertices, out.faces
-    w = np.random.default_rng(0).dirichlet(np.ones(3), size=(F.shape[0], 4))
-    P = np.einsum("fsk,fkd->fsd", w, V[F]).reshape(-1, 3)
-    # the sampled bound of the smoother (issue 15 makes it exact), the same allowance as in test_smoothing
-    assert inp.distances(P).max() <= 1.35 * limit
+    # both ways on dense samples: the moves that left input behind are put back (keep_input_near)
+    assert max(two_sided_distance(s, out)) <= limit * (1 + 1e-9)
     assert stats["folded_faces"][1] < stats["folded_faces"][0] // 4
 
 

@@ -50,6 +50,7 @@ from meshlab_smooth.jit import kernel, prange
 from meshlab_smooth.predicates.kernels import incircle_lazy_nb, incircle_nb, orient2d_lazy_nb
 from meshlab_smooth.surface.features import halfedge_dihedral_angles, pinned_halfedges
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, unit_scale
+from meshlab_smooth.surface.left_behind import input_left_behind_nb, pair_hull_depth_nb
 from meshlab_smooth.surface.manifold import manifold_part, merge_back, needs_part
 from meshlab_smooth.surface.projection import (
     DistanceGuard,
@@ -60,8 +61,9 @@ from meshlab_smooth.surface.projection import (
 )
 from meshlab_smooth.surface.stars import FaceGeometry
 from meshlab_smooth.surface.texture import carry_texture, seam_halfedges
-from meshlab_smooth.surface.topology import Topology, has_edge_nb, replace_neighbor_nb
-from meshlab_smooth.surface.vectors import corner_angle, cross, dot, norm, sub, tri_cross, tri_max_edge_sq
+from meshlab_smooth.surface.topology import Topology, append_unique_nb, has_edge_nb, replace_neighbor_nb, star_nb
+from meshlab_smooth.surface.vectors import (corner_angle, cross, dot, norm, segment_toward_line, sub, tri_cross,
+                                            tri_max_edge_sq)
 
 #: default largest angle (degrees) between the normals of the two triangles of a flipped edge
 DEFAULT_DIHEDRAL_ANGLE = 20.0
@@ -114,30 +116,61 @@ def _unit_tri_normal(P, a, b, c):  # pragma: no cover - compiled
 @kernel
 def _crossing_far(V, a, b, c, d, foot, V0, F0, vptr, vidx, limit, max_steps):  # pragma: no cover - compiled
     """True if the point of segment ``cd`` closest to line ``ab`` is farther than ``limit`` from the input."""
-    ux = V[d, 0] - V[c, 0]
-    uy = V[d, 1] - V[c, 1]
-    uz = V[d, 2] - V[c, 2]
-    vx = V[b, 0] - V[a, 0]
-    vy = V[b, 1] - V[a, 1]
-    vz = V[b, 2] - V[a, 2]
-    wx = V[c, 0] - V[a, 0]
-    wy = V[c, 1] - V[a, 1]
-    wz = V[c, 2] - V[a, 2]
-    uu = ux * ux + uy * uy + uz * uz
-    uv = ux * vx + uy * vy + uz * vz
-    vv = vx * vx + vy * vy + vz * vz
-    uw = ux * wx + uy * wy + uz * wz
-    vw = vx * wx + vy * wy + vz * wz
-    den = uu * vv - uv * uv
-    if den <= 0.0:
+    u = sub(V, d, c)
+    t, ok = segment_toward_line(u, sub(V, b, a), sub(V, c, a))
+    if not ok:
         return False
-    t = (uv * vw - vv * uw) / den
-    t = min(1.0, max(0.0, t))
-    px = V[c, 0] + t * ux
-    py = V[c, 1] + t * uy
-    pz = V[c, 2] + t * uz
+    px = V[c, 0] + t * u[0]
+    py = V[c, 1] + t * u[1]
+    pz = V[c, 2] + t * u[2]
     _, _, _, d2, _, _ = walk_to_surface_nb(px, py, pz, foot, V0, F0, vptr, vidx, max_steps)
     return d2 > limit * limit
+
+
+@kernel
+def _leaves_input_behind(V, F, N, M_vf, f, g, a, b, c, d, G):  # pragma: no cover - compiled
+    """True if flipping ``f = (a, b, c)``, ``g = (b, a, d)`` into ``(c, a, d)``, ``(d, b, c)`` leaves an
+    input vertex near the old pair farther than ``G.limit`` from the new pair and the faces around
+    the quad (:func:`meshlab_smooth.surface.left_behind.input_left_behind_nb`)."""
+    old = np.empty((2, 3, 3))
+    new = np.empty((63, 3, 3))
+    tri = ((a, b, c), (b, a, d), (c, a, d), (d, b, c))
+    for k in range(4):
+        for j in range(3):
+            u = tri[k][j]
+            for x in range(3):
+                if k < 2:
+                    old[k, j, x] = V[u, x]
+                else:
+                    new[k - 2, j, x] = V[u, x]
+    # the unchanged faces around the quad's corners: what input near its rim is near
+    n_new = 2
+    ring = np.empty(64, np.int64)
+    n_ring = 0
+    star = np.empty(64, np.int64)
+    for u in (a, b, c, d):
+        count, _ = star_nb(u, F, N, M_vf, star)
+        for t in range(max(count, 0)):
+            e = star[t]
+            if e == f or e == g or n_new >= new.shape[0]:
+                continue
+            n_ring = append_unique_nb(ring, n_ring, e)
+            if n_ring > n_new - 2:
+                for i in range(3):
+                    for x in range(3):
+                        new[n_new, i, x] = V[F[e, i], x]
+                n_new += 1
+    # the tetrahedron abcd: its faces are the old pair and the new one, and each of its points is
+    # within shift of the new pair (a and b: the corners of new[0] and new[1] off their edge cd)
+    shift = pair_hull_depth_nb(new[0], new[1], np.int64(1), np.int64(1))
+    hull = np.empty((4, 3))
+    for k in range(4):
+        u = (a, b, c, d)[k]
+        for x in range(3):
+            hull[k, x] = V[u, x]
+    feet = G.feet
+    starts = np.array((feet[a], feet[b], feet[c], feet[d]))
+    return input_left_behind_nb(old, 2, hull, new, n_new, shift, starts, G.V0, G.F0, G.vptr, G.vidx, G.limit)
 
 
 @kernel
@@ -223,6 +256,8 @@ def flip_test_nb(f, i, V, P2, M, R, buf):  # pragma: no cover - compiled
             # the new diagonal passes farthest from the old surface where it crosses the old
             # diagonal (not at its midpoint unless the quad is symmetric): sample there too
             if _crossing_far(V, a, b, c, d, foot, G.V0, G.F0, G.vptr, G.vidx, G.limit, G.max_steps):
+                return -1
+            if G.two_sided and _leaves_input_behind(V, F, N, M.vf, f, g, a, b, c, d, G):
                 return -1
     if has_edge_nb(c, d, F, N, M.vf, buf):
         return -1

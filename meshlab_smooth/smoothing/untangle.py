@@ -39,6 +39,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.geometry import NEAR_DEGENERATE_REL_TOL, cross3, dot3, norm3
+from meshlab_smooth.surface.left_behind import faces_leave_input_behind
 from meshlab_smooth.surface.orientation import against_orientation, folded_faces
 from meshlab_smooth.surface.topology import vertex_stars_csr
 
@@ -220,18 +221,26 @@ class _Untangler:
             C = cross3(self.V[Ff[:, 1]] - self.V[Ff[:, 0]], self.V[Ff[:, 2]] - self.V[Ff[:, 0]])
         return self.known[faces] & (dot3(C, self.O[faces]) < 0.0)
 
-    def broken(self, faces: np.ndarray) -> np.ndarray:
-        """(k,) bool: faces that are newly folded, nearly degenerate or beyond ``max_distance``."""
+    def broken(self, faces: np.ndarray, was_folded: np.ndarray | None = None,
+               V_from: np.ndarray | None = None) -> np.ndarray:
+        """(k,) bool: faces that are newly folded (not in ``was_folded``, default the current folds),
+        nearly degenerate or beyond ``max_distance``; with ``V_from``, also those whose move from there
+        left input beyond it (:func:`~meshlab_smooth.surface.left_behind.faces_leave_input_behind`)."""
         V, Ff = self.V, self.F[faces]
         e = [V[Ff[:, 1]] - V[Ff[:, 0]], V[Ff[:, 2]] - V[Ff[:, 1]], V[Ff[:, 0]] - V[Ff[:, 2]]]
         C = cross3(e[0], -e[2])
         l2 = np.max(np.stack([dot3(d, d) for d in e]), axis=0)
         now_folded = self.against_at(faces, C)
-        bad = (now_folded & ~self.folded[faces]) | (norm3(C) <= NEAR_DEGENERATE_REL_TOL * l2)
+        was_folded = self.folded if was_folded is None else was_folded
+        bad = (now_folded & ~was_folded[faces]) | (norm3(C) <= NEAR_DEGENERATE_REL_TOL * l2)
         if self.max_distance is not None and self.surface is not None:
             test = np.flatnonzero(~bad)
             dist = self.surface.faces_distance(V, self.F, faces[test], self.feet, self.max_distance)
             bad[test[dist > self.max_distance]] = True
+            if V_from is not None:
+                test = np.flatnonzero(~bad)
+                bad[test[faces_leave_input_behind(self.surface, V_from, V, self.F, faces[test], self.feet,
+                                                  self.max_distance)]] = True
         return bad
 
     def project(self, moved: np.ndarray):
@@ -249,6 +258,40 @@ class _Untangler:
     def finish(self, moved: np.ndarray):
         self.ever |= moved
         self.folded = self.mend(self.V, self.F, self.orientation)
+
+    def keep_input_near(self, V_start: np.ndarray, feet_start) -> int:
+        """Put back where the run started the vertices of the faces whose moves, all told, leave input
+        farther than ``max_distance`` from the result
+        (:func:`~meshlab_smooth.surface.left_behind.faces_leave_input_behind`), then those of the
+        faces that breaks (folded where they were not at the start, degenerate, beyond the distance),
+        until none is left; returns the number of vertices put back.
+
+        Measured once, against the start: every input point was near a face then, and is still if
+        that face is unchanged; per sweep, the check cost more than the untangling itself.
+        """
+        if self.max_distance is None or self.surface is None:
+            return 0
+        F, n = self.F, self.n
+        moved = np.any(self.V != V_start, axis=1)
+        Fs = V_start[F]
+        folded_start = self.against_at(np.arange(F.shape[0]), cross3(Fs[:, 1] - Fs[:, 0], Fs[:, 2] - Fs[:, 0]))
+        total = 0
+        for _round in range(100):
+            faces = _faces_of(moved, F)
+            if faces.size == 0:
+                break
+            bad = self.broken(faces, was_folded=folded_start, V_from=V_start)
+            back = np.zeros(n, dtype=bool)
+            back[F[faces[bad]].reshape(-1)] = True
+            back &= moved
+            if not back.any():
+                break
+            self.put_back(back, V_start, feet_start)
+            moved &= ~back
+            total += int(back.sum())
+        self.ever &= moved
+        self.folded = self.mend(self.V, F, self.orientation)
+        return total
 
     # -- the per-vertex linear programs ------------------------------------------------
     def sweep(self, rings: int = 0) -> int:
@@ -387,10 +430,13 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
     feet_new : (n,) int array or None
     report : dict
         ``folded_before``, ``folded_after``, ``untangled_vertices`` (vertices moved), ``sweeps``,
-        ``regions`` (harmonic regions kept), ``remaining_faces`` (ids of the faces still folded,
-        at most 20).
+        ``regions`` (harmonic regions kept), ``put_back`` (vertices put back where they started, whose
+        moves left input beyond ``max_distance``: :meth:`_Untangler.keep_input_near`),
+        ``remaining_faces`` (ids of the faces still folded, at most 20).
     """
     u = _Untangler(V, F, movable, orientation, surface, feet, max_distance, folded)
+    V_start = u.V.copy()
+    feet_start = None if u.feet is None else u.feet.copy()
     report = {"folded_before": int(u.folded_before.sum()), "untangled_vertices": 0, "sweeps": 0, "regions": 0}
 
     def say(what):
@@ -421,6 +467,8 @@ def untangle_folds(V: np.ndarray, F: np.ndarray, movable: np.ndarray, orientatio
                     near, stale = 1, 0
                 elif stale >= 3 or not moved:
                     break
+    report["put_back"] = u.keep_input_near(V_start, feet_start)
+    say(f"input kept near ({report['put_back']} put back)")
     left = folded_faces(u.V, u.F, u.orientation)
     report["folded_after"] = int(left.sum())
     report["untangled_vertices"] = int(u.ever.sum())

@@ -67,3 +67,15 @@ def tri_max_edge_sq(P, a, b, c):  # pragma: no cover - compiled
     w = sub(P, c, b)
     s = sub(P, a, c)
     return max(dot(u, u), dot(w, w), dot(s, s))
+
+
+@kernel(inline="always")
+def segment_toward_line(u, v, w):  # pragma: no cover - compiled
+    """``(t, ok)``: the parameter in [0, 1] of the point of segment ``r + t u`` nearest the line ``q + s v``
+    (``w = r - q``); ``ok`` False (t = 0.5) when they are parallel."""
+    uu, uv, vv = dot(u, u), dot(u, v), dot(v, v)
+    uw, vw = dot(u, w), dot(v, w)
+    den = uu * vv - uv * uv
+    if den <= 0.0:
+        return 0.5, False
+    return min(1.0, max(0.0, (uv * vw - vv * uw) / den)), True
