@@ -144,22 +144,22 @@ def _leaves_input_behind(V, F, N, M_vf, f, g, a, b, c, d, G):  # pragma: no cove
                 else:
                     new[k - 2, j, x] = V[u, x]
     # the unchanged faces around the quad's corners: what input near its rim is near
-    n_new = 2
-    ring = np.empty(64, np.int64)
+    ring = np.empty(new.shape[0] - 2, np.int64)  # their ids: new[2 + k] is face ring[k]
     n_ring = 0
     star = np.empty(64, np.int64)
     for u in (a, b, c, d):
         count, _ = star_nb(u, F, N, M_vf, star)
         for t in range(max(count, 0)):
             e = star[t]
-            if e == f or e == g or n_new >= new.shape[0]:
+            if e == f or e == g or n_ring >= ring.shape[0]:
                 continue
-            n_ring = append_unique_nb(ring, n_ring, e)
-            if n_ring > n_new - 2:
+            grown = append_unique_nb(ring, n_ring, e)
+            if grown > n_ring:
                 for i in range(3):
                     for x in range(3):
-                        new[n_new, i, x] = V[F[e, i], x]
-                n_new += 1
+                        new[2 + n_ring, i, x] = V[F[e, i], x]
+                n_ring = grown
+    n_new = 2 + n_ring
     # the tetrahedron abcd: its faces are the old pair and the new one, and each of its points is
     # within shift of the new pair (a and b: the corners of new[0] and new[1] off their edge cd)
     shift = pair_hull_depth_nb(new[0], new[1], np.int64(1), np.int64(1))

@@ -255,6 +255,27 @@ class _Untangler:
         if self.feet is not None:
             self.feet[back] = feet_old[back]
 
+    def put_back_broken(self, moved: np.ndarray, V_ref: np.ndarray, feet_ref, was_folded=None,
+                        V_from=None) -> int:
+        """Put the ``moved`` vertices of :meth:`broken` faces (``was_folded``, ``V_from`` as there) back to
+        ``V_ref`` and ``feet_ref``, round after round, until no moved face is broken; ``moved`` is updated
+        in place. Returns the number of vertices put back."""
+        total = 0
+        for _round in range(100):
+            faces = _faces_of(moved, self.F)
+            if faces.size == 0:
+                break
+            bad = self.broken(faces, was_folded, V_from)
+            back = np.zeros(self.n, dtype=bool)
+            back[self.F[faces[bad]].reshape(-1)] = True
+            back &= moved
+            if not back.any():
+                break
+            self.put_back(back, V_ref, feet_ref)
+            moved &= ~back
+            total += int(back.sum())
+        return total
+
     def finish(self, moved: np.ndarray):
         self.ever |= moved
         self.folded = self.mend(self.V, self.F, self.orientation)
@@ -271,24 +292,11 @@ class _Untangler:
         """
         if self.max_distance is None or self.surface is None:
             return 0
-        F, n = self.F, self.n
+        F = self.F
         moved = np.any(self.V != V_start, axis=1)
         Fs = V_start[F]
         folded_start = self.against_at(np.arange(F.shape[0]), cross3(Fs[:, 1] - Fs[:, 0], Fs[:, 2] - Fs[:, 0]))
-        total = 0
-        for _round in range(100):
-            faces = _faces_of(moved, F)
-            if faces.size == 0:
-                break
-            bad = self.broken(faces, was_folded=folded_start, V_from=V_start)
-            back = np.zeros(n, dtype=bool)
-            back[F[faces[bad]].reshape(-1)] = True
-            back &= moved
-            if not back.any():
-                break
-            self.put_back(back, V_start, feet_start)
-            moved &= ~back
-            total += int(back.sum())
+        total = self.put_back_broken(moved, V_start, feet_start, was_folded=folded_start, V_from=V_start)
         self.ever &= moved
         self.folded = self.mend(self.V, F, self.orientation)
         return total
@@ -311,18 +319,7 @@ class _Untangler:
         _untangle_sweep_nb(self.V, F, self.sptr, self.sidx, cand, self.R, rings > 0, moved)
         self.project(moved)
         # put back the moves whose faces fold anew, degenerate or leave max_distance
-        for _round in range(100):
-            faces = _faces_of(moved, F)
-            if faces.size == 0:
-                break
-            bad = self.broken(faces)
-            back = np.zeros(n, dtype=bool)
-            back[F[faces[bad]].reshape(-1)] = True
-            back &= moved
-            if not back.any():
-                break
-            self.put_back(back, V_old, feet_old)
-            moved &= ~back
+        self.put_back_broken(moved, V_old, feet_old)
         self.finish(moved)
         return int(moved.sum())
 

@@ -157,30 +157,30 @@ def _triangles_apart(A, B, limit):  # pragma: no cover - compiled
 
 
 @kernel
+def _has_corner(T, P, i):  # pragma: no cover - compiled
+    """True if corner ``i`` of ``P`` is a corner of triangle ``T`` (equal coordinate for coordinate)."""
+    for j in range(3):
+        if T[j, 0] == P[i, 0] and T[j, 1] == P[i, 1] and T[j, 2] == P[i, 2]:
+            return True
+    return False
+
+
+@kernel
 def _shared_edge(A, B):  # pragma: no cover - compiled
     """``(i, j)``: the corner of triangle ``A`` and the corner of ``B`` off the edge they share (corners
     equal coordinate for coordinate), or ``(-1, -1)`` if they do not share exactly one edge."""
+    off_a, off_b = -1, -1
     shared = 0
-    off_a = -1
     for i in range(3):
-        hit = False
-        for j in range(3):
-            if A[i, 0] == B[j, 0] and A[i, 1] == B[j, 1] and A[i, 2] == B[j, 2]:
-                hit = True
-        if hit:
+        if _has_corner(B, A, i):
             shared += 1
         else:
             off_a = i
-    if shared != 2:
+        if not _has_corner(A, B, i):
+            off_b = i
+    if shared != 2 or off_b < 0:
         return -1, -1
-    for j in range(3):
-        hit = False
-        for i in range(3):
-            if A[i, 0] == B[j, 0] and A[i, 1] == B[j, 1] and A[i, 2] == B[j, 2]:
-                hit = True
-        if not hit:
-            return off_a, j
-    return -1, -1
+    return off_a, off_b
 
 
 @kernel
@@ -412,6 +412,7 @@ def input_left_behind_nb(old, n_old, hull, new, n_new, shift, starts, V0, F0, vp
     P = np.empty((3, 3))
     D = np.empty((3, 2))
     K = np.empty((3, 2), np.int64)
+    slots = np.empty(3, np.int64)
     r = 0
     while r < nq:
         g = queue[r]
@@ -421,6 +422,7 @@ def input_left_behind_nb(old, n_old, hull, new, n_new, shift, starts, V0, F0, vp
             for x in range(3):
                 P[j, x] = V0[q, x]
             h = hash_slot(vkeys, q)
+            slots[j] = h
             if vkeys[h] != q:
                 if 2 * nvk >= vkeys.shape[0]:
                     return True  # as below
@@ -440,9 +442,8 @@ def input_left_behind_nb(old, n_old, hull, new, n_new, shift, starts, V0, F0, vp
             K[j] = vmasks[h]
         verdict = _piece_verdict(P, D, K, old, n_old, new, new_b, n_new, limit)
         for j in range(3):
-            h = hash_slot(vkeys, F0[g, j])
-            vdist[h] = D[j]  # the new side, if it was measured
-            vmasks[h] = K[j]
+            vdist[slots[j]] = D[j]  # the new side, if it was measured
+            vmasks[slots[j]] = K[j]
         if verdict == _PIECE_LEFT_BEHIND:
             return True
         if verdict == _PIECE_SPLIT and _piece_left_behind(P, D, K, old, old_b, n_old, hull, new, new_b, n_new,
@@ -500,9 +501,9 @@ def faces_leave_input_behind(surface, V_old: np.ndarray, V: np.ndarray, F: np.nd
     the result (:func:`faces_left_behind_nb`); all False when the surface's checks are one-sided.
 
     What input near a face is near afterwards is found in space, not along the mesh: at a fold of
-    the input a point near one face is near faces of another sheet. Candidates: the result faces whose
-    centroid is within reach of the old face's (its radius and theirs, and twice the limit: no farther
-    can a face be within ``limit`` of a point within ``limit`` of it), the nearest first.
+    the input a point near one face is near faces of another sheet. Candidates: the 62 result faces
+    whose centroids are nearest the old face's, within reach (the largest radii of both, and twice the
+    limit: no farther can a face be within ``limit`` of a point within ``limit`` of it).
     """
     from scipy.spatial import cKDTree
 
