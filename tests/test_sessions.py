@@ -387,8 +387,9 @@ def test_ply_vertex_fields_of_polygon_files_are_kept_and_other_formats_warn(tmp_
 
 
 _COPIED_ATTRIBUTES = """
-import numpy as np, pymeshlab
+# meshlab_smooth first, as users should: its parallel kernels (pymeshlab first: a serial build to compile)
 import meshlab_smooth as mls
+import numpy as np, pymeshlab
 ms = mls.MeshSet()
 base = pymeshlab.MeshSet(); base.create_sphere(subdiv=3)
 V = np.array(base.current_mesh().vertex_matrix())
@@ -419,4 +420,94 @@ def test_custom_attributes_read_by_meshlab_filters_after_a_change_of_connectivit
     import sys
 
     run = subprocess.run([sys.executable, "-c", _COPIED_ATTRIBUTES], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stdout[-1000:] + run.stderr[-2000:]
+
+
+_RESTORED_ATTRIBUTES = """
+import sys
+import numpy as np
+import meshlab_smooth as mls
+from meshlab_smooth.errors import FilterScriptError
+ms = mls.MeshSet()
+ms.create_sphere(subdiv=3)
+ms.compute_new_custom_scalar_attribute_per_vertex(name="t", expr="x")   # a named custom attribute
+ms.create_sphere(subdiv=2)
+ms.apply_coord_odt_smoothing(iterations=2)  # an in-place write: temporary custom attributes on this layer
+smoothed = np.array(ms.current_mesh().vertex_matrix())
+x = np.array(ms.mesh(0).vertex_matrix())[:, 0]
+open(sys.argv[1], "w").write(
+    '<!DOCTYPE FilterScript>\\n<FilterScript>\\n'
+    ' <filter name="Surface Smoothing: ODT with Delaunay Flips"/>\\n'
+    ' <filter name="Per Vertex Quality Function">\\n'
+    '  <Param type="RichString" name="q" value="no_such_variable"/>\\n'
+    ' </filter>\\n'
+    '</FilterScript>\\n')
+for layer in (0, 1):
+    ms.set_current_mesh(layer)
+    ms.load_filter_script(sys.argv[1])
+    try:
+        ms.apply_filter_script()
+        raise SystemExit("the script should fail")
+    except FilterScriptError:
+        pass
+assert np.array_equal(ms.mesh(1).vertex_matrix(), smoothed)
+ms.set_current_mesh(0)
+ms.compute_scalar_by_function_per_vertex(q="t")       # the named attribute, read as MeshLab does
+assert np.array_equal(ms.current_mesh().vertex_scalar_array(), x)
+assert ms.custom_attribute_names() == [("vertex_scalar", "t")]
+ms.set_current_mesh(1)
+ms.compute_scalar_by_function_per_vertex(q="x")       # every custom attribute of the layer is read
+ms.apply_coord_odt_smoothing(iterations=2)            # our in-place writes use the same filters
+print("ok")
+"""
+
+
+def test_a_failed_script_puts_back_layers_that_meshlab_filters_can_read(tmp_path):
+    # a failed script puts back the layers from copies made by pymeshlab's add_mesh; a copy's custom
+    # attributes (named ones, and the temporary ones of our in-place writes) pointed at the storage of
+    # the original, gone: the next MeshLab function filter on the layer, whatever its expression, and so
+    # our next smoothing, ended the process with a segmentation fault. A child process: a crash cannot
+    # end the run
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", _RESTORED_ATTRIBUTES, str(tmp_path / "fails.mlx")],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stdout[-1000:] + run.stderr[-2000:]
+
+
+_OTHER_LAYER_WRITTEN_IN_PLACE = """
+# meshlab_smooth first, as users should: its parallel kernels (pymeshlab first: a serial build to compile)
+import meshlab_smooth as mls
+import numpy as np, pymeshlab
+base = pymeshlab.MeshSet(); base.create_sphere(subdiv=3)
+V = np.array(base.current_mesh().vertex_matrix())
+V += 0.02 * np.random.default_rng(0).standard_normal(V.shape)
+ms = mls.MeshSet()
+ms.add_mesh(pymeshlab.Mesh(V, np.array(base.current_mesh().face_matrix())), "jittered")
+ms.create_torus()
+ms.apply_coord_odt_smoothing(iterations=2, delaunay_flips=False)  # in place: temporary attributes on layer 1
+torus = np.array(ms.current_mesh().vertex_matrix())
+ms.set_current_mesh(0)
+assert ms.meshing_edge_flip_by_delaunay()["flips"] > 0   # a change of connectivity: layer 0 rebuilt
+flipped = ms.current_mesh_id()
+other = [i for i in range(4) if ms.mesh_id_exists(i) and i != flipped]
+assert len(other) == 1 and np.array_equal(ms.mesh(other[0]).vertex_matrix(), torus)
+ms.set_current_mesh(other[0])
+ms.compute_scalar_by_function_per_vertex(q="x")
+assert np.array_equal(ms.current_mesh().vertex_scalar_array(), torus[:, 0])
+ms.apply_coord_odt_smoothing(iterations=2, delaunay_flips=False)
+print("ok")
+"""
+
+
+def test_a_change_of_connectivity_leaves_a_layer_written_in_place_alone():
+    # the layer rebuilt for a change of connectivity used to copy every other layer with pymeshlab's
+    # add_mesh, temporary attributes of in-place writes included: a crash in the next function filter
+    # there. Such a layer now stays where it is, untouched (the changed layer gets a new id)
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", _OTHER_LAYER_WRITTEN_IN_PLACE], capture_output=True, text=True,
+                         timeout=600)
     assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stdout[-1000:] + run.stderr[-2000:]

@@ -25,10 +25,14 @@ therefore use three mechanisms, each keeping everything MeshLab stores:
   selections and the custom attributes whose names are known), then the
   MeshSet is cleared and every layer is added back from lossless copies in id
   order, so that every id and the layer order stay as they were. When another
-  layer cannot be copied whole (more than one texture) or the session holds
-  rasters (which cannot be copied at all), the other layers are left alone
-  instead: the changed layer is deleted and its new version added, with a new
-  id at the end of the layer list (the filter returns the id).
+  layer cannot be copied whole (more than one texture) or holds custom
+  attributes (a copy's would point at the original's storage, gone after the
+  rebuild: :func:`holds_custom_attributes`), or the session holds rasters
+  (which cannot be copied at all), the other layers are left alone instead:
+  the changed layer is deleted and its new version added, with a new id at the
+  end of the layer list (the filter returns the id). A failed filter or script
+  puts back a layer with custom attributes rebuilt from its components, its
+  named custom attributes added afresh (:func:`_add_copy`).
 
 What cannot be kept: on a rebuild, custom attributes whose names pymeshlab
 cannot report (it has no way to list them; names given to MeshLab's
@@ -42,14 +46,14 @@ from __future__ import annotations
 
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pymeshlab
 
 from meshlab_smooth.surface.convert import from_pymeshlab, rgba_255
 
-from ..io.attributes import read_custom_attributes
+from ..io.attributes import add_custom_attributes, read_custom_attributes
 from ..io.ply import write_layer_ply
 from ..io.surface import MESHLAB_LOCK, layer_ids
 
@@ -59,17 +63,41 @@ TEMP_PREFIX = "mls_tmp"
 
 @dataclass
 class LayerProperties:
-    """What a copy of a layer does not carry: label, visibility, transform, texture images."""
+    """What a copy of a layer does not carry: label, visibility, transform, texture images; and, for a
+    layer with custom attributes, their named values (``custom``) and whether the copy must be put back
+    without them (``rebuild_clean``, see :func:`holds_custom_attributes`)."""
 
     label: str
     visible: bool
     matrix: np.ndarray
     textures: dict
+    custom: dict = field(default_factory=dict)
+    rebuild_clean: bool = False
 
     @classmethod
     def of(cls, mesh: pymeshlab.Mesh) -> "LayerProperties":
         return cls(mesh.label(), bool(mesh.is_visible()), np.array(mesh.transform_matrix(), dtype=np.float64),
                    dict(mesh.textures()) if mesh.texture_number() else {})
+
+
+def _layers_with_temporaries(ms) -> set[int]:
+    """Ids of the layers of ``ms`` that hold temporary custom attributes of in-place writes."""
+    if not hasattr(ms, "_layers_with_temporaries"):
+        ms._layers_with_temporaries = set()
+    return ms._layers_with_temporaries
+
+
+def holds_custom_attributes(ms, layer_id: int) -> bool:
+    """True if the layer may hold custom attributes we know of: temporary ones of in-place writes, or named
+    ones (``MeshSet.custom_attribute_names``).
+
+    Such a layer must not come back into a session as a copy made by pymeshlab's ``add_mesh`` once the
+    original is gone: the copy's custom attributes keep pointing at the original's storage, and MeshLab's
+    function filters (which read every custom attribute of a layer, whatever their expression names, and
+    which our in-place writes use) then end the process with a segmentation fault.
+    """
+    named = ms.custom_attribute_names(layer_id) if hasattr(ms, "custom_attribute_names") else []
+    return bool(named) or layer_id in _layers_with_temporaries(ms)
 
 
 def copyable(mesh: pymeshlab.Mesh) -> bool:
@@ -96,7 +124,12 @@ class LayerCopies:
         for i in layer_ids(ms) if ids is None else ids:
             mesh = ms.mesh(i)
             self.store.add_mesh(mesh, mesh.label())
-            self.entries.append((i, self.store.current_mesh_id(), LayerProperties.of(mesh)))
+            props = LayerProperties.of(mesh)
+            if holds_custom_attributes(ms, i) and copyable(mesh):
+                # read now, while the original (whose storage the copy's attributes point at) exists
+                names = ms.custom_attribute_names(i) if hasattr(ms, "custom_attribute_names") else []
+                props.custom, props.rebuild_clean = read_custom_attributes(mesh, names), True
+            self.entries.append((i, self.store.current_mesh_id(), props))
         self.current_id = ms.current_mesh_id() if ms.mesh_number() else -1
 
     def layers(self) -> list[tuple[int, pymeshlab.Mesh, LayerProperties]]:
@@ -112,6 +145,7 @@ def rebuild(ms, layers: list[tuple[int, pymeshlab.Mesh, LayerProperties]], curre
     aligned with pymeshlab's.
     """
     pymeshlab.MeshSet.clear(ms)
+    _layers_with_temporaries(ms).clear()  # every layer comes back without them
     if not layers:
         return
     by_id = {i: (m, props) for i, m, props in layers}
@@ -120,8 +154,7 @@ def rebuild(ms, layers: list[tuple[int, pymeshlab.Mesh, LayerProperties]], curre
         for i in range(max(by_id) + 1):
             if i in by_id:
                 mesh, props = by_id[i]
-                ms.add_mesh(mesh, props.label)
-                _set_properties(ms, i, props, tmp)
+                _add_copy(ms, mesh, props, tmp)
             else:
                 ms.add_mesh(pymeshlab.Mesh(np.zeros((1, 3))), "placeholder")
                 placeholders.append(i)
@@ -130,6 +163,21 @@ def rebuild(ms, layers: list[tuple[int, pymeshlab.Mesh, LayerProperties]], curre
         ms.delete_current_mesh()
     if current_id in by_id:
         ms.set_current_mesh(current_id)
+
+
+def _add_copy(ms, mesh: pymeshlab.Mesh, props: LayerProperties, tmp: str) -> None:
+    """Add a copy of ``mesh`` to ``ms`` as its new current layer with the properties ``props``. A copy
+    that must come back without custom attributes (``props.rebuild_clean``) is rebuilt from its components
+    (:func:`build_layer`: positions, colours, quality, texture coordinates, texture, selections), and its
+    named custom attributes are added afresh from ``props.custom``."""
+    if props.rebuild_clean:
+        textures = props.textures if len(props.textures) == 1 else None
+        scratch = build_layer(from_pymeshlab(mesh, name=props.label or "layer"), textures=textures)
+        ms.add_mesh(scratch.current_mesh(), props.label)
+    else:
+        ms.add_mesh(mesh, props.label)
+    _set_properties(ms, ms.current_mesh_id(), props, tmp)
+    add_custom_attributes(ms.current_mesh(), props.custom)
 
 
 def _set_properties(ms, layer_id: int, props: LayerProperties, tmp: str) -> None:
@@ -159,8 +207,8 @@ def restore(ms, copies: LayerCopies) -> list[str]:
                 if ms.mesh_id_exists(i):
                     ms.set_current_mesh(i)
                     ms.delete_current_mesh()
-                ms.add_mesh(mesh, props.label)
-                _set_properties(ms, ms.current_mesh_id(), props, tmp)
+                _layers_with_temporaries(ms).discard(i)
+                _add_copy(ms, mesh, props, tmp)
         return lost
     rebuild(ms, copies.layers(), copies.current_id)
     return lost
@@ -180,6 +228,7 @@ def _add_columns(ms, columns: np.ndarray, per: str) -> list[str]:
     add = mesh.add_vertex_custom_scalar_attribute if per == "vertex" else mesh.add_face_custom_scalar_attribute
     columns = np.asarray(columns, dtype=np.float64).reshape(count, -1)
     names = _temp_names(ms, columns.shape[1])
+    _layers_with_temporaries(ms).add(ms.current_mesh_id())
     for j, name in enumerate(names):
         add(np.ascontiguousarray(columns[:, j]), name)
     return names
@@ -313,15 +362,16 @@ def replace_current_layer(ms, scratch: pymeshlab.MeshSet, others_in_place: bool 
     """Make the layer of ``scratch`` (see :func:`build_layer`) the current layer of ``ms`` in
     its place: same id, label, visibility and transform, every other layer copied and added
     back with its id (module docstring). Returns the layer's id, which is new only when the
-    other layers cannot be copied whole, the session holds rasters, or ``others_in_place``
-    (other layers with custom attributes: a copy made by pymeshlab's ``add_mesh`` keeps reading
-    their values from the original's storage in MeshLab's function filters, garbage or a crash once
-    the original is gone)."""
+    other layers cannot be copied whole, the session holds rasters, another layer holds custom
+    attributes (:func:`holds_custom_attributes`: it is left in place rather than copied), or
+    ``others_in_place``."""
     cur = ms.current_mesh_id()
     props = LayerProperties.of(ms.current_mesh())
     new_mesh = scratch.current_mesh()
     props.textures = dict(new_mesh.textures()) if new_mesh.texture_number() else {}
     others = [i for i in layer_ids(ms) if i != cur]
+    _layers_with_temporaries(ms).discard(cur)  # the new layer has none
+    others_in_place = others_in_place or any(holds_custom_attributes(ms, i) for i in others)
     if others_in_place or ms.raster_number() or not all(copyable(ms.mesh(i)) for i in others):
         ms.delete_current_mesh()
         ms.add_mesh(new_mesh, props.label)

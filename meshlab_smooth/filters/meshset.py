@@ -258,9 +258,7 @@ class MeshSet(pymeshlab.MeshSet):
                 np.arange(out.n_faces) if face_origin is None else np.asarray(face_origin))
             textures = dict(mesh.textures()) if mesh.texture_number() == 1 else None
             cur = self.current_mesh_id()
-            others_custom = any(names for i, names in self._custom_names.items() if i != cur)
-            lid = layers.replace_current_layer(self, layers.build_layer(out, textures=textures),
-                                               others_in_place=others_custom)
+            lid = layers.replace_current_layer(self, layers.build_layer(out, textures=textures))
             if lid != cur:  # the layer's custom attribute names follow it to its new id
                 self._custom_names[lid] = self._custom_names.pop(cur, set())
             # the custom attributes go onto the layer in its place, not onto the scratch layer before
