@@ -2,8 +2,9 @@
 
 The kernels are compiled the first time they run and cached on disk (numba's
 ``cache=True``: next to the sources, or in ``NUMBA_CACHE_DIR``), so only the
-first run after an install pays for the compilation: about half a minute for
-the surface smoothers, in one process.
+first run after an install pays for the compilation: about two minutes for
+the surface smoothers with flips and the distance checks, in one process (the
+README's first command on 2 cores: 130 s, then 8 s once compiled).
 
 * :func:`warmup` compiles the groups asked for (default: all) on ``jobs``
   processes at once and returns the seconds each took;

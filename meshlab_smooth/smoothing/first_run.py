@@ -37,5 +37,5 @@ def announce_compilation(quiet: bool = False) -> None:
     if _NOTICE_GIVEN or quiet or smoothing_kernels_cached():
         return
     _NOTICE_GIVEN = True
-    print("meshlab-smooth: compiling kernels, first run only (about half a minute; 'meshlab-smooth warmup' "
+    print("meshlab-smooth: compiling kernels, first run only (about two minutes; 'meshlab-smooth warmup' "
           "does it ahead)", file=sys.stderr, flush=True)
