@@ -511,3 +511,17 @@ def test_a_change_of_connectivity_leaves_a_layer_written_in_place_alone():
     run = subprocess.run([sys.executable, "-c", _OTHER_LAYER_WRITTEN_IN_PLACE], capture_output=True, text=True,
                          timeout=600)
     assert run.returncode == 0 and run.stdout.strip().endswith("ok"), run.stdout[-1000:] + run.stderr[-2000:]
+
+
+def test_clear_leaves_nothing_for_the_next_layers():
+    # pymeshlab numbers layers from 0 again after clear(): the torus loaded after it had the sphere's
+    # tet mesh (a quality filter measured the sphere's tets) and its custom attribute names
+    ms = mls.MeshSet()
+    ms.create_sphere(subdiv=2)
+    ms.compute_new_custom_scalar_attribute_per_vertex(name="t", expr="x")
+    ms.generate_tetrahedral_mesh(max_volume=0.05)
+    ms.clear()
+    ms.create_torus()
+    assert ms.custom_attribute_names() == []
+    with pytest.raises(mls.FilterError, match="no tetrahedral mesh"):
+        ms.current_tet_mesh()

@@ -174,6 +174,14 @@ class MeshSet(pymeshlab.MeshSet):
             self._undo = layers.LayerCopies(self, [self.current_mesh_id()])
         yield
 
+    def clear(self) -> None:
+        """Remove every layer, like pymeshlab (whose next layers are numbered from 0 again): the tet meshes
+        attached to them and the names of their custom attributes go too, so that no new layer inherits
+        them."""
+        pymeshlab.MeshSet.clear(self)
+        self.tet_meshes = {}
+        self._custom_names.clear()
+
     def keep_custom_attribute(self, name: str, kind: str = "vertex_scalar", layer_id: int | None = None) -> None:
         """Name a custom attribute of a layer (default: the current one) so that our filters
         carry it when they change the layer's connectivity. pymeshlab cannot list custom
