@@ -87,6 +87,11 @@ def _layers_with_temporaries(ms) -> set[int]:
     return ms._layers_with_temporaries
 
 
+def _named_custom_attributes(ms, layer_id: int) -> list[tuple[str, str]]:
+    """``(kind, name)`` of the layer's named custom attributes (none on a plain pymeshlab MeshSet)."""
+    return ms.custom_attribute_names(layer_id) if hasattr(ms, "custom_attribute_names") else []
+
+
 def holds_custom_attributes(ms, layer_id: int) -> bool:
     """True if the layer may hold custom attributes we know of: temporary ones of in-place writes, or named
     ones (``MeshSet.custom_attribute_names``).
@@ -96,8 +101,7 @@ def holds_custom_attributes(ms, layer_id: int) -> bool:
     function filters (which read every custom attribute of a layer, whatever their expression names, and
     which our in-place writes use) then end the process with a segmentation fault.
     """
-    named = ms.custom_attribute_names(layer_id) if hasattr(ms, "custom_attribute_names") else []
-    return bool(named) or layer_id in _layers_with_temporaries(ms)
+    return bool(_named_custom_attributes(ms, layer_id)) or layer_id in _layers_with_temporaries(ms)
 
 
 def copyable(mesh: pymeshlab.Mesh) -> bool:
@@ -127,8 +131,8 @@ class LayerCopies:
             props = LayerProperties.of(mesh)
             if holds_custom_attributes(ms, i) and copyable(mesh):
                 # read now, while the original (whose storage the copy's attributes point at) exists
-                names = ms.custom_attribute_names(i) if hasattr(ms, "custom_attribute_names") else []
-                props.custom, props.rebuild_clean = read_custom_attributes(mesh, names), True
+                props.custom = read_custom_attributes(mesh, _named_custom_attributes(ms, i))
+                props.rebuild_clean = True
             self.entries.append((i, self.store.current_mesh_id(), props))
         self.current_id = ms.current_mesh_id() if ms.mesh_number() else -1
 

@@ -512,15 +512,12 @@ def faces_leave_input_behind(surface, V_old: np.ndarray, V: np.ndarray, F: np.nd
         return np.zeros(faces.size, dtype=bool)
     V_old = np.ascontiguousarray(V_old, dtype=np.float64)
     V = np.ascontiguousarray(V, dtype=np.float64)
-    T_new = V[F]
-    c_new = T_new.mean(axis=1)
-    r_new = np.sqrt(((T_new - c_new[:, None, :]) ** 2).sum(axis=2).max(axis=1))
-    T_old = V_old[F[faces]]
-    c_old = T_old.mean(axis=1)
-    r_old = np.sqrt(((T_old - c_old[:, None, :]) ** 2).sum(axis=2).max(axis=1))
+    ball_new = _bounding_balls(V[F], F.shape[0])
+    ball_old = _bounding_balls(V_old[F[faces]], faces.size)
     # the 62 nearest centroids within reach (the kernel's 63 triangles: the face itself and 62 more)
     k = min(62, F.shape[0])
-    _, near = cKDTree(c_new).query(c_old, k=k, distance_upper_bound=float(r_old.max() + r_new.max() + 2.0 * limit))
+    reach = float(ball_old[:, 3].max() + ball_new[:, 3].max() + 2.0 * limit)
+    _, near = cKDTree(ball_new[:, :3]).query(ball_old[:, :3], k=k, distance_upper_bound=reach)
     near = np.asarray(near, dtype=np.int64).reshape(faces.size, k)
     found = near < F.shape[0]  # query marks the missing neighbours with index F.shape[0]
     nptr = np.zeros(faces.size + 1, dtype=np.int64)
