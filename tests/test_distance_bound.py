@@ -165,3 +165,41 @@ def test_flips_on_folded_input_keep_the_bound(shape, seed):
     assert flips > 10
     a, b = two_sided_distance(surface, out, level=8)
     assert max(a, b) <= limit * (1 + 1e-9), (a / limit, b / limit)
+
+
+@pytest.mark.parametrize("shape", ["torus", "capsule", "patch"])
+def test_sweep_certificates_bound_every_face(shape):
+    # the sequential sweep skips the distance check of a face whose certified bound plus its corners'
+    # move stays under the limit, and certifies the faces of every move: the bounds it leaves must bound
+    # every face's distance after several sweeps, and the result the limit
+    from meshlab_smooth.flips.surface_flip import FlipState, robust_face_normals
+    from meshlab_smooth.smoothing.methods import CODES
+    from meshlab_smooth.smoothing.sequential import sweep_nb
+    from meshlab_smooth.smoothing.vertex_ops import DistanceCertificates
+    from meshlab_smooth.surface.features import FIXED, SLIDE, vertex_constraints
+    from meshlab_smooth.surface.projection import InputSurface
+
+    surface = SHAPES[shape]()
+    limit = 2e-3 * surface.bounding_box_diagonal
+    cons = vertex_constraints(surface, boundary="slide", feature_angle=30.0)
+    inp = InputSurface(surface.vertices, surface.faces, cons.curve_edges, curve_through=cons.kind == SLIDE)
+    feet, segs = inp.initial_feet(), inp.initial_segments()
+    V = surface.vertices.copy()
+    state = FlipState(surface, reference_normals=robust_face_normals(V, surface.faces),
+                      guard=inp.guard(feet, limit))
+    cert = DistanceCertificates.from_bounds(np.zeros(surface.n_faces), V, state.F)
+    order = np.flatnonzero(cons.kind != FIXED).astype(np.int64)
+    allowed = np.ones(surface.n_vertices, dtype=bool)
+    moved = 0
+    for _ in range(4):
+        m, _, _, _ = sweep_nb(order, CODES["odt"], True, True, V, state.mesh, state.rules(allowed), cons.moves, True,
+                              inp.arrays, feet, segs, limit, 50 * surface.n_vertices, cert.d, cert.F, cert.X)
+        moved += m
+    assert moved > 0
+    bounds = cert.bounds(V, state.F, limit)
+    W = barycentric_grid()
+    P = np.einsum("sw,fwc->fsc", W, V[state.F])
+    d = inp.distances(P.reshape(-1, 3)).reshape(P.shape[:2]).max(axis=1)
+    assert np.all(d <= bounds + 1e-4 * limit), np.max(d - bounds)
+    assert bounds.max() <= limit * (1 + 1e-12)
+    assert max(two_sided_distance(SurfaceMesh(V, state.F), surface)) <= limit * (1 + 1e-9)

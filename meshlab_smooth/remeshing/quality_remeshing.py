@@ -52,6 +52,7 @@ from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.smoothing.methods import CODES
 from meshlab_smooth.smoothing.polish import DEFAULT_POLISH_ANGLE, polish_worst
 from meshlab_smooth.smoothing.sequential import sweep_nb
+from meshlab_smooth.smoothing.vertex_ops import DistanceCertificates
 from meshlab_smooth.smoothing.untangle import untangle_folds
 from meshlab_smooth.surface.features import (
     AGREE_ANGLE,
@@ -62,7 +63,7 @@ from meshlab_smooth.surface.features import (
     VertexMoves,
     vertex_constraints,
 )
-from meshlab_smooth.surface.geometry import face_normals, sin_min_angle
+from meshlab_smooth.surface.geometry import face_normals, largest_corner_move, sin_min_angle
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.orientation import against_orientation, folded_faces, local_orientation
 from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows, more_rows
@@ -287,6 +288,9 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     segs = inp.initial_segments()
     vsrc = np.arange(V.shape[0], dtype=np.int64)
     face_origin = np.arange(F.shape[0], dtype=np.int64)
+    # upper bounds of the faces' distances to the input (the input's own faces: 0), which spare the
+    # smoothing the distance check of a face that moves by less than its slack
+    bounds = np.zeros(F.shape[0])
     rounds = []
     settled = False
     for it in range(iterations):
@@ -317,6 +321,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         collapses = int(collapse_pass_nb(M, h_c, kind_c, feet_c, segs_c, inp.arrays, COLLAPSE_RATIO, SPLIT_RATIO,
                                          cos_ref, curve_tol, limit))
         C = compact(M)
+        bounds = _carried_bounds(bounds, V, F, C)
         keep = C.vertex_source
         V, F, locked, RN = C.V, C.F, C.locked, C.RN
         kind, feet, segs, vsrc = kind_c[keep], feet_c[keep], segs_c[keep], vsrc_c[keep]
@@ -325,7 +330,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         last = it == iterations - 1 or settled
         settled = splits + collapses <= SETTLED_SHARE * V.shape[0]
         flips = _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar,
-                        final_sweeps if last else smoothing_sweeps, rng, polish and last, max_normal_angle)
+                        final_sweeps if last else smoothing_sweeps, rng, polish and last, max_normal_angle, bounds)
         F, N, locked, RN = flips["F"], flips["N"], flips["locked"], flips["RN"]
         vf = flips["vf"]
         q = sin_min_angle(V, F)
@@ -360,13 +365,28 @@ def _vertex_rows(spare, kind, h, feet, segs, vsrc):
             grown_rows(segs, spare, -1), grown_rows(vsrc, spare, -1))
 
 
-def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish, max_normal_angle):
-    """Delaunay flips, then ``sweeps`` smart ODT sweeps (and the polish), in place
-    on ``V``, ``feet`` and ``segs``; returns the new connectivity."""
+def _carried_bounds(bounds, V, F, C):
+    """The faces' distance bounds ``bounds`` of the mesh ``(V, F)`` carried to ``C``, the compacted mesh
+    after a round's splits and collapses: a face with the same vertices keeps its bound plus its corners'
+    move; any other face has none (inf)."""
+    out = np.full(C.F.shape[0], np.inf)
+    src = C.face_source
+    f = np.flatnonzero(src < F.shape[0])
+    f = f[np.all(C.vertex_source[C.F[f]] == F[src[f]], axis=1)]
+    out[f] = bounds[src[f]] + largest_corner_move(C.V[C.F[f]], V[F[src[f]]])
+    return out
+
+
+def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng, polish, max_normal_angle, bounds):
+    """Delaunay flips, then ``sweeps`` smart ODT sweeps (and the polish), in place on ``V``, ``feet``,
+    ``segs`` and the faces' distance bounds ``bounds`` (which faces keep through the flips: their slots
+    stay); returns the new connectivity."""
     n = V.shape[0]
     st = FlipState(SurfaceMesh(V, F), planar=planar, locked=locked, reference_normals=RN,
                    max_normal_angle=max_normal_angle, guard=inp.guard(feet, limit), topology=Topology(F, n))
     count = st.flip(V)
+    bounds[np.any(st.F != F, axis=1)] = limit  # the flips' guard checked them at the limit
+    cert = DistanceCertificates.from_bounds(bounds, V, st.F)
     prev, nxt = _curve_neighbors(st.F, st.N, st.locked, kind)
     moves = VertexMoves(kind, prev, nxt)
     movable = np.flatnonzero(kind != FIXED)
@@ -376,15 +396,16 @@ def _smooth(V, F, locked, RN, kind, feet, segs, inp, limit, planar, sweeps, rng,
         # smart moves (no star gets worse) without immediate flips: the round's flips and the
         # polish restore Delaunay; flipping after every move cost four times the sweep's time
         _, _, nflips, _ = sweep_nb(order, CODES["odt"], True, False, V, st.mesh, st.rules(allowed), moves,
-                                   not planar, inp.arrays, feet, segs, limit, 50 * max(n, 1))
+                                   not planar, inp.arrays, feet, segs, limit, 50 * max(n, 1), cert.d, cert.F, cert.X)
         count += int(nflips)
+    bounds[:] = cert.bounds(V, st.F, limit)
     if polish:
         # only the worst few percent of the faces: a remeshed CAD part has thousands under 40 deg,
         # and polishing them all cost most of the run for little
         q = np.degrees(np.arcsin(np.minimum(sin_min_angle(V, st.F), 1.0)))
         angle = min(DEFAULT_POLISH_ANGLE, max(q.min() + POLISH_MARGIN, np.percentile(q, POLISH_SHARE)))
         count += polish_worst(V, st, inp, moves, feet, segs, project=not planar, max_distance=limit,
-                              angle=angle, sweeps=POLISH_SWEEPS)["flips"]
+                              angle=angle, sweeps=POLISH_SWEEPS, distance_bounds=bounds)["flips"]
     return {"F": st.F, "N": st.N, "vf": st.vf, "locked": st.locked, "RN": st.RN, "count": count}
 
 

@@ -30,6 +30,7 @@ import numpy as np
 
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.smoothing.vertex_ops import (
+    DistanceCertificates,
     certify_star_nb,
     chord_nb,
     flip_around_nb,
@@ -40,7 +41,7 @@ from meshlab_smooth.smoothing.vertex_ops import (
     star_valid_nb,
 )
 from meshlab_smooth.surface.features import FIXED, SLIDE
-from meshlab_smooth.surface.geometry import largest_corner_move, sin_min_angle
+from meshlab_smooth.surface.geometry import sin_min_angle
 
 #: faces with a smallest angle under this many degrees have their vertices polished
 DEFAULT_POLISH_ANGLE = 40.0
@@ -234,12 +235,8 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
     # vertices tried in an earlier sweep that did not move, and whose star has not changed since: the
     # search is deterministic in the star, so trying them again would find the same nothing
     settled = np.zeros(n, dtype=bool)
-    if max_distance is not None and distance_bounds is not None:
-        cert_d = np.array(distance_bounds, dtype=np.float64)
-        cert_F = st.F.copy()
-        cert_X = V[st.F]
-    else:
-        cert_d, cert_F, cert_X = np.empty(0), np.empty((0, 3), np.int64), np.empty((0, 3, 3))
+    certified = max_distance is not None and distance_bounds is not None
+    cert = DistanceCertificates.from_bounds(distance_bounds, V, st.F) if certified else DistanceCertificates.none()
     for _ in range(sweeps):
         q = sin_min_angle(V, st.F)
         bad = np.flatnonzero(q < limit)
@@ -256,7 +253,7 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         moved, nflips = polish_nb(
             np.ascontiguousarray(cands, dtype=np.int64), V, st.mesh, st.rules(allowed), moves,
             project, surface_input.arrays, feet, segs, -1.0 if max_distance is None else max_distance,
-            bool(delaunay_flips), int(directions), int(max_iter), 50 * max(n, 1), cert_d, cert_F, cert_X)
+            bool(delaunay_flips), int(directions), int(max_iter), 50 * max(n, 1), cert.d, cert.F, cert.X)
         done += 1
         total_moved += int(moved)
         total_flips += int(nflips)
@@ -270,9 +267,6 @@ def polish_worst(V, state, surface_input, moves, feet, segs, *, project: bool, m
         changed[F_before[flipped].reshape(-1)] = True
         settled[cands] = True
         settled &= ~changed
-    if cert_d.size:
-        # the bounds at the final positions; a flipped face passed the flips' check at max_distance
-        move = largest_corner_move(V[st.F], cert_X)
-        same = np.all(st.F == cert_F, axis=1)
-        distance_bounds[:] = np.where(same, cert_d + move, max_distance)
+    if certified:
+        distance_bounds[:] = cert.bounds(V, st.F, max_distance)
     return {"sweeps": done, "moved": total_moved, "flips": total_flips}

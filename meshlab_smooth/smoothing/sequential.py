@@ -35,11 +35,13 @@ from meshlab_smooth.smoothing.methods import (CODE_ASPECT_RATIO, CODE_AVERAGE_CI
                                              CODE_ODT, CODES, SMART)
 from meshlab_smooth.smoothing.odt import odt_target_nb
 from meshlab_smooth.smoothing.vertex_ops import (
+    DistanceCertificates,
+    certify_star_nb,
     chord_nb,
     flip_around_nb,
     movable_star_nb,
     place_nb,
-    star_close_nb,
+    star_far_slot_nb,
     star_quality_nb,
     star_valid_nb,
 )
@@ -64,12 +66,14 @@ def target_nb(code, v, V, F, star, count, is_open, nrm):  # pragma: no cover - c
 
 @kernel
 def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_distance,
-             max_flips):  # pragma: no cover - compiled
+             max_flips, cert_d, cert_F, cert_X):  # pragma: no cover - compiled
     """One sweep of Algorithm 1 over ``order``: the mesh ``M`` and flip rules ``R``
     (:mod:`meshlab_smooth.flips.surface_flip`), the vertex moves ``K``
     (:class:`~meshlab_smooth.surface.features.VertexMoves`), the input ``I``
-    (:class:`~meshlab_smooth.surface.projection.InputArrays`). Returns (moved, rejected, flips,
-    largest move)."""
+    (:class:`~meshlab_smooth.surface.projection.InputArrays`); the faces' distance certificates
+    ``cert_*`` (:class:`~meshlab_smooth.smoothing.vertex_ops.DistanceCertificates`, empty: none) spare
+    the distance check of a face that moves by less than its slack, and are updated. Returns (moved,
+    rejected, flips, largest move)."""
     F = M.F
     kind = K.kind
     star = np.empty(512, np.int64)
@@ -112,7 +116,8 @@ def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_
             q_new = star_quality_nb(v, x0, x1, x2, V, F, star, count)
             ok = q_new >= q_old
         if ok and max_distance > 0.0:
-            ok = star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, bounds)
+            ok = star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, np.int64(0),
+                                  cert_d, cert_F, cert_X, bounds) < 0
         if not ok:
             rejected += 1
             continue
@@ -126,6 +131,8 @@ def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_
         feet[v] = foot
         segs[v] = seg
         moved += 1
+        if max_distance > 0.0:
+            certify_star_nb(v, V, F, star, count, bounds, cert_d, cert_F, cert_X)
         if flips:
             nflips += flip_around_nb(star, count, V, P2, M, R, max_flips)
     return moved, rejected, nflips, big
@@ -146,14 +153,14 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
 
         it = tqdm(it, desc=f"{run.method} smoothing (sequential)", unit="sweep")
     smart = run.method in SMART
-    if run.max_distance is not None:
-        V_before, F_before = run.V.copy(), st.F.copy()
+    bounded = run.max_distance is not None
+    cert = DistanceCertificates.from_bounds(run.dev_ub, run.V, st.F) if bounded else DistanceCertificates.none()
     for _ in it:
         order = movable if rng is None else rng.permutation(movable)
         moved, rejected, nflips, big = sweep_nb(
             np.ascontiguousarray(order, dtype=np.int64), CODES[run.method], smart, bool(delaunay_flips), run.V,
             st.mesh, st.rules(allowed), run.cons.moves, run.project, inp.arrays, run.feet, run.segs,
-            -1.0 if run.max_distance is None else run.max_distance, 50 * max(n, 1))
+            -1.0 if run.max_distance is None else run.max_distance, 50 * max(n, 1), cert.d, cert.F, cert.X)
         rel = big / run.mean_edge if run.mean_edge > 0 else 0.0
         stats["iterations"] += 1
         stats["moved"].append(int(moved))
@@ -166,11 +173,9 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
         if stall is not None and stall.stalled(run.V, st.F):
             stats["converged"] = stats["stalled"] = True
             break
-    if run.max_distance is not None:
-        # the sweeps check every move but keep no per-face bounds (run.dev_ub, which the polish measures
-        # its moves from): a face they changed is known only to be within the limit
-        touched = np.any(st.F != F_before, axis=1) | np.any(run.V[st.F] != V_before[st.F], axis=(1, 2))
-        run.dev_ub[touched] = run.max_distance
+    if bounded:
+        # the bounds the polish measures its moves from
+        run.dev_ub[:] = cert.bounds(run.V, st.F, run.max_distance)
 
 
 __all__ = ["run_sequential", "sweep_nb", "target_nb", "FREE"]

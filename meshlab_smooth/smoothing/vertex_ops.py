@@ -16,13 +16,14 @@ vectorized schedule in :mod:`meshlab_smooth.smoothing.framework`:
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from meshlab_smooth.flips.surface_flip import lawson_nb
 from meshlab_smooth.jit import kernel
 from meshlab_smooth.surface.features import FIXED, SLIDE
-from meshlab_smooth.surface.geometry import move_breaks_face, sin_min_angle_nb
+from meshlab_smooth.surface.geometry import largest_corner_move, move_breaks_face, sin_min_angle_nb
 from meshlab_smooth.surface.projection import face_distance_nb, walk_to_curve_nb, walk_to_surface_nb
 from meshlab_smooth.surface.stars import cross_nb, edge_vectors_nb
 from meshlab_smooth.surface.topology import star_nb
@@ -135,10 +136,35 @@ def place_nb(v, x0, x1, x2, kind, project, I, feet, segs):  # pragma: no cover -
     return x0, x1, x2, foot, seg
 
 
-#: no certificates (:func:`star_close_nb`): empty arrays, built once (numba freezes them as constants)
+#: no certificates: empty arrays, built once
 _NO_BOUNDS = np.empty(0)
 _NO_FACES = np.empty((0, 3), np.int64)
 _NO_CORNERS = np.empty((0, 3, 3))
+
+
+class DistanceCertificates(NamedTuple):
+    """Per-face distance certificates of the one-vertex kernels (:func:`_certified_bound`): face ``f``
+    with vertices ``F[f]`` and corners at ``X[f]`` was within ``d[f]`` of the input. Empty arrays: none."""
+
+    d: np.ndarray  #: (m,) distance bounds
+    F: np.ndarray  #: (m, 3) the faces' vertices when certified
+    X: np.ndarray  #: (m, 3, 3) their corners then
+
+    @classmethod
+    def none(cls) -> "DistanceCertificates":
+        return cls(_NO_BOUNDS, _NO_FACES, _NO_CORNERS)
+
+    @classmethod
+    def from_bounds(cls, bounds: np.ndarray, V: np.ndarray, F: np.ndarray) -> "DistanceCertificates":
+        """Certificates from ``bounds`` (m,), upper bounds of the faces' distances at positions ``V``."""
+        return cls(np.array(bounds, dtype=np.float64), np.array(F, dtype=np.int64), V[F])
+
+    def bounds(self, V: np.ndarray, F: np.ndarray, changed: float) -> np.ndarray:
+        """(m,) upper bounds of the distances of faces ``F`` at positions ``V``: a certified face's bound
+        plus its corners' largest move since; ``changed`` for a face whose vertices are not those certified
+        (a flip's face, which passed the flips' own check at the limit)."""
+        same = np.all(F == self.F, axis=1)
+        return np.where(same, self.d + largest_corner_move(V[F], self.X), changed)
 
 
 @kernel
@@ -211,15 +237,6 @@ def star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distan
             return t
         bounds[t] = d
     return -1
-
-
-@kernel
-def star_close_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, bounds):  # pragma: no cover
-    """True if every face of the star (``v`` at ``x``, over input face ``foot``) is within ``max_distance``
-    of the input (:func:`star_far_slot_nb` with no certificates; ``bounds``: scratch of ``count`` or more);
-    always True if ``max_distance`` <= 0."""
-    return star_far_slot_nb(v, x0, x1, x2, foot, V, F, star, count, I, feet, max_distance, np.int64(0),
-                            _NO_BOUNDS, _NO_FACES, _NO_CORNERS, bounds) < 0
 
 
 @kernel

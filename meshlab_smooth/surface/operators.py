@@ -114,6 +114,7 @@ class CompactMesh(NamedTuple):
     RN: np.ndarray  #: (m, 3) reference normals
     origin: np.ndarray  #: (m,) input face each face descends from
     vertex_source: np.ndarray  #: (n,) row of ``M.V`` of each vertex (input vertices first, in order)
+    face_source: np.ndarray  #: (m,) row of ``M.F`` of each face
 
 
 def compact(M: EditableMesh) -> CompactMesh:
@@ -126,7 +127,7 @@ def compact(M: EditableMesh) -> CompactMesh:
     new_f = np.full(nf + 1, -1, np.int64)  # the extra last entry maps -1 to -1
     new_f[live_f] = np.arange(live_f.size)
     return CompactMesh(M.V[keep_v].copy(), new_v[M.F[live_f]], new_f[M.N[live_f]], M.locked[live_f].copy(),
-                       M.RN[live_f].copy(), M.origin[live_f].copy(), keep_v)
+                       M.RN[live_f].copy(), M.origin[live_f].copy(), keep_v, live_f)
 
 
 @kernel
