@@ -13,6 +13,7 @@ from scipy.spatial import cKDTree
 
 import meshlab_smooth as mls
 from meshlab_smooth.errors import FilterScriptError
+from meshlab_smooth.filters import layers
 
 SAMPLES = Path(pymeshlab.__file__).parent / "tests" / "sample_meshes"
 BUNNY = SAMPLES / "bunny10k_textured.obj"
@@ -520,8 +521,11 @@ def test_clear_leaves_nothing_for_the_next_layers():
     ms.create_sphere(subdiv=2)
     ms.compute_new_custom_scalar_attribute_per_vertex(name="t", expr="x")
     ms.generate_tetrahedral_mesh(max_volume=0.05)
+    ms.apply_coord_odt_smoothing()  # an in-place write: its temporary attributes are recorded per layer
+    assert layers.holds_custom_attributes(ms, ms.current_mesh_id())
     ms.clear()
     ms.create_torus()
     assert ms.custom_attribute_names() == []
+    assert not layers.holds_custom_attributes(ms, ms.current_mesh_id())
     with pytest.raises(mls.FilterError, match="no tetrahedral mesh"):
         ms.current_tet_mesh()

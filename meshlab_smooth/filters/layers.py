@@ -87,6 +87,11 @@ def _layers_with_temporaries(ms) -> set[int]:
     return ms._layers_with_temporaries
 
 
+def forget_temporaries(ms) -> None:
+    """Forget the record of in-place writes: for a MeshSet whose layers are all gone (``clear``)."""
+    _layers_with_temporaries(ms).clear()
+
+
 def _named_custom_attributes(ms, layer_id: int) -> list[tuple[str, str]]:
     """``(kind, name)`` of the layer's named custom attributes (none on a plain pymeshlab MeshSet)."""
     return ms.custom_attribute_names(layer_id) if hasattr(ms, "custom_attribute_names") else []
@@ -149,7 +154,7 @@ def rebuild(ms, layers: list[tuple[int, pymeshlab.Mesh, LayerProperties]], curre
     aligned with pymeshlab's.
     """
     pymeshlab.MeshSet.clear(ms)
-    _layers_with_temporaries(ms).clear()  # every layer comes back without them
+    forget_temporaries(ms)  # every layer comes back without them
     if not layers:
         return
     by_id = {i: (m, props) for i, m, props in layers}

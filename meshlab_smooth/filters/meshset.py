@@ -176,11 +176,12 @@ class MeshSet(pymeshlab.MeshSet):
 
     def clear(self) -> None:
         """Remove every layer, like pymeshlab (whose next layers are numbered from 0 again): the tet meshes
-        attached to them and the names of their custom attributes go too, so that no new layer inherits
-        them."""
+        attached to them, the names of their custom attributes and the record of in-place writes go too,
+        so that no new layer inherits them."""
         pymeshlab.MeshSet.clear(self)
         self.tet_meshes = {}
         self._custom_names.clear()
+        layers.forget_temporaries(self)
 
     def keep_custom_attribute(self, name: str, kind: str = "vertex_scalar", layer_id: int | None = None) -> None:
         """Name a custom attribute of a layer (default: the current one) so that our filters
