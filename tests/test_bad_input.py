@@ -39,6 +39,59 @@ def test_unreadable_files_are_clear_errors(tmp_path, name, text, message):
         assert path.read_text() == text
 
 
+@pytest.mark.parametrize("fmt", ["binary.ply", "binary_be.ply", "stl"])
+def test_binary_files_with_nan_vertices_are_clear_errors(tmp_path, fmt):
+    # pymeshlab drops a binary file's NaN vertex with its faces: the mesh came in with a hole, silently
+    import trimesh
+    from plyfile import PlyData, PlyElement
+
+    sphere = trimesh.creation.icosphere(2)
+    V, F = np.array(sphere.vertices), np.array(sphere.faces)
+    V[3] = np.nan
+    path = tmp_path / f"sphere.{fmt.split('.')[-1]}"
+    if fmt == "stl":
+        trimesh.Trimesh(V, F, process=False).export(path)
+        message = "5 triangles have NaN/inf corner coordinates"
+    else:
+        order = ">" if fmt == "binary_be.ply" else "<"
+        vertex = np.array([tuple(p) for p in V], dtype=[("x", "f8"), ("y", "f8"), ("z", "f8")])
+        face = np.array([(list(t),) for t in F], dtype=[("vertex_indices", "i4", (3,))])
+        PlyData([PlyElement.describe(vertex, "vertex"), PlyElement.describe(face, "face")],
+                byte_order=order).write(str(path))
+        message = r"1 vertices have NaN/inf coordinates \(first ids \[3\]\)"
+    before = digest(path)
+    ms = MeshSet()
+    with pytest.raises(MeshInputError, match=message) as info:
+        ms.load_new_mesh(path)
+    assert str(path) in str(info.value)
+    assert ms.mesh_number() == 0
+    assert digest(path) == before
+    # a clean binary file still loads, whole
+    V[3] = sphere.vertices[3]
+    trimesh.Trimesh(V, F, process=False).export(tmp_path / "clean.ply")
+    ms.load_new_mesh(tmp_path / "clean.ply")
+    assert (ms.current_mesh().vertex_number(), ms.current_mesh().face_number()) == (len(V), len(F))
+
+
+def test_big_endian_ply_doubles_load_as_the_file_says(tmp_path):
+    # pymeshlab reads a big-endian PLY's double coordinates as garbage (1e+178), silently
+    import trimesh
+    from plyfile import PlyData, PlyElement
+
+    sphere = trimesh.creation.icosphere(2)
+    V, F = np.array(sphere.vertices), np.array(sphere.faces)
+    vertex = np.array([tuple(p) for p in V], dtype=[("x", "f8"), ("y", "f8"), ("z", "f8")])
+    face = np.array([(list(t),) for t in F], dtype=[("vertex_indices", "i4", (3,))])
+    path = tmp_path / "big.ply"
+    PlyData([PlyElement.describe(vertex, "vertex"), PlyElement.describe(face, "face")], byte_order=">").write(str(path))
+    ms = MeshSet()
+    with pytest.warns(UserWarning, match="misreads this big-endian PLY"):
+        ms.load_new_mesh(path)
+    m = ms.current_mesh()
+    assert np.array_equal(m.vertex_matrix(), V)
+    assert np.array_equal(np.sort(np.sort(m.face_matrix(), axis=1), axis=0), np.sort(np.sort(F, axis=1), axis=0))
+
+
 def test_point_cloud_loads_but_surface_code_refuses_it(tmp_path):
     path = tmp_path / "points.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")

@@ -6,8 +6,8 @@ faces; a binary STL whose header claims more triangles than the file holds is
 read past its end (or, with some versions, never returns); an OFF face may
 refer to a vertex that does not exist, which later crashes any code indexing
 the vertices. We check what pymeshlab cannot: the file exists and has a known
-extension, text files have no NaN/inf coordinates, a binary STL's size matches
-its triangle count, the loaded mesh is not empty and its faces refer to
+extension, text and binary files have no NaN/inf coordinates, a binary STL's size
+matches its triangle count, the loaded mesh is not empty and its faces refer to
 existing vertices, and the output folder is writable before any work is done.
 """
 
@@ -200,6 +200,85 @@ def check_stl(p: Path) -> None:
         f"{(size - 84) / 50:g} ({size} bytes, {84 + 50 * count} expected)")
 
 
+#: one triangle of a binary STL: normal, three corners, attribute bytes
+_STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def _binary_stl_nonfinite(p: Path) -> str | None:
+    """What is wrong with the corners of a binary STL (NaN/inf, which pymeshlab drops with their
+    triangles), or None; an ASCII STL is checked as text (:func:`scan_nonfinite`)."""
+    with open(p, "rb") as fh:
+        head = fh.read(84)
+        if len(head) < 84:
+            return None
+        count = int.from_bytes(head[80:84], "little")
+        if p.stat().st_size != 84 + 50 * count:
+            return None  # ASCII (check_stl has refused a broken binary file)
+        records = np.fromfile(fh, dtype=_STL_RECORD, count=count)
+    bad = np.flatnonzero(~np.isfinite(records["corners"]).all(axis=(1, 2)))
+    if not bad.size:
+        return None
+    return (f"{bad.size} triangles have NaN/inf corner coordinates (first triangle ids {bad[:5].tolist()}); "
+            "NaN/inf coordinates are not allowed")
+
+
+def _ply_header(p: Path) -> tuple[str, int | None]:
+    """The format of PLY file ``p`` (``ascii``, ``binary_little_endian``, ``binary_big_endian``) and
+    the vertex count its header declares (None if it declares none)."""
+    fmt, declared = "", None
+    with open(p, "rb") as fh:
+        for _ in range(10000):
+            words = fh.readline().decode("ascii", "replace").split()
+            if not words:
+                continue
+            if words[0] == "end_header":
+                break
+            if words[0] == "format" and len(words) > 1:
+                fmt = words[1]
+            if words[:2] == ["element", "vertex"] and len(words) > 2 and words[2].isdigit():
+                declared = int(words[2])
+    return fmt, declared
+
+
+def _ply_positions(p: Path) -> np.ndarray:
+    """(n, 3) vertex coordinates of PLY file ``p`` as the file holds them (plyfile)."""
+    from plyfile import PlyData
+
+    vertex = PlyData.read(str(p), mmap="r")["vertex"]
+    return np.column_stack([np.asarray(vertex[c], dtype=np.float64) for c in "xyz"])
+
+
+def _binary_ply_nonfinite(p: Path, loaded_vertices: int) -> str | None:
+    """What is wrong with the vertex coordinates of a binary PLY (NaN/inf, which pymeshlab drops with
+    their faces), or None. Read again only when pymeshlab's layer has fewer vertices than the header."""
+    fmt, declared = _ply_header(p)
+    if not fmt.startswith("binary") or declared is None or loaded_vertices >= declared:
+        return None
+    return _nonfinite_positions(_ply_positions(p)) or (
+        f"pymeshlab read {loaded_vertices} of the {declared} vertices the header declares")
+
+
+def _nonfinite_positions(X: np.ndarray) -> str | None:
+    """What is wrong with vertex coordinates ``X`` (NaN/inf), or None."""
+    bad = np.flatnonzero(~np.isfinite(X).all(axis=1))
+    if not bad.size:
+        return None
+    return (f"{bad.size} vertices have NaN/inf coordinates (first ids {bad[:5].tolist()}); NaN/inf coordinates "
+            "are not allowed")
+
+
+def _big_endian_check(p: Path, mesh: pymeshlab.Mesh) -> tuple[str | None, bool]:
+    """``(problem, misread)`` for ``mesh``, pymeshlab's reading of PLY file ``p``: NaN/inf coordinates in a
+    big-endian file, and whether the layer's coordinates differ from the file's (pymeshlab 2023.12 reads a
+    big-endian PLY's double coordinates as garbage, 1e+178 and 1e-244 for an icosphere, silently)."""
+    if _ply_header(p)[0] != "binary_big_endian":
+        return None, False
+    X = _ply_positions(p)
+    problem = _nonfinite_positions(X)
+    got = mesh.vertex_matrix()
+    return problem, problem is None and (got.shape != X.shape or not np.array_equal(got, X))
+
+
 def check_layer(path: str | os.PathLike) -> tuple[Path, int | None]:
     """Every check of a mesh file before pymeshlab reads it (see module docstring); returns the
     Path and, for an OBJ, its number of face lines (see :func:`scan_nonfinite`)."""
@@ -271,8 +350,26 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
         if fallback is None:
             raise MeshInputError(f"{p}: cannot read this mesh file ({' '.join(str(exc).split())})") from None
         ms.add_mesh(fallback, p.name)
+    problem, misread = _big_endian_check(p, ms.current_mesh()) if _extension(p) == "ply" else (None, False)
+    if problem:
+        pymeshlab.MeshSet.delete_current_mesh(ms)
+        raise MeshInputError(f"{p}: {problem}")
+    if misread:
+        fallback = _trimesh_mesh(p)
+        pymeshlab.MeshSet.delete_current_mesh(ms)
+        if fallback is None:
+            raise MeshInputError(f"{p}: pymeshlab misreads this big-endian PLY's coordinates and trimesh cannot "
+                                 "read it either; convert it to little-endian PLY")
+        warnings.warn(f"{p}: pymeshlab misreads this big-endian PLY's coordinates; read through trimesh "
+                      "instead (positions, faces and colours; other attributes are not read)", stacklevel=3)
+        ms.add_mesh(fallback, p.name)
     layer = ms.current_mesh_id()
     problem = check_loaded_layer(ms.current_mesh(), require_faces)
+    # pymeshlab drops a binary file's NaN/inf vertices with their faces, leaving holes: look at the file
+    if problem is None and _extension(p) == "stl":
+        problem = _binary_stl_nonfinite(p)
+    if problem is None and _extension(p) == "ply":
+        problem = _binary_ply_nonfinite(p, ms.current_mesh().vertex_number())
     if problem is None and face_lines is not None and ms.current_mesh().face_number() < face_lines:
         problem = (f"pymeshlab dropped faces: the file has {face_lines} face lines, {ms.current_mesh().face_number()} "
                    "triangles were read (a face refers to a vertex that does not exist?)")
