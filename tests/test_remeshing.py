@@ -166,9 +166,23 @@ def test_bad_input_and_parameters():
         remesh_surface(s, target_length=-1.0)
     with pytest.raises(FilterError, match="min_length"):
         remesh_surface(s, min_length=1.0, max_length=0.1)
+    # a length in the wrong unit: refused at once, not a run that fills the memory
+    with pytest.raises(FilterError, match="asks for about .* faces, more than max_faces"):
+        remesh_surface(s, target_length=1e-9)
+    with pytest.raises(FilterError, match="min_length .* asks for about"):
+        remesh_surface(s, min_length=1e-9, max_length=1e-9)
+    # a tiny min_length alone only lowers the floor of the adaptive sizes: it runs, within memory
+    out, stats = remesh_surface(s, min_length=1e-12, iterations=1)
+    assert stats["faces"] < 100 * s.n_faces
     zero = SurfaceMesh(np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0.0]]), np.array([[0, 1, 2]]))
     with pytest.raises(MeshInputError, match="zero-area"):
         remesh_surface(zero)
+    # a third of a sphere's faces listed the other way round: an IndexError from deep inside before
+    sphere = trimesh.creation.icosphere(3)
+    F = np.array(sphere.faces)
+    F[::3] = F[::3, ::-1]
+    with pytest.raises(FilterError, match="consistently oriented"):
+        remesh_surface(SurfaceMesh(np.array(sphere.vertices), F))
 
 
 def test_filter_rebuilds_only_the_current_layer_and_replays(tmp_path):

@@ -46,6 +46,7 @@ from meshlab_smooth.remeshing.sizing import (
     curve_bend_spacing,
     curve_gaps,
     edge_sources,
+    faces_for_sizes,
     fixed_curve_spacing,
 )
 from meshlab_smooth.smoothing.framework import check_input
@@ -64,6 +65,7 @@ from meshlab_smooth.surface.features import (
     vertex_constraints,
 )
 from meshlab_smooth.surface.geometry import face_normals, largest_corner_move, sin_min_angle
+from meshlab_smooth.surface.manifold import needs_part
 from meshlab_smooth.surface.mesh import SurfaceMesh
 from meshlab_smooth.surface.orientation import against_orientation, folded_faces, local_orientation
 from meshlab_smooth.surface.operators import compact, editable_mesh, grown_rows, more_rows
@@ -85,6 +87,8 @@ COLLAPSE_RATIO = 4.0 / 5.0
 SPLIT_PASSES = 4
 #: an iteration's splits stop at this multiple of the vertex count the target lengths ask for
 SPLIT_BUDGET = 2
+#: most faces the sizes may ask for (a target length given in the wrong unit would otherwise fill the memory)
+MAX_FACES = 10_000_000
 #: an iteration whose splits and collapses change fewer than this share of the vertices makes
 #: the next one the last
 SETTLED_SHARE = 0.05
@@ -147,7 +151,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
                    max_distance: float | None = None, curve_tolerance: float | None = None,
                    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE, smoothing_sweeps: int = SMOOTHING_SWEEPS,
                    final_sweeps: int = FINAL_SWEEPS, polish: bool = True, seed: int = 0, progress: bool = False,
-                   name: str = "mesh"):
+                   max_faces: int = MAX_FACES, name: str = "mesh"):
     """Remesh ``surface`` for triangle quality; return ``(new_surface, stats)``.
 
     Parameters
@@ -191,6 +195,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         Vertex order of the smoothing sweeps.
     progress : bool, default False
         Print one line per iteration.
+    max_faces : int, default 10,000,000
+        Refuse sizes that ask for more faces than this (over the input's area, equilateral triangles).
     name : str, default "mesh"
         How the mesh is called in error messages.
 
@@ -215,7 +221,8 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
         if value is not None and not (value > 0 and math.isfinite(value)):
             raise FilterError(f"{label} must be a positive length or None, got {value}")
     topology = check_input(surface, name=name)
-    if topology is None or surface.nonmanifold_vertices.size or surface.nonmanifold_edges.size:
+    # check_input's topology is of the manifold part when the mesh is not all manifold and coherently oriented
+    if topology is None or needs_part(surface):
         raise FilterError(f"{name}: remeshing needs a manifold, consistently oriented mesh; repair it "
                           "first (MeshLab: meshing_repair_non_manifold_edges / _vertices, "
                           "meshing_re_orient_faces_coherently)")
@@ -256,6 +263,7 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
     inp = InputSurface(V1, F0, cons.curve_edges, curve_through=kind == SLIDE, two_sided=False)
     feet = inp.initial_feet()
     sources = ()
+    lo = None
     if target_length is not None:
         h_in = np.full(V0.shape[0], float(target_length))
         h_face = np.full(F0.shape[0], float(target_length))
@@ -272,11 +280,14 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
                                               corner_angle))
         h_in, h_face = adaptive_lengths(V1, F0, topology.N, cons.feature, eps, lo, hi, GRADATION, input_resolution,
                                         upper=upper)
+        # before the size sources, whose samples a tiny length would multiply (they only lower the sizes)
+        _refuse_too_many_faces(faces_for_sizes(V1, F0, h_face), max_faces, None, lo, diag, name)
         sources = (edge_sources(V1, F0, topology.N, h_face),
                    curve_gaps(V1, cons.curve_edges, spacing=lo, reach=hi, min_length=lo))
     size_at = SizeField(V1, h_in, h_face, GRADATION, sources)
     h_in = size_at.vertex_sizes
     expected_faces = size_at.expected_faces(V1, F0)
+    _refuse_too_many_faces(expected_faces, max_faces, target_length, lo, diag, name)
     cos_ref = math.cos(math.radians(max_normal_angle))
     rng = np.random.default_rng(seed)
 
@@ -355,6 +366,15 @@ def remesh_surface(surface: SurfaceMesh, *, target_length: float | None = None, 
              "max_distance": limit, "curve_tolerance": curve_tol,
              "folded_faces": [int(folded.sum()), int(folded_faces(V, F).sum())], "untangle": untangled}
     return out, stats
+
+
+def _refuse_too_many_faces(faces, max_faces, target_length, min_length, diag, name):
+    """Raise if sizes asking for about ``faces`` faces ask for more than ``max_faces``."""
+    if faces <= max_faces:
+        return
+    asked = f"target_length {target_length:g}" if target_length is not None else f"min_length {min_length:g}"
+    raise FilterError(f"{name}: {asked} asks for about {faces:.3g} faces, more than max_faces ({max_faces:g}); "
+                      f"choose a larger length (the bounding-box diagonal is {diag:g})")
 
 
 def _vertex_rows(spare, kind, h, feet, segs, vsrc):

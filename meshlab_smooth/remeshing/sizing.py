@@ -224,9 +224,17 @@ def curve_bend_spacing(V: np.ndarray, curve_prev: np.ndarray, curve_next: np.nda
     return out
 
 
+#: most sample points of one kind of size source: far finer spacings (a min_length in the wrong unit)
+#: are coarsened to this many rather than filling the memory
+MAX_SAMPLES = 4_000_000
+
+
 def _samples_along(a: np.ndarray, b: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` (>= 2) evenly spaced points on every segment ``a``-``b``, both ends included:
-    the points and the segment of each."""
+    """``count`` (>= 2) evenly spaced points on every segment ``a``-``b``, both ends included (at most
+    about :data:`MAX_SAMPLES` in all: larger counts are scaled down): the points and the segment of each."""
+    total = int(count.sum()) if count.size else 0
+    if total > MAX_SAMPLES:
+        count = np.maximum(np.ceil(count * (MAX_SAMPLES / total)).astype(np.int64), 2)
     edge = np.repeat(np.arange(count.size), count)
     first = np.cumsum(count) - count
     t = (np.arange(edge.size) - first[edge]) / (count[edge] - 1)
@@ -291,8 +299,9 @@ def curve_gaps(V: np.ndarray, curve_edges: np.ndarray, spacing: float, reach: fl
     length = np.linalg.norm(b - a, axis=1)
     tangent = (b - a) / np.maximum(length, 1e-300)[:, None]
     # samples: both ends and interior points at most ``spacing`` apart (half the reach at least,
-    # so that every edge within ``reach`` of a sample has a sample within ``reach`` too)
-    step = min(spacing, 0.5 * reach)
+    # so that every edge within ``reach`` of a sample has a sample within ``reach`` too; a 64th of it at
+    # most, and MAX_SAMPLES in all, so that a tiny spacing cannot make the pairs within reach fill the memory)
+    step = max(min(spacing, 0.5 * reach), reach / 64.0, length.sum() / MAX_SAMPLES)
     P, edge = _samples_along(a, b, np.maximum(np.ceil(length / step).astype(np.int64), 1) + 1)
     # a sample within reach of any point of an edge is within reach + step of one of its samples
     pairs = cKDTree(P).query_pairs(reach + step, output_type="ndarray")
@@ -361,5 +370,10 @@ class SizeField:
 
     def expected_faces(self, V: np.ndarray, F: np.ndarray) -> int:
         """Faces of a mesh of equilateral triangles of these sizes over the input ``(V, F)``."""
-        h = self(V[F].mean(axis=1), np.arange(F.shape[0]))
-        return int(np.ceil((face_areas(V, F) / (np.sqrt(3.0) / 4.0 * np.maximum(h, 1e-300) ** 2)).sum()))
+        return faces_for_sizes(V, F, self(V[F].mean(axis=1), np.arange(F.shape[0])))
+
+
+def faces_for_sizes(V: np.ndarray, F: np.ndarray, face_sizes: np.ndarray) -> int:
+    """Faces of a mesh of equilateral triangles of edge ``face_sizes[f]`` over every input face ``f``."""
+    area = np.sqrt(3.0) / 4.0 * np.maximum(face_sizes, 1e-300) ** 2
+    return int(np.ceil(min((face_areas(V, F) / area).sum(), 1e300)))
