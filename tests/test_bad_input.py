@@ -202,3 +202,18 @@ def test_shared_bad_meshes(shared_meshes):
     assert surface.faces.shape == (100, 3)
     assert surface.n_components == 100
     assert {p.name: digest(p) for p in bad.iterdir()} == before
+
+
+@pytest.mark.parametrize("filter_name", ["compute_scalar_by_triangle_quality_per_face",
+                                         "compute_scalar_by_triangle_quality_per_vertex",
+                                         "get_triangle_quality_measures"])
+def test_quality_filters_on_a_point_cloud_say_so(filter_name):
+    # the per-face filter failed with "ValueError: cannot reshape array of size 0"
+    from meshlab_smooth import FilterError
+
+    ms = MeshSet()
+    V = np.random.default_rng(0).normal(size=(50, 3))
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=V), "points")
+    with pytest.raises(FilterError, match=r"no faces \(50 vertices, 0 faces\)"):
+        getattr(ms, filter_name)()
+    np.testing.assert_array_equal(ms.current_mesh().vertex_matrix(), V)

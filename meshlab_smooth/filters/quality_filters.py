@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import FilterError
 from ..quality.colors import describe, span
 from ..quality.summary import triangle_quality_summary
 from ..quality.triangle import triangle_quality
@@ -29,7 +30,16 @@ _METRIC_PARAM = Param.enum(
 )
 
 
+def _require_faces(ms) -> None:
+    """Raise for a layer without faces (a point cloud): there is no triangle to measure."""
+    mesh = ms.current_mesh()
+    if mesh.face_number() == 0:
+        raise FilterError(f"current mesh: no faces ({mesh.vertex_number()} vertices, 0 faces): a point cloud "
+                          "has no triangle quality")
+
+
 def _face_values(ms, metric: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    _require_faces(ms)
     V, F = layers.read_geometry(ms)
     # a face with a NaN or infinite corner has a NaN quality, as in MeshLab: no warning for it
     with np.errstate(invalid="ignore", over="ignore"):
@@ -128,5 +138,6 @@ def compute_scalar_by_triangle_quality_per_vertex(ms, *, metric):
     category="quality",
 )
 def get_triangle_quality_measures(ms):
+    _require_faces(ms)
     with np.errstate(invalid="ignore", over="ignore"):  # NaN faces: see _face_values
         return triangle_quality_summary(ms.current_surface(attributes=False))
