@@ -115,12 +115,9 @@ def test_max_distance_holds_both_ways_on_real_meshes(shared_meshes, name, schedu
     assert max(to_input, to_result) <= limit * (1 + 1e-9), (name, to_input / limit, to_result / limit)
 
 
-@pytest.mark.parametrize("shape", ["torus", "coarse_sphere", "capsule", "patch"])
-def test_polish_certificates_bound_every_face(shape):
-    # the polish skips the distance check of a face whose last bound plus its corners' move stays under
-    # the limit: the bounds it leaves must still bound every face's distance, and the result the limit
+def _one_vertex_setup(shape):
+    """A shape with its input surface, moves, feet and a guarded flip state, for the one-vertex kernels."""
     from meshlab_smooth.flips.surface_flip import FlipState, robust_face_normals
-    from meshlab_smooth.smoothing.polish import polish_worst
     from meshlab_smooth.surface.features import SLIDE, vertex_constraints
     from meshlab_smooth.surface.projection import InputSurface
 
@@ -132,17 +129,31 @@ def test_polish_certificates_bound_every_face(shape):
     V = surface.vertices.copy()
     state = FlipState(surface, reference_normals=robust_face_normals(V, surface.faces),
                       guard=inp.guard(feet, limit))
+    return surface, limit, cons, inp, feet, segs, V, state
+
+
+def _assert_bounds_bound_every_face(surface, inp, V, F, bounds, limit):
+    # each face's own points are within its bound of the input (what the bound promises the next move)
+    W = barycentric_grid()
+    P = np.einsum("sw,fwc->fsc", W, V[F])
+    d = inp.distances(P.reshape(-1, 3)).reshape(P.shape[:2]).max(axis=1)
+    assert np.all(d <= bounds + 1e-4 * limit), np.max(d - bounds)  # the checks sample 7 points and the input
+    assert bounds.max() <= limit * (1 + 1e-12)
+    assert max(two_sided_distance(SurfaceMesh(V, F), surface)) <= limit * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("shape", ["torus", "coarse_sphere", "capsule", "patch"])
+def test_polish_certificates_bound_every_face(shape):
+    # the polish skips the distance check of a face whose last bound plus its corners' move stays under
+    # the limit: the bounds it leaves must still bound every face's distance, and the result the limit
+    from meshlab_smooth.smoothing.polish import polish_worst
+
+    surface, limit, cons, inp, feet, segs, V, state = _one_vertex_setup(shape)
     bounds = np.zeros(surface.n_faces)  # the input's faces lie on the input
     stats = polish_worst(V, state, inp, cons.moves, feet, segs, project=True, max_distance=limit,
                          distance_bounds=bounds)
     assert stats["moved"] > 0
-    # each face's own points are within its bound of the input (what the bound promises the next move)
-    W = barycentric_grid()
-    P = np.einsum("sw,fwc->fsc", W, V[state.F])
-    d = inp.distances(P.reshape(-1, 3)).reshape(P.shape[:2]).max(axis=1)
-    assert np.all(d <= bounds + 1e-4 * limit), np.max(d - bounds)  # the checks sample 7 points and the input
-    assert bounds.max() <= limit * (1 + 1e-12)
-    assert max(two_sided_distance(SurfaceMesh(V, state.F), surface)) <= limit * (1 + 1e-9)
+    _assert_bounds_bound_every_face(surface, inp, V, state.F, bounds, limit)
 
 
 @pytest.mark.parametrize("shape, seed", [("capsule", 1), ("icosphere", 2), ("torus", 1), ("uv_sphere", 4)])
@@ -172,21 +183,12 @@ def test_sweep_certificates_bound_every_face(shape):
     # the sequential sweep skips the distance check of a face whose certified bound plus its corners'
     # move stays under the limit, and certifies the faces of every move: the bounds it leaves must bound
     # every face's distance after several sweeps, and the result the limit
-    from meshlab_smooth.flips.surface_flip import FlipState, robust_face_normals
     from meshlab_smooth.smoothing.methods import CODES
     from meshlab_smooth.smoothing.sequential import sweep_nb
     from meshlab_smooth.smoothing.vertex_ops import DistanceCertificates
-    from meshlab_smooth.surface.features import FIXED, SLIDE, vertex_constraints
-    from meshlab_smooth.surface.projection import InputSurface
+    from meshlab_smooth.surface.features import FIXED
 
-    surface = SHAPES[shape]()
-    limit = 2e-3 * surface.bounding_box_diagonal
-    cons = vertex_constraints(surface, boundary="slide", feature_angle=30.0)
-    inp = InputSurface(surface.vertices, surface.faces, cons.curve_edges, curve_through=cons.kind == SLIDE)
-    feet, segs = inp.initial_feet(), inp.initial_segments()
-    V = surface.vertices.copy()
-    state = FlipState(surface, reference_normals=robust_face_normals(V, surface.faces),
-                      guard=inp.guard(feet, limit))
+    surface, limit, cons, inp, feet, segs, V, state = _one_vertex_setup(shape)
     cert = DistanceCertificates.from_bounds(np.zeros(surface.n_faces), V, state.F)
     order = np.flatnonzero(cons.kind != FIXED).astype(np.int64)
     allowed = np.ones(surface.n_vertices, dtype=bool)
@@ -196,10 +198,4 @@ def test_sweep_certificates_bound_every_face(shape):
                               inp.arrays, feet, segs, limit, 50 * surface.n_vertices, cert.d, cert.F, cert.X)
         moved += m
     assert moved > 0
-    bounds = cert.bounds(V, state.F, limit)
-    W = barycentric_grid()
-    P = np.einsum("sw,fwc->fsc", W, V[state.F])
-    d = inp.distances(P.reshape(-1, 3)).reshape(P.shape[:2]).max(axis=1)
-    assert np.all(d <= bounds + 1e-4 * limit), np.max(d - bounds)
-    assert bounds.max() <= limit * (1 + 1e-12)
-    assert max(two_sided_distance(SurfaceMesh(V, state.F), surface)) <= limit * (1 + 1e-9)
+    _assert_bounds_bound_every_face(surface, inp, V, state.F, cert.bounds(V, state.F, limit), limit)

@@ -144,23 +144,49 @@ def read_extra_properties(path: str | os.PathLike, n_vertices: int, n_faces: int
     return out
 
 
-def _header_properties(path: str | os.PathLike) -> list[tuple[str, list[tuple[str, bool]]]]:
-    """The elements of the PLY header of ``path`` with their properties ``(name, is_list)``."""
-    elements: list[tuple[str, list[tuple[str, bool]]]] = []
+def ply_header(path: str | os.PathLike) -> tuple[str, int | None]:
+    """The format of PLY file ``path`` (``ascii``, ``binary_little_endian``, ``binary_big_endian``) and the
+    vertex count its header declares (None if it declares none)."""
+    fmt, declared = "", None
+    for words in _header_words(path):
+        if words[0] == "format" and len(words) > 1:
+            fmt = words[1]
+        if words[:2] == ["element", "vertex"] and len(words) > 2 and words[2].isdigit():
+            declared = int(words[2])
+    return fmt, declared
+
+
+def _header_words(path: str | os.PathLike):
+    """The words of every non-empty line of the PLY header of ``path``, up to ``end_header``."""
     with open(path, "rb") as fh:
         for _ in range(10000):
             line = fh.readline()
             if not line:
-                break
+                return
             words = line.decode("ascii", "replace").split()
             if not words:
                 continue
             if words[0] == "end_header":
-                break
-            if words[0] == "element" and len(words) > 1:
-                elements.append((words[1], []))
-            elif words[0] == "property" and len(words) >= 3 and elements:
-                elements[-1][1].append((words[-1], words[1] == "list"))
+                return
+            yield words
+
+
+def ply_positions(path: str | os.PathLike) -> np.ndarray:
+    """(n, 3) vertex coordinates of PLY file ``path`` as the file holds them (plyfile), as doubles."""
+    from plyfile import PlyData
+
+    vertex = PlyData.read(str(path), mmap="r")["vertex"]
+    return np.column_stack([np.asarray(vertex[c], dtype=np.float64) for c in "xyz"])
+
+
+def _header_properties(path: str | os.PathLike) -> list[tuple[str, list[tuple[str, bool]]]]:
+    """The elements of the PLY header of ``path`` with their properties ``(name, is_list)``."""
+    elements: list[tuple[str, list[tuple[str, bool]]]] = []
+    for words in _header_words(path):
+        if words[0] == "element" and len(words) > 1:
+            elements.append((words[1], []))
+        elif words[0] == "property" and len(words) >= 3 and elements:
+            elements[-1][1].append((words[-1], words[1] == "list"))
     return elements
 
 

@@ -28,7 +28,7 @@ from ..surface.convert import from_pymeshlab, from_trimesh, to_pymeshlab
 from ..surface.merge import DEFAULT_MERGE_REL_TOL, merge_close_vertices
 from ..surface.mesh import SurfaceMesh
 from .attributes import add_custom_attributes, read_custom_attributes
-from .ply import append_properties, read_extra_properties
+from .ply import append_properties, ply_header, ply_positions, read_extra_properties
 
 #: extensions pymeshlab reads (MeshLab's importers); lower case, no dot
 READ_EXTENSIONS = frozenset(
@@ -222,39 +222,13 @@ def _binary_stl_nonfinite(p: Path) -> str | None:
             "NaN/inf coordinates are not allowed")
 
 
-def _ply_header(p: Path) -> tuple[str, int | None]:
-    """The format of PLY file ``p`` (``ascii``, ``binary_little_endian``, ``binary_big_endian``) and
-    the vertex count its header declares (None if it declares none)."""
-    fmt, declared = "", None
-    with open(p, "rb") as fh:
-        for _ in range(10000):
-            words = fh.readline().decode("ascii", "replace").split()
-            if not words:
-                continue
-            if words[0] == "end_header":
-                break
-            if words[0] == "format" and len(words) > 1:
-                fmt = words[1]
-            if words[:2] == ["element", "vertex"] and len(words) > 2 and words[2].isdigit():
-                declared = int(words[2])
-    return fmt, declared
-
-
-def _ply_positions(p: Path) -> np.ndarray:
-    """(n, 3) vertex coordinates of PLY file ``p`` as the file holds them (plyfile)."""
-    from plyfile import PlyData
-
-    vertex = PlyData.read(str(p), mmap="r")["vertex"]
-    return np.column_stack([np.asarray(vertex[c], dtype=np.float64) for c in "xyz"])
-
-
 def _binary_ply_nonfinite(p: Path, loaded_vertices: int) -> str | None:
     """What is wrong with the vertex coordinates of a binary PLY (NaN/inf, which pymeshlab drops with
     their faces), or None. Read again only when pymeshlab's layer has fewer vertices than the header."""
-    fmt, declared = _ply_header(p)
+    fmt, declared = ply_header(p)
     if not fmt.startswith("binary") or declared is None or loaded_vertices >= declared:
         return None
-    return _nonfinite_positions(_ply_positions(p)) or (
+    return _nonfinite_positions(ply_positions(p)) or (
         f"pymeshlab read {loaded_vertices} of the {declared} vertices the header declares")
 
 
@@ -271,9 +245,9 @@ def _big_endian_check(p: Path, mesh: pymeshlab.Mesh) -> tuple[str | None, bool]:
     """``(problem, misread)`` for ``mesh``, pymeshlab's reading of PLY file ``p``: NaN/inf coordinates in a
     big-endian file, and whether the layer's coordinates differ from the file's (pymeshlab 2023.12 reads a
     big-endian PLY's double coordinates as garbage, 1e+178 and 1e-244 for an icosphere, silently)."""
-    if _ply_header(p)[0] != "binary_big_endian":
+    if ply_header(p)[0] != "binary_big_endian":
         return None, False
-    X = _ply_positions(p)
+    X = ply_positions(p)
     problem = _nonfinite_positions(X)
     got = mesh.vertex_matrix()
     return problem, problem is None and (got.shape != X.shape or not np.array_equal(got, X))
