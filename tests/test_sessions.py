@@ -521,6 +521,7 @@ def test_clear_leaves_nothing_for_the_next_layers():
     ms.create_sphere(subdiv=2)
     ms.compute_new_custom_scalar_attribute_per_vertex(name="t", expr="x")
     ms.generate_tetrahedral_mesh(max_volume=0.05)
+    ms.apply_coord_random_displacement(displacement=pymeshlab.PercentageValue(0.5))  # so that smoothing moves
     ms.apply_coord_odt_smoothing()  # an in-place write: its temporary attributes are recorded per layer
     assert layers.holds_custom_attributes(ms, ms.current_mesh_id())
     ms.clear()

@@ -328,3 +328,25 @@ def test_bad_input_errors_name_the_problem():
         smooth_surface(s, boundary="free")
     with pytest.raises(FilterError, match="schedule"):
         smooth_surface(s, schedule="parallel")
+
+
+@pytest.mark.parametrize("schedule", ["vectorized", "sequential"])
+@pytest.mark.parametrize("case", ["icosphere", "jittered", "duplicate_faces"])
+def test_the_smallest_angle_never_ends_lower_than_the_input(case, schedule):
+    # with flips the ODT moves of free vertices are not under the no-worse rule: on an icosphere the
+    # smallest angle went 54.3970 -> 54.3952 deg, with 5 duplicated faces (their vertices held) to 52.99
+    ico = trimesh.creation.icosphere(2)
+    V, F = np.array(ico.vertices), np.array(ico.faces)
+    if case == "jittered":
+        V = V * (1 + 0.05 * np.random.default_rng(0).normal(size=(len(V), 1)))
+    if case == "duplicate_faces":
+        F = np.vstack([F, F[:5]])
+    surface = SurfaceMesh(V, F)
+    before = min_angle(V, F).min()
+    out, stats = smooth_surface(surface, schedule=schedule)
+    assert min_angle(out.vertices, out.faces).min() >= before - 1e-6  # degrees; the guard's slack is rounding
+    assert stats["min_angle_guard"] in (None, "no-worse rerun", "input kept")
+    if stats["min_angle_guard"] == "input kept":
+        np.testing.assert_array_equal(out.vertices, V)
+    if case == "jittered":
+        assert np.abs(out.vertices - V).max() > 0  # an improvable mesh is improved, not kept

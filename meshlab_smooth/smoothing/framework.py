@@ -389,6 +389,11 @@ def resolve_max_distance(max_distance: float | None, diagonal: float) -> float |
     return None if max_distance >= diagonal else float(max_distance)
 
 
+#: sin of the smallest angle a run may lose before the guard in :func:`smooth_surface` steps in: rounding
+#: (a vertex slid along a straight curve recomputes its faces' angles to within 1e-15)
+MIN_ANGLE_SLACK = 1e-9
+
+
 def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 50, tolerance: float = 1e-3,
                    delaunay_flips: bool = True, boundary: str = "fixed", feature_angle: float | None = 60.0,
                    max_distance: float | None = None, selected=None, schedule: str = "vectorized",
@@ -475,7 +480,11 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
         ``max_distance`` (the absolute bound used; None: none), ``folded_faces`` (before, after:
         faces folded against the local orientation,
         :func:`meshlab_smooth.surface.orientation.folded_faces`), ``folded_remaining`` (ids of
-        the faces still folded, at most 20) and ``untangle`` (the untangling report).
+        the faces still folded, at most 20), ``untangle`` (the untangling report) and
+        ``min_angle_guard``: the smallest angle never ends lower than the input's (unless folds were
+        repaired): None when the run kept it, ``"no-worse rerun"`` when the run lowered it and a second run
+        with every move under the no-worse rule did not, ``"input kept"`` when both lowered it (the
+        result is then the input).
     """
     method = method_name(method)
     if schedule not in SCHEDULES:
@@ -525,34 +534,53 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     seams = None
     if "wedge_texcoord" in work.face_attributes:
         seams = seam_halfedges(work, work.face_attributes["wedge_texcoord"])
-    run = _Run(work, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
-               max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None,
-               untangle=untangle, progress=progress)
-    stats = {
-        "method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
-        "planar": run.planar, "iterations": 0, "converged": False,
-        "moved": [], "rejected": [], "flips": [], "max_move": [],
-        "free": run.cons.n_free, "sliding": run.cons.n_slide, "fixed": run.cons.n_fixed,
-        "feature_edges": run.cons.n_feature_edges, "max_distance": run.max_distance,
-        "held_vertices": int(part.held_input.sum()) if part is not None else int(np.sum(pinned)) if pinned is not None else 0,
-    }
-    rule = StallRule(run.allowed) if stall else None
-    if schedule == "sequential":
-        run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, rule)
-    else:
-        _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, rule)
-    if polish:
-        stats["polish"] = polish_worst(run.V, run.state, run.input, run.cons.moves, run.feet, run.segs,
-                                       project=run.project, max_distance=run.max_distance, allowed=run.allowed,
-                                       delaunay_flips=delaunay_flips, distance_bounds=run.dev_ub)
-    out = work.copy()
-    out.vertices = run.output_vertices(work)
-    if not np.array_equal(run.state.F, work.faces):
-        out.faces = run.state.F  # same count: face attributes stay with their slots
-    still = np.flatnonzero(folded_faces(run.V, run.state.F))
-    stats["untangle"] = run.untangle
-    stats["folded_faces"] = [run.untangle["folded_before"], int(still.size)]
-    stats["folded_remaining"] = (still if part is None else part.faces[still])[:20].tolist()
+
+    def attempt(no_worse: bool):
+        run = _Run(work, method, boundary, feature_angle, max_distance, selected, dihedral_angle,
+                   max_normal_angle, project, name, pinned=pinned, locked=seams if texture_seams else None,
+                   untangle=untangle, progress=progress)
+        stats = {
+            "method": method, "schedule": schedule, "delaunay_flips": bool(delaunay_flips),
+            "planar": run.planar, "iterations": 0, "converged": False,
+            "moved": [], "rejected": [], "flips": [], "max_move": [],
+            "free": run.cons.n_free, "sliding": run.cons.n_slide, "fixed": run.cons.n_fixed,
+            "feature_edges": run.cons.n_feature_edges, "max_distance": run.max_distance,
+            "held_vertices": int(part.held_input.sum()) if part is not None else int(np.sum(pinned)) if pinned is not None else 0,
+        }
+        rule = StallRule(run.allowed) if stall else None
+        if schedule == "sequential":
+            run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, rule, no_worse)
+        else:
+            _run_vectorized(run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, rule,
+                            no_worse)
+        if polish:
+            stats["polish"] = polish_worst(run.V, run.state, run.input, run.cons.moves, run.feet, run.segs,
+                                           project=run.project, max_distance=run.max_distance, allowed=run.allowed,
+                                           delaunay_flips=delaunay_flips, distance_bounds=run.dev_ub)
+        out = work.copy()
+        out.vertices = run.output_vertices(work)
+        if not np.array_equal(run.state.F, work.faces):
+            out.faces = run.state.F  # same count: face attributes stay with their slots
+        still = np.flatnonzero(folded_faces(run.V, run.state.F))
+        stats["untangle"] = run.untangle
+        stats["folded_faces"] = [run.untangle["folded_before"], int(still.size)]
+        stats["folded_remaining"] = (still if part is None else part.faces[still])[:20].tolist()
+        return out, stats
+
+    out, stats = attempt(False)
+    # the worst triangle must not get worse: the moves of free vertices with flips are not under the
+    # no-worse rule (the thesis's algorithm), so run again with every move under it, and keep the input if
+    # even that lowers the smallest angle (a repair of folds may, and is kept)
+    q_in = sin_min_angle(work.vertices, work.faces).min() - MIN_ANGLE_SLACK
+    stats["min_angle_guard"] = None
+    if stats["untangle"]["folded_before"] == 0 and sin_min_angle(out.vertices, out.faces).min() < q_in:
+        first_seconds = time.perf_counter() - t0
+        out, stats = attempt(True)
+        stats["min_angle_guard"] = "no-worse rerun"
+        if sin_min_angle(out.vertices, out.faces).min() < q_in:
+            out = work.copy()
+            stats["min_angle_guard"] = "input kept"
+        stats["first_attempt_seconds"] = first_seconds
     carry_texture(work, out, seams)
     if part is not None:
         out = merge_back(surface, part, out)
@@ -561,8 +589,9 @@ def smooth_surface(surface: SurfaceMesh, method: str = "odt", iterations: int = 
     return out, stats
 
 
-def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, stall=None):
-    smart_method = run.method in SMART
+def _run_vectorized(run: _Run, iterations, tolerance, delaunay_flips, backtracks, progress, stats, stall=None,
+                    no_worse=False):
+    smart_method = run.method in SMART or no_worse
     it = range(iterations)
     if progress:
         from tqdm import tqdm

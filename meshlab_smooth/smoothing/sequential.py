@@ -138,9 +138,11 @@ def sweep_nb(order, code, smart, flips, V, M, R, K, project, I, feet, segs, max_
     return moved, rejected, nflips, big
 
 
-def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, stall=None) -> None:
+def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, stats, stall=None,
+                   no_worse=False) -> None:
     """Run Algorithm 1 for up to ``iterations`` sweeps on the state of ``run`` (a framework ``_Run``);
-    ``stall`` (a :class:`~meshlab_smooth.smoothing.stopping.StallRule` or None) may stop it earlier."""
+    ``stall`` (a :class:`~meshlab_smooth.smoothing.stopping.StallRule` or None) may stop it earlier;
+    ``no_worse``: every move under the no-worse rule, whatever the method."""
     st = run.state
     inp = run.input
     n = run.V.shape[0]
@@ -152,7 +154,7 @@ def run_sequential(run, iterations, tolerance, delaunay_flips, seed, progress, s
         from tqdm import tqdm
 
         it = tqdm(it, desc=f"{run.method} smoothing (sequential)", unit="sweep")
-    smart = run.method in SMART
+    smart = run.method in SMART or no_worse
     bounded = run.max_distance is not None
     cert = DistanceCertificates.from_bounds(run.dev_ub, run.V, st.F) if bounded else DistanceCertificates.none()
     for _ in it:
