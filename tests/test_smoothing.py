@@ -350,3 +350,13 @@ def test_the_smallest_angle_never_ends_lower_than_the_input(case, schedule):
         np.testing.assert_array_equal(out.vertices, V)
     if case == "jittered":
         assert np.abs(out.vertices - V).max() > 0  # an improvable mesh is improved, not kept
+
+
+def test_the_filter_says_when_the_input_was_kept():
+    import meshlab_smooth as mls
+
+    ms = mls.MeshSet()
+    ms.create_sphere(subdiv=2)  # an icosphere: nothing to gain
+    r = ms.apply_coord_odt_smoothing()
+    assert r["min_angle_guard"] in ("no-worse rerun", "input kept")
+    assert r["after_min_angle"] >= r["before_min_angle"] - 1e-6

@@ -134,6 +134,8 @@ def _smooth(ms, method, *, iterations, tolerance, delaunay_flips, boundary, feat
         "flips": stats["total_flips"],
         "held_vertices": stats["held_vertices"],
         "folded_remaining": stats["folded_remaining"],
+        # None, "no-worse rerun" or "input kept" (smooth_surface: the smallest angle never ends lower)
+        "min_angle_guard": stats.get("min_angle_guard"),
         "seconds": stats["seconds"],
     }
     if held_back:
