@@ -204,16 +204,17 @@ def check_stl(p: Path) -> None:
 _STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
 
 
-def _binary_stl_nonfinite(p: Path) -> str | None:
+def _binary_stl_nonfinite(p: Path, loaded_faces: int) -> str | None:
     """What is wrong with the corners of a binary STL (NaN/inf, which pymeshlab drops with their
-    triangles), or None; an ASCII STL is checked as text (:func:`scan_nonfinite`)."""
+    triangles), or None; an ASCII STL is checked as text (:func:`scan_nonfinite`). Read again only when
+    pymeshlab's layer has fewer faces than the header's triangle count."""
     with open(p, "rb") as fh:
         head = fh.read(84)
         if len(head) < 84:
             return None
         count = int.from_bytes(head[80:84], "little")
-        if p.stat().st_size != 84 + 50 * count:
-            return None  # ASCII (check_stl has refused a broken binary file)
+        if p.stat().st_size != 84 + 50 * count or loaded_faces >= count:
+            return None  # ASCII (check_stl has refused a broken binary file), or nothing dropped
         records = np.fromfile(fh, dtype=_STL_RECORD, count=count)
     bad = np.flatnonzero(~np.isfinite(records["corners"]).all(axis=(1, 2)))
     if not bad.size:
@@ -222,10 +223,11 @@ def _binary_stl_nonfinite(p: Path) -> str | None:
             "NaN/inf coordinates are not allowed")
 
 
-def _binary_ply_nonfinite(p: Path, loaded_vertices: int) -> str | None:
-    """What is wrong with the vertex coordinates of a binary PLY (NaN/inf, which pymeshlab drops with
-    their faces), or None. Read again only when pymeshlab's layer has fewer vertices than the header."""
-    fmt, declared = ply_header(p)
+def _binary_ply_nonfinite(p: Path, header: tuple[str, int | None], loaded_vertices: int) -> str | None:
+    """What is wrong with the vertex coordinates of a binary PLY with ``header`` (:func:`ply_header`):
+    NaN/inf, which pymeshlab drops with their faces; or None. Read again only when pymeshlab's layer has
+    fewer vertices than the header."""
+    fmt, declared = header
     if not fmt.startswith("binary") or declared is None or loaded_vertices >= declared:
         return None
     return _nonfinite_positions(ply_positions(p)) or (
@@ -241,11 +243,12 @@ def _nonfinite_positions(X: np.ndarray) -> str | None:
             "are not allowed")
 
 
-def _big_endian_check(p: Path, mesh: pymeshlab.Mesh) -> tuple[str | None, bool]:
-    """``(problem, misread)`` for ``mesh``, pymeshlab's reading of PLY file ``p``: NaN/inf coordinates in a
-    big-endian file, and whether the layer's coordinates differ from the file's (pymeshlab 2023.12 reads a
-    big-endian PLY's double coordinates as garbage, 1e+178 and 1e-244 for an icosphere, silently)."""
-    if ply_header(p)[0] != "binary_big_endian":
+def _big_endian_check(p: Path, header: tuple[str, int | None], mesh: pymeshlab.Mesh) -> tuple[str | None, bool]:
+    """``(problem, misread)`` for ``mesh``, pymeshlab's reading of PLY file ``p`` with ``header``
+    (:func:`ply_header`): NaN/inf coordinates in a big-endian file, and whether the layer's coordinates
+    differ from the file's (pymeshlab 2023.12 reads a big-endian PLY's double coordinates as garbage,
+    1e+178 and 1e-244 for an icosphere, silently)."""
+    if header[0] != "binary_big_endian":
         return None, False
     X = ply_positions(p)
     problem = _nonfinite_positions(X)
@@ -324,7 +327,8 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
         if fallback is None:
             raise MeshInputError(f"{p}: cannot read this mesh file ({' '.join(str(exc).split())})") from None
         ms.add_mesh(fallback, p.name)
-    problem, misread = _big_endian_check(p, ms.current_mesh()) if _extension(p) == "ply" else (None, False)
+    header = ply_header(p) if _extension(p) == "ply" else None
+    problem, misread = _big_endian_check(p, header, ms.current_mesh()) if header else (None, False)
     if problem:
         pymeshlab.MeshSet.delete_current_mesh(ms)
         raise MeshInputError(f"{p}: {problem}")
@@ -341,9 +345,9 @@ def load_mesh(ms: pymeshlab.MeshSet, path: str | os.PathLike, require_faces: boo
     problem = check_loaded_layer(ms.current_mesh(), require_faces)
     # pymeshlab drops a binary file's NaN/inf vertices with their faces, leaving holes: look at the file
     if problem is None and _extension(p) == "stl":
-        problem = _binary_stl_nonfinite(p)
-    if problem is None and _extension(p) == "ply":
-        problem = _binary_ply_nonfinite(p, ms.current_mesh().vertex_number())
+        problem = _binary_stl_nonfinite(p, ms.current_mesh().face_number())
+    if problem is None and header:
+        problem = _binary_ply_nonfinite(p, header, ms.current_mesh().vertex_number())
     if problem is None and face_lines is not None and ms.current_mesh().face_number() < face_lines:
         problem = (f"pymeshlab dropped faces: the file has {face_lines} face lines, {ms.current_mesh().face_number()} "
                    "triangles were read (a face refers to a vertex that does not exist?)")

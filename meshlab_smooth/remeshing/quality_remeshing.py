@@ -53,8 +53,8 @@ from meshlab_smooth.smoothing.framework import check_input
 from meshlab_smooth.smoothing.methods import CODES
 from meshlab_smooth.smoothing.polish import DEFAULT_POLISH_ANGLE, polish_worst
 from meshlab_smooth.smoothing.sequential import sweep_nb
-from meshlab_smooth.smoothing.vertex_ops import DistanceCertificates
 from meshlab_smooth.smoothing.untangle import untangle_folds
+from meshlab_smooth.smoothing.vertex_ops import DistanceCertificates
 from meshlab_smooth.surface.features import (
     AGREE_ANGLE,
     CONE_DEFICIT,
